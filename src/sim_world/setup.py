@@ -1,0 +1,25 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "sim_world"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/scenarios", glob("sim_world/data/scenarios/*")),
+    ],
+    package_data={PACKAGE: ["data/*", "data/**/*"]},
+    include_package_data=True,
+    install_requires=["setuptools"],
+    zip_safe=False,
+    description="Grid-world simulator of the crowdsourced multi-UAV logistics scenario, its stressors, MCAP recording and replay, and the world node.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": [
+        "world_node = sim_world.node:main",
+    ]},
+)

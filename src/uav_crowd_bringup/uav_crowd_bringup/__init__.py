@@ -1,0 +1,1 @@
+"""Bringing the uav-crowd system up: the launcher and the demo."""

@@ -1,0 +1,250 @@
+"""Start uav-crowd nodes the way `ros2 run` does, one process each, or all in one process.
+
+Each node's executable is found through the ament index (`<prefix>/lib/<package>/<exe>`),
+given `--ros-args` (node name, parameters, a parameters file, remappings), and run with
+loopback-only discovery and a domain id of its own unless the caller's environment says
+otherwise. Every output line is prefixed with its node's name. The launch ends on Ctrl-C
+(SIGINT/SIGTERM), when a required node (the world) finishes, or when any node crashes, in
+which case the exit status is non-zero and the crashed node is named.
+"""
+from __future__ import annotations
+
+import argparse
+import ctypes
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, TextIO
+
+DEFAULT_STOP_TIMEOUT_S = 5.0
+
+
+@dataclass
+class NodeSpec:
+    """One node to start: what `ros2 run <package> <executable> --ros-args ...` would start."""
+
+    package: str
+    executable: str
+    name: str
+    parameters: dict = field(default_factory=dict)
+    params_file: Optional[str] = None
+    remappings: dict = field(default_factory=dict)
+    required: bool = False  # the launch ends (cleanly) when this node exits with 0
+    node_class: Optional[str] = None  # "module:Class" for the in-process mode
+
+
+def find_executable(package: str, executable: str) -> Path:
+    """Locate an executable exactly as `ros2 run` does: <package prefix>/lib/<package>/<exe>."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+    try:
+        prefix = get_package_prefix(package)
+    except PackageNotFoundError as err:
+        raise LookupError(f"package '{package}' not found in the ament index "
+                          f"(AMENT_PREFIX_PATH); is the workspace built and sourced?") from err
+    path = Path(prefix) / "lib" / package / executable
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        raise LookupError(f"no executable '{executable}' in package '{package}' ({path})")
+    return path
+
+
+def _format_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return value if value else "''"
+    return repr(value)
+
+
+def ros_args(spec: NodeSpec) -> list[str]:
+    """The `--ros-args` part of the command line for one node."""
+    args = ["--ros-args", "-r", f"__node:={spec.name}"]
+    if spec.params_file:
+        args += ["--params-file", str(spec.params_file)]
+    for key, value in spec.parameters.items():
+        args += ["-p", f"{key}:={_format_value(value)}"]
+    for src, dst in spec.remappings.items():
+        args += ["-r", f"{src}:={dst}"]
+    return args
+
+
+def launch_environment(domain_id: Optional[int] = None, base: Optional[dict] = None) -> dict:
+    """Environment for the nodes: loopback discovery and a domain id, unless already chosen."""
+    env = dict(os.environ if base is None else base)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    if domain_id is not None:
+        env["ROS_DOMAIN_ID"] = str(domain_id)
+    elif "ROS_DOMAIN_ID" not in env:
+        # Fast DDS maps domains 0..232 to ports; keep clear of 0 (everyone's default).
+        env["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 200)
+    env["PYTHONUNBUFFERED"] = "1"
+    env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
+    return env
+
+
+def _die_with_parent() -> None:
+    """Children get SIGTERM if the launcher itself is killed, so nothing is left behind."""
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+class Launcher:
+    """Owns the node processes of one launch."""
+
+    def __init__(self, specs: list[NodeSpec], env: Optional[dict] = None,
+                 stop_timeout_s: float = DEFAULT_STOP_TIMEOUT_S, out: TextIO = sys.stdout):
+        names = [s.name for s in specs]
+        if len(set(names)) != len(names):
+            raise ValueError(f"node names must be unique, got {names}")
+        self.specs = specs
+        self.env = env if env is not None else launch_environment()
+        self.stop_timeout_s = stop_timeout_s
+        self.out = out
+        self.procs: dict[str, subprocess.Popen] = {}
+        self._readers: list[threading.Thread] = []
+        self._lock = threading.Lock()
+        self._stopping = False
+        self._signalled = threading.Event()
+
+    def log(self, text: str) -> None:
+        with self._lock:
+            print(f"[launch] {text}", file=self.out, flush=True)
+
+    def _pump(self, name: str, stream) -> None:
+        for raw in iter(stream.readline, b""):
+            line = raw.decode(errors="replace").rstrip("\n")
+            with self._lock:
+                print(f"[{name}] {line}", file=self.out, flush=True)
+        stream.close()
+
+    def start(self) -> None:
+        commands = [[str(find_executable(s.package, s.executable)), *ros_args(s)] for s in self.specs]
+        self.log(f"ROS_DOMAIN_ID={self.env.get('ROS_DOMAIN_ID')} "
+                 f"ROS_AUTOMATIC_DISCOVERY_RANGE={self.env.get('ROS_AUTOMATIC_DISCOVERY_RANGE')}")
+        for spec, cmd in zip(self.specs, commands):
+            proc = subprocess.Popen(cmd, env=self.env, stdin=subprocess.DEVNULL,
+                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                    preexec_fn=_die_with_parent)
+            self.procs[spec.name] = proc
+            self.log(f"started {spec.name} (pid {proc.pid}): {spec.package}/{spec.executable}")
+            reader = threading.Thread(target=self._pump, args=(spec.name, proc.stdout), daemon=True)
+            reader.start()
+            self._readers.append(reader)
+
+    def request_stop(self, *_args) -> None:
+        self._signalled.set()
+
+    def wait(self) -> int:
+        """Block until the launch ends; return its exit status (0 clean, 1 a node crashed)."""
+        required = {s.name for s in self.specs if s.required}
+        status = 0
+        while True:
+            if self._signalled.is_set():
+                self.log("stop requested")
+                break
+            finished = {n: p.returncode for n, p in self.procs.items() if p.poll() is not None}
+            crashed = {n: c for n, c in finished.items() if c != 0}
+            if crashed:
+                for name, code in crashed.items():
+                    how = f"signal {signal.Signals(-code).name}" if code < 0 else f"exit code {code}"
+                    self.log(f"node {name} crashed ({how})")
+                status = 1
+                break
+            if required & finished.keys():
+                self.log(f"{', '.join(sorted(required & finished.keys()))} finished")
+                break
+            if finished.keys() == self.procs.keys():
+                break
+            time.sleep(0.05)
+        stop_status = self.stop()
+        return status or stop_status
+
+    def stop(self) -> int:
+        """SIGINT every live node, then SIGTERM, then SIGKILL after the timeout.
+        Returns 1 when a node had to be killed or failed while stopping."""
+        self._stopping = True
+        live = {n: p for n, p in self.procs.items() if p.poll() is None}
+        for proc in live.values():
+            proc.send_signal(signal.SIGINT)
+        status = 0
+        deadline = time.monotonic() + self.stop_timeout_s
+        for escalate in (signal.SIGTERM, signal.SIGKILL):
+            for name, proc in live.items():
+                try:
+                    proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    self.log(f"{name} did not stop in time: {escalate.name}")
+                    proc.send_signal(escalate)
+                    status = 1
+            deadline = time.monotonic() + 2.0
+        for name, proc in live.items():
+            proc.wait()
+            if proc.returncode not in (0, -signal.SIGINT) and status == 0:
+                self.log(f"node {name} exited with {proc.returncode} while stopping")
+                status = 1
+        for reader in self._readers:
+            reader.join(timeout=1.0)
+        return status
+
+    def run(self) -> int:
+        signal.signal(signal.SIGINT, self.request_stop)
+        signal.signal(signal.SIGTERM, self.request_stop)
+        try:
+            self.start()
+        except LookupError as err:
+            self.log(f"error: {err}")
+            self.stop()
+            return 2
+        return self.wait()
+
+
+def run_in_process(specs: list[NodeSpec], domain_id: Optional[int] = None, threads: int = 4) -> int:
+    """All nodes in this process on one executor (for debugging and tests)."""
+    import importlib
+
+    from rclpy.parameter import Parameter
+
+    from uav_crowd_common.runtime import run_nodes
+
+    env = launch_environment(domain_id)
+    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+
+    def factory(spec: NodeSpec):
+        if not spec.node_class:
+            raise ValueError(f"{spec.name}: no node_class for the in-process mode")
+        module, cls = spec.node_class.split(":")
+        node_cls = getattr(importlib.import_module(module), cls)
+        overrides = [Parameter(k, value=v) for k, v in spec.parameters.items()]
+        return lambda: node_cls(node_name=spec.name, parameter_overrides=overrides)
+
+    return run_nodes([factory(s) for s in specs], threads=threads)
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    from uav_crowd_bringup.system import add_system_arguments, system_specs
+
+    parser = argparse.ArgumentParser(prog="launch", description=__doc__.splitlines()[0])
+    parser.add_argument("--domain-id", type=int, default=None,
+                        help="ROS_DOMAIN_ID for every node (default: $ROS_DOMAIN_ID or one of its own)")
+    parser.add_argument("--in-process", action="store_true",
+                        help="run every node in this process on one executor")
+    parser.add_argument("--stop-timeout", type=float, default=DEFAULT_STOP_TIMEOUT_S,
+                        help="seconds a node gets to stop before it is killed")
+    add_system_arguments(parser)
+    args = parser.parse_args(argv)
+    specs = system_specs(args)
+    if args.in_process:
+        return run_in_process(specs, args.domain_id)
+    launcher = Launcher(specs, launch_environment(args.domain_id), args.stop_timeout)
+    return launcher.run()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

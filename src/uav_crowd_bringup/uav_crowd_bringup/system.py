@@ -1,0 +1,77 @@
+"""The system's launch description: which nodes, with which parameters."""
+from __future__ import annotations
+
+import argparse
+from collections import defaultdict
+
+from uav_crowd_common import names
+
+from uav_crowd_bringup.launcher import NodeSpec
+
+
+def add_system_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--uavs", type=int, default=5, help="number of UAV agent nodes (default 5)")
+    parser.add_argument("--params-file", default=None,
+                        help="ROS parameters YAML passed to every node (--params-file)")
+    parser.add_argument("--param", action="append", default=[], metavar="NODE:KEY=VALUE",
+                        help="a parameter for one node (NODE 'all' for every node); repeatable")
+    parser.add_argument("--remap", action="append", default=[], metavar="NODE:FROM=TO",
+                        help="a remapping for one node ('all' for every node); repeatable")
+    parser.add_argument("--nodes", default="world,orchestrator,planner,agents",
+                        help="comma-separated subset of world,orchestrator,planner,agents")
+
+
+def _parse_value(text: str):
+    low = text.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def _per_node(items: list[str], what: str) -> dict[str, dict]:
+    table: dict[str, dict] = defaultdict(dict)
+    for item in items:
+        node, sep, rest = item.partition(":")
+        key, eq, value = rest.partition("=")
+        if not (sep and eq and key):
+            raise SystemExit(f"--{what} {item!r}: expected NODE:KEY=VALUE")
+        table[node][key] = _parse_value(value) if what == "param" else value
+    return table
+
+
+def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
+    if args.uavs < 0 or args.uavs > 200:
+        raise SystemExit(f"--uavs must be in 0..200, got {args.uavs}")
+    params = _per_node(args.param, "param")
+    remaps = _per_node(args.remap, "remap")
+    wanted = set(args.nodes.split(","))
+    unknown = wanted - {"world", "orchestrator", "planner", "agents"}
+    if unknown:
+        raise SystemExit(f"--nodes: unknown {sorted(unknown)}")
+
+    def spec(package, exe, name, node_class, required=False, extra=None):
+        merged = {**(extra or {}), **params.get("all", {}), **params.get(name, {})}
+        return NodeSpec(package, exe, name, merged, args.params_file,
+                        {**remaps.get("all", {}), **remaps.get(name, {})}, required, node_class)
+
+    specs = []
+    if "world" in wanted:
+        specs.append(spec("sim_world", "world_node", names.NODE_WORLD,
+                          "sim_world.node:WorldNode", required=True,
+                          extra={"n_uavs": args.uavs}))
+    if "orchestrator" in wanted:
+        specs.append(spec("edge_orchestrator", "orchestrator", names.NODE_ORCHESTRATOR,
+                          "edge_orchestrator.node:OrchestratorNode"))
+    if "planner" in wanted:
+        specs.append(spec("planner_node", "planner", names.NODE_PLANNER,
+                          "planner_node.node:PlannerNode"))
+    if "agents" in wanted:
+        for i in range(args.uavs):
+            specs.append(spec("uav_agent", "agent", f"{names.NODE_AGENT_PREFIX}{i}",
+                              "uav_agent.node:AgentNode", extra={"uav_index": i}))
+    return specs

@@ -1,0 +1,1 @@
+"""Shared by every uav-crowd node: names, QoS, parameter descriptors, the run loop."""

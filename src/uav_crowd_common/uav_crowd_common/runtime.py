@@ -1,0 +1,42 @@
+"""Run nodes the way every uav-crowd executable does: clean exit (code 0) on SIGINT/SIGTERM."""
+from __future__ import annotations
+
+import sys
+from typing import Callable, Sequence
+
+import rclpy
+from rclpy.exceptions import InvalidParameterValueException, ParameterException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+
+
+def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
+              threads: int = 1) -> int:
+    """Create the nodes, spin them on one executor until shutdown; return an exit code.
+
+    A node may end the run itself by calling `rclpy.shutdown()` on its context
+    (the world node does so after its last episode)."""
+    # rclpy's own handlers turn SIGINT and SIGTERM into a context shutdown that wakes the
+    # executor from inside its C wait (a Python-level handler would only run after it).
+    rclpy.init(args=args)
+    nodes = []
+    code = 0
+    try:
+        for make in factories:
+            nodes.append(make())
+        executor = MultiThreadedExecutor(threads) if threads > 1 else SingleThreadedExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        executor.spin()
+    except (ExternalShutdownException, KeyboardInterrupt):
+        pass
+    except (InvalidParameterValueException, ParameterException, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        code = 2
+    finally:
+        for node in nodes:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return getattr(nodes[0], "exit_code", code) if nodes and code == 0 else code
