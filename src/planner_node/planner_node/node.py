@@ -1,11 +1,25 @@
-"""The planner node: serves PlanRoute (GA, ACO, GA_ACO, A*) on the world's current map."""
+"""The planner node: serves PlanRoute (GA, ACO, GA_ACO, A*) on the world's current map.
+
+The map comes from the world's map topic (transient local). A request names the map
+version it was made for; one made for another version is refused with the reason.
+Requests run on a reentrant callback group of a multi-threaded executor, so a long plan
+does not hold up the others.
+"""
 from __future__ import annotations
 
 import sys
+import threading
 
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 
-from uav_crowd_common import names
+from uav_crowd_msgs.msg import GridMap as GridMapMsg
+from uav_crowd_msgs.srv import PlanRoute
+
+from planner_node.conversions import fill_response, request_arguments, weights_from_request
+from planner_node.core.plan import plan_route
+from sim_world.conversions import grid_map_from_msg
+from uav_crowd_common import names, qos
 from uav_crowd_common.params import declare
 from uav_crowd_common.runtime import run_nodes
 
@@ -13,10 +27,56 @@ from uav_crowd_common.runtime import run_nodes
 class PlannerNode(Node):
     def __init__(self, node_name: str = names.NODE_PLANNER, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.max_time_budget_s = declare(self, "max_time_budget_s", 2.0, "upper bound on any request's time budget", low=0.001, high=60.0)
-        self.workers = declare(self, "workers", 4, "plans computed concurrently", low=1, high=64, read_only=True)
-        self.get_logger().info("planner node: GA / ACO / GA_ACO / A* route refinement service")
+        self.max_time_budget_s = declare(
+            self, "max_time_budget_s", 2.0, "upper bound on any request's time budget (s)",
+            low=0.001, high=60.0)
+        self._lock = threading.Lock()
+        self._map = None
+        self._action_set = 8
+        self.requests_served = 0
+        self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP,
+                                 callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_service(PlanRoute, names.SRV_PLAN_ROUTE, self._on_plan,
+                            callback_group=ReentrantCallbackGroup())
+        self.get_logger().info("planner node: GA / ACO / GA_ACO / A* route refinement service "
+                               f"on {names.SRV_PLAN_ROUTE}")
+
+    def _on_map(self, msg: GridMapMsg) -> None:
+        try:
+            grid_map = grid_map_from_msg(msg)
+        except ValueError as err:
+            self.get_logger().error(f"ignoring a bad map message: {err}")
+            return
+        with self._lock:
+            self._map, self._action_set = grid_map, int(msg.action_set) or 8
+        self.get_logger().info(f"map version {grid_map.version}: {grid_map.size}x{grid_map.size}, "
+                               f"{int(grid_map.obstacles.sum())} obstacles")
+
+    def _on_plan(self, req: PlanRoute.Request, res: PlanRoute.Response) -> PlanRoute.Response:
+        with self._lock:
+            grid_map, action_set = self._map, self._action_set
+        self.requests_served += 1
+        if grid_map is None:
+            res.success, res.message = False, "no map received yet on " + names.WORLD_MAP
+            return res
+        if req.map_version != grid_map.version:
+            res.success = False
+            res.message = (f"request made for map version {req.map_version}, "
+                           f"but the planner holds version {grid_map.version}")
+            return res
+        try:
+            weights = weights_from_request(req)
+        except ValueError as err:
+            res.success, res.message = False, f"bad cost weights: {err}"
+            return res
+        args = request_arguments(req)
+        args["time_budget_s"] = min(args["time_budget_s"], self.max_time_budget_s)
+        result = plan_route(grid_map, weights=weights, action_set=action_set, **args)
+        return fill_response(res, result)
+
+
+PLAN_THREADS = 4  # executor threads: plans served concurrently
 
 
 def main(args=None) -> None:
-    sys.exit(run_nodes([PlannerNode], args=args))
+    sys.exit(run_nodes([PlannerNode], args=args, threads=PLAN_THREADS))

@@ -1,0 +1,18 @@
+# The two commands of the README: `make demo` and `make test`. Both bootstrap first
+# (venv, pinned wheels, colcon build); a second run with nothing changed takes seconds.
+SHELL := /bin/bash
+ENV := source tools/env.sh &&
+
+.PHONY: bootstrap demo test paper paper-quick benchmarks clean
+
+bootstrap:
+	@tools/bootstrap.sh
+
+demo: bootstrap
+	@$(ENV) python -m uav_crowd_bringup.demo $(ARGS)
+
+test: bootstrap
+	@$(ENV) python -m pytest $(ARGS)
+
+clean:
+	rm -rf build install log
