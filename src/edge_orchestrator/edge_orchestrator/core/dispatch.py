@@ -1,0 +1,188 @@
+"""Task allocation, Algorithm 3: feasibility (13), attractiveness (11), sampling (12),
+task pheromone (14); plus the centralized nearest-feasible baseline.
+
+All functions work on (N, m) numpy arrays: row i is UAV U_i, column j is task T_j.
+
+Heuristic eta_ij (the paper says "inverse distance and energy feasibility"):
+    d_ij      = travel distance from the UAV's cell to the task goal in moves (octile
+                for A8: max + (sqrt2-1) min, matching the sqrt 2 diagonal energy; Manhattan for A4)
+    e_need_ij = d_ij / energy_capacity_i          (normalized energy the trip drains)
+    eta_ij    = 1 / (1 + d_ij)  *  clip(1 - e_need_ij / (b_i - b_min), 0, 1)
+The second factor is the share of the UAV's usable energy (above the reserve b_min)
+left on arrival: 0 when it cannot reach the goal without dipping below b_min, so such
+pairs get probability zero like the infeasible ones of Eq. (13).
+
+Conflict-free rounds: at most one task per UAV and one UAV per task per round. UAVs act
+in a seeded random order; each samples among the tasks not yet taken this round, with
+probability A_ij / sum over remaining k of A_ik (Eq. (12) restricted to what is left).
+This is done with an exponential race: keys E_ij / A_ij with E_ij ~ Exp(1) drawn once;
+UAV i takes the remaining task of smallest key, which has exactly that probability.
+A UAV whose remaining attractiveness is all zero gets nothing this round.
+
+Reliability gating: on -> UAVs with rep_i < rep_threshold are excluded and A uses
+rep_i^gamma; off -> gamma = 0 and no threshold (the ablation).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+NO_TASK = -1
+_SQRT2_M1 = math.sqrt(2.0) - 1.0
+
+
+@dataclass(frozen=True)
+class DispatchParams:
+    alpha: float = 1.0        # pheromone exponent in (11)
+    beta: float = 1.0         # heuristic exponent in (11)
+    gamma: float = 2.0        # reliability exponent in (11) (gating on)
+    delta: float = 1.0        # urgency exponent in (11)
+    b_min: float = 0.15       # battery reserve of (13), normalized
+    gating: bool = True       # reliability gating on/off
+    rep_threshold: float = 0.3  # gating: rep below this is excluded
+    rho_t: float = 0.1        # task pheromone decay in (14)
+    kappa_s: float = 1.0      # (14) deposit on success
+    kappa_f: float = 0.1      # (14) deposit on failure/collision/dropout (< kappa_s)
+    tau0: float = 1.0         # initial task pheromone
+    tau_min: float = 1e-3     # floor: keep tau_j > 0 so a task never becomes unreachable
+    tau_max: float = 10.0     # cap: keep one task from dominating
+    action_set: int = 8       # 4 or 8: distance metric of eta
+
+    def __post_init__(self):
+        for name in ("alpha", "beta", "gamma", "delta", "kappa_s", "kappa_f"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
+        if not 0.0 <= self.b_min < 1.0:
+            raise ValueError(f"b_min must be in [0, 1), got {self.b_min!r}")
+        if not 0.0 <= self.rep_threshold <= 1.0:
+            raise ValueError(f"rep_threshold must be in [0, 1], got {self.rep_threshold!r}")
+        if not 0.0 < self.rho_t <= 1.0:
+            raise ValueError(f"rho_t must be in (0, 1], got {self.rho_t!r}")
+        if not 0.0 < self.tau_min <= self.tau0 <= self.tau_max:
+            raise ValueError("need 0 < tau_min <= tau0 <= tau_max")
+        if self.action_set not in (4, 8):
+            raise ValueError(f"action_set must be 4 or 8, got {self.action_set!r}")
+
+
+def travel_distance(uav_cells: np.ndarray, task_cells: np.ndarray, action_set: int = 8) -> np.ndarray:
+    """(N, m) move-distance d_ij from UAV cells (N, 2) to task goals (m, 2)."""
+    u, t = np.asarray(uav_cells), np.asarray(task_cells)
+    dx = np.abs(u[:, 0, None] - t[None, :, 0])
+    dy = np.abs(u[:, 1, None] - t[None, :, 1])
+    if action_set == 4:
+        return (dx + dy).astype(np.float64)
+    return np.maximum(dx, dy) + _SQRT2_M1 * np.minimum(dx, dy)
+
+
+def feasibility_mask(battery: np.ndarray, payload_capacity: np.ndarray, payload_req: np.ndarray,
+                     zone_safe: np.ndarray, b_min: float) -> np.ndarray:
+    """Eq. (13): 1[b_i >= b_min] * 1[payload_i >= req_j] * 1[zone-safe], shape (N, m).
+
+    zone_safe may be (m,) (per task goal) or (N, m) (per pair)."""
+    ok_b = (battery >= b_min)[:, None]
+    ok_p = payload_capacity[:, None] >= payload_req[None, :]
+    zs = np.asarray(zone_safe, dtype=bool)
+    return ok_b & ok_p & (zs[None, :] if zs.ndim == 1 else zs)
+
+
+def heuristic_eta(dist: np.ndarray, battery: np.ndarray, energy_capacity: np.ndarray,
+                  b_min: float) -> np.ndarray:
+    """Heuristic eta_ij of Eq. (11): inverse distance times energy feasibility (see module doc)."""
+    usable = (battery - b_min)[:, None]
+    e_need = dist / energy_capacity[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        energy_ok = np.where(usable > 0, 1.0 - e_need / usable, 0.0)
+    return np.clip(energy_ok, 0.0, 1.0) / (1.0 + dist)
+
+
+def attractiveness(tau: np.ndarray, eta: np.ndarray, rep: np.ndarray, urgency: np.ndarray,
+                   feasible: np.ndarray, params: DispatchParams) -> np.ndarray:
+    """Eq. (11): A_ij = tau_j^alpha * eta_ij^beta * rep_i^gamma * u_j^delta (0 where infeasible).
+
+    Gating off uses gamma = 0 and no rep threshold."""
+    gamma = params.gamma if params.gating else 0.0
+    row = rep ** gamma
+    if params.gating:
+        row = np.where(rep >= params.rep_threshold, row, 0.0)
+    col = tau ** params.alpha * urgency ** params.delta
+    a = (eta ** params.beta) * row[:, None] * col[None, :]
+    return np.where(feasible, a, 0.0)
+
+
+def selection_probabilities(a: np.ndarray) -> np.ndarray:
+    """Eq. (12): Pr(T_j | U_i) = A_ij / sum_k A_ik; rows with no feasible task are all 0."""
+    s = a.sum(axis=1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(s > 0, a / s, 0.0)
+
+
+def sample_conflict_free(a: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Eq. (12) sampling, one task per UAV and one UAV per task: (N,) task index or NO_TASK."""
+    n, m = a.shape
+    out = np.full(n, NO_TASK, dtype=np.int64)
+    if n == 0 or m == 0:
+        return out
+    order = rng.permutation(n)
+    e = rng.exponential(size=(n, m))
+    with np.errstate(divide="ignore"):
+        keys = np.where(a > 0, e / np.where(a > 0, a, 1.0), np.inf)
+    for i in order:
+        j = int(np.argmin(keys[i]))
+        if keys[i, j] < np.inf:
+            out[i] = j
+            keys[:, j] = np.inf   # taken: no later UAV can draw it
+    return out
+
+
+def centralized_assign(dist: np.ndarray, feasible: np.ndarray, urgency: np.ndarray) -> np.ndarray:
+    """Baseline: tasks in decreasing urgency (ties: lower index) each take the nearest free
+    feasible UAV (ties: lower index). No reliability, no sampling. (N,) task index or NO_TASK."""
+    n, m = dist.shape
+    out = np.full(n, NO_TASK, dtype=np.int64)
+    free = np.ones(n, dtype=bool)
+    masked = np.where(feasible, dist, np.inf)
+    for j in np.argsort(-urgency, kind="stable"):
+        col = np.where(free, masked[:, j], np.inf)
+        i = int(np.argmin(col))
+        if col[i] < np.inf:
+            out[i] = j
+            free[i] = False
+            if not free.any():
+                break
+    return out
+
+
+def pair_distance(cell, goal, action_set: int = 8) -> float:
+    """Scalar d_ij for one pair, same metric as `travel_distance`."""
+    dx, dy = abs(cell[0] - goal[0]), abs(cell[1] - goal[1])
+    return float(dx + dy) if action_set == 4 else max(dx, dy) + _SQRT2_M1 * min(dx, dy)
+
+
+def pheromone_update(tau: float, success: bool, params: DispatchParams) -> float:
+    """Eq. (14): tau_j <- (1 - rho_t) tau_j + (kappa_s if success else kappa_f), clipped."""
+    new = (1.0 - params.rho_t) * tau + (params.kappa_s if success else params.kappa_f)
+    return float(min(max(new, params.tau_min), params.tau_max))
+
+
+def dispatch_decision(uav_cells: np.ndarray, battery: np.ndarray, payload_capacity: np.ndarray,
+                      energy_capacity: np.ndarray, rep: np.ndarray, task_cells: np.ndarray,
+                      payload_req: np.ndarray, urgency: np.ndarray, tau: np.ndarray,
+                      zone_safe: np.ndarray, params: DispatchParams, rng: np.random.Generator,
+                      mode: str = "crowd", allowed: np.ndarray | None = None) -> np.ndarray:
+    """One round of Algorithm 3 (mode "crowd") or the baseline (mode "centralized").
+
+    `allowed` is an optional (N, m) mask of pairs permitted (e.g. a UAV that dropped a task).
+    Returns (N,) task column per UAV, NO_TASK for none."""
+    dist = travel_distance(uav_cells, task_cells, params.action_set)
+    feasible = feasibility_mask(battery, payload_capacity, payload_req, zone_safe, params.b_min)
+    if allowed is not None:
+        feasible &= allowed
+    eta = heuristic_eta(dist, battery, energy_capacity, params.b_min)
+    if mode == "centralized":
+        return centralized_assign(dist, feasible & (eta > 0), urgency)
+    if mode != "crowd":
+        raise ValueError(f"mode must be 'crowd' or 'centralized', got {mode!r}")
+    return sample_conflict_free(attractiveness(tau, eta, rep, urgency, feasible, params), rng)

@@ -1,0 +1,117 @@
+"""Incentive and reliability update, Algorithm 1: Eqs. (2)-(6) and platform utility (1).
+
+Normalizers of Eq. (2) (the paper's monotone phi):
+    phi_d(d) = min(d / d_max, 1)   with reward_distance=True (default, as the paper writes it)
+    phi_d(d) = 1 - min(d / d_max, 1) with reward_distance=False (rewards proximity)
+    phi_e(e) = min(e / e_max, 1)   (energy spent, normalized battery units)
+Choice: as written, phi_d rewards the distance flown to the task. We keep that: it pays
+the effort of a UAV sent far (the dispatcher, not the UAV, chooses who goes far, since
+eta prefers near UAVs), and it evens payments out across UAVs that drew far and near
+tasks, which is what keeps the payment Gini low. The flag gives the alternative.
+
+Defaults (nominal: most tasks succeed, few collisions/dropouts):
+    w_d = 0.2, w_e = 0.2, w_u = 0.3, w_s = 1.0, w_c = 1.0, w_drop = 1.0
+    d_max = 2 * 16 (twice the default grid side), e_max = 1.0
+    eta (reliability rate of Eq. (3)) = 0.2
+    R_base = 1.0, alpha = 1.0, beta = 0.5, sigma = tanh
+R_base carries most of each payment, so at nominal the successful participants are paid
+within ~20% of each other (Gini well under 0.2); alpha <= R_base keeps every R_i >= 0.
+    lambda_col = 1.0, lambda_pay = 0.1, eps = 1e-9
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class IncentiveParams:
+    w_d: float = 0.2
+    w_e: float = 0.2
+    w_u: float = 0.3
+    w_s: float = 1.0
+    w_c: float = 1.0
+    w_drop: float = 1.0
+    d_max: float = 32.0
+    e_max: float = 1.0
+    reward_distance: bool = True
+    eta: float = 0.2             # reliability update rate of Eq. (3), in (0, 1]
+    r_base: float = 1.0
+    alpha: float = 1.0           # payment sensitivity to contribution, Eq. (4)
+    beta: float = 0.5            # payment sensitivity to reliability, Eq. (4)
+    sigma: str = "tanh"          # "tanh" or "clip" (clipped linear to [-1, 1])
+    lambda_col: float = 1.0
+    lambda_pay: float = 0.1
+    eps: float = 1e-9
+
+    def __post_init__(self):
+        for name in ("w_d", "w_e", "w_u", "w_s", "w_c", "w_drop", "r_base", "alpha", "beta",
+                     "lambda_col", "lambda_pay"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
+        if not (self.d_max > 0 and self.e_max > 0):
+            raise ValueError("d_max and e_max must be > 0")
+        if not 0.0 < self.eta <= 1.0:
+            raise ValueError(f"eta must be in (0, 1], got {self.eta!r}")
+        if self.sigma not in ("tanh", "clip"):
+            raise ValueError(f"sigma must be 'tanh' or 'clip', got {self.sigma!r}")
+        if not self.eps > 0:
+            raise ValueError("eps must be > 0")
+
+
+def phi_d(d: float, p: IncentiveParams) -> float:
+    """Distance normalizer of Eq. (2) (see module doc for the reward_distance choice)."""
+    x = min(max(d, 0.0) / p.d_max, 1.0)
+    return x if p.reward_distance else 1.0 - x
+
+
+def phi_e(e: float, p: IncentiveParams) -> float:
+    """Energy normalizer of Eq. (2): min(e / e_max, 1)."""
+    return min(max(e, 0.0) / p.e_max, 1.0)
+
+
+def contribution(d: float, e: float, urgency: float, success: bool, collision: bool,
+                 dropout: bool, p: IncentiveParams) -> float:
+    """Eq. (2): C_i = w_d phi_d(d) + w_e phi_e(e) + w_u u_j + w_s 1[success] - w_c 1[collision] - w_drop 1[dropout]."""
+    return (p.w_d * phi_d(d, p) + p.w_e * phi_e(e, p) + p.w_u * urgency
+            + p.w_s * float(success) - p.w_c * float(collision) - p.w_drop * float(dropout))
+
+
+def reliability_update(rep: float, success: bool, collision: bool, dropout: bool,
+                       eta: float) -> float:
+    """Eq. (3): rep <- (1 - eta) rep + eta r_hat, r_hat = 1[success](1 - 1[collision])(1 - 1[dropout])."""
+    r_hat = float(success) * (1.0 - float(collision)) * (1.0 - float(dropout))
+    return (1.0 - eta) * rep + eta * r_hat
+
+
+def sigma(x: float, kind: str = "tanh") -> float:
+    """The bounded sigma of Eq. (4): tanh, or linear clipped to [-1, 1]."""
+    return math.tanh(x) if kind == "tanh" else min(max(x, -1.0), 1.0)
+
+
+def payment(c: float, rep: float, p: IncentiveParams) -> float:
+    """Eq. (4): R_i = R_base + alpha * sigma(C_i) + beta * rep_i."""
+    return p.r_base + p.alpha * sigma(c, p.sigma) + p.beta * rep
+
+
+def total_payment(payments: Sequence[float]) -> float:
+    """Eq. (5): P = sum over participating UAVs S of R_i."""
+    return float(np.sum(np.asarray(payments, dtype=np.float64)))
+
+
+def gini(payments: Sequence[float], eps: float = 1e-9) -> float:
+    """Eq. (6): G = sum_i sum_k |R_i - R_k| / (2 |S| sum_i R_i + eps)."""
+    r = np.asarray(payments, dtype=np.float64)
+    if r.size == 0:
+        return 0.0
+    return float(np.abs(r[:, None] - r[None, :]).sum() / (2.0 * r.size * r.sum() + eps))
+
+
+def platform_utility(v_task: float, c_col: float, p_total: float, lambda_col: float,
+                     lambda_pay: float) -> float:
+    """Eq. (1): U = V_task - lambda_col * C_col - lambda_pay * P."""
+    return v_task - lambda_col * c_col - lambda_pay * p_total
