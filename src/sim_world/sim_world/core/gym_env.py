@@ -1,0 +1,89 @@
+"""Gymnasium face of the world: one UAV navigating to the disaster region (B = 1 BatchWorld).
+
+Ids "UavCrowd-Nav-v0" (A8) and "UavCrowd-Nav4-v0" (A4), registered by register_envs().
+Observation: observation.OBS_DIM float32 vector in [-1, 1]; reward: reward.step_reward.
+terminated: reached the region, terminal crash, out of energy or dropped out;
+truncated: T_max reached first. reset(seed=s) sets the scenario seed and episode 0; a reset
+without a seed moves to the next episode of the same seed.
+"""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from .batch import BatchWorld
+from .config import ScenarioConfig
+from .observation import OBS_DIM, build_observations
+from .render import rgb_array
+from .reward import RewardWeights, step_reward
+from .scenario import sample_episode
+from .scenario_io import default_scenario
+
+ENV_IDS = {"UavCrowd-Nav-v0": 8, "UavCrowd-Nav4-v0": 4}
+
+
+def info_dict(info, world, b: int, n: int) -> dict:
+    """Per-UAV step facts as plain Python values (shared by both env faces)."""
+    return {"reached": bool(info.reached[b, n]), "collided": bool(info.collided[b, n]),
+            "clipped": bool(info.clipped[b, n]), "entered_restricted": bool(info.entered_restricted[b, n]),
+            "energy": float(world.energy[b, n]), "delivery_failed": bool(info.delivery_failed[b, n]),
+            "conflict": bool(info.conflict[b, n]), "tick": int(world.tick[b])}
+
+
+class UavNavEnv(gym.Env):
+    """One UAV, one map per episode, goal = the disaster region (Section 5.2)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
+
+    def __init__(self, config: ScenarioConfig | None = None, action_set: int | None = None,
+                 reward_weights: RewardWeights | None = None, render_mode: str | None = None):
+        base = config if config is not None else default_scenario()
+        self.config = base.replace(n_uavs=1, action_set=action_set or base.action_set)
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+        self.weights = reward_weights or RewardWeights()
+        self.observation_space = gym.spaces.Box(-1.0, 1.0, (OBS_DIM,), np.float32)
+        self.action_space = gym.spaces.Discrete(self.config.action_set)
+        self._seed, self._episode, self.world, self._trail = self.config.seed, -1, None, []
+
+    def _obs(self) -> np.ndarray:
+        return build_observations(self.world)[0, 0]
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self._seed, self._episode = int(seed), 0
+        else:
+            self._episode += 1
+        spec = sample_episode(self.config, self._seed, self._episode)
+        if self.world is None:
+            self.world = BatchWorld([spec])
+        else:
+            self.world.reset([spec])
+        self._trail = [self.world.positions[0, 0].copy()]
+        return self._obs(), {"episode": self._episode, "resamples": spec.resamples}
+
+    def step(self, action):
+        w = self.world
+        info = w.step(np.array([[int(action)]], dtype=np.int64))
+        reward = float(step_reward(info, self.weights)[0, 0])
+        self._trail.append(w.positions[0, 0].copy())
+        terminated = bool(w.arrived[0, 0] or not w.alive[0, 0])
+        truncated = bool(info.timeout[0]) and not terminated
+        return self._obs(), reward, terminated, truncated, info_dict(info, w, 0, 0)
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self.world is None:
+            return None
+        return rgb_array(self.world.specs[0].grid, self.world.positions[0], self.world.targets[0],
+                         [np.array(self._trail)])
+
+
+def register_envs() -> list[str]:
+    """Register the Gymnasium ids (idempotent); returns them."""
+    for env_id, action_set in ENV_IDS.items():
+        if env_id not in gym.registry:
+            gym.register(env_id, entry_point="sim_world.core.gym_env:UavNavEnv",
+                         kwargs={"action_set": action_set})
+    return list(ENV_IDS)
