@@ -16,7 +16,8 @@ from rclpy.node import Node
 from uav_crowd_msgs.msg import GridMap as GridMapMsg
 from uav_crowd_msgs.srv import PlanRoute
 
-from planner_node.conversions import fill_response, request_arguments, weights_from_request
+from planner_node.conversions import (ALGORITHM_NAMES, fill_response, request_arguments,
+                                      weights_from_request)
 from planner_node.core.plan import plan_route
 from sim_world.conversions import grid_map_from_msg
 from uav_crowd_common import names, qos
@@ -27,9 +28,8 @@ from uav_crowd_common.runtime import run_nodes
 class PlannerNode(Node):
     def __init__(self, node_name: str = names.NODE_PLANNER, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.max_time_budget_s = declare(
-            self, "max_time_budget_s", 2.0, "upper bound on any request's time budget (s)",
-            low=0.001, high=60.0)
+        declare(self, "max_time_budget_s", 2.0, "upper bound on any request's time budget (s)",
+                low=0.001, high=60.0)
         self._lock = threading.Lock()
         self._map = None
         self._action_set = 8
@@ -37,7 +37,7 @@ class PlannerNode(Node):
         self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP,
                                  callback_group=MutuallyExclusiveCallbackGroup())
         self.create_service(PlanRoute, names.SRV_PLAN_ROUTE, self._on_plan,
-                            callback_group=ReentrantCallbackGroup())
+                            qos_profile=qos.SERVICE, callback_group=ReentrantCallbackGroup())
         self.get_logger().info("planner node: GA / ACO / GA_ACO / A* route refinement service "
                                f"on {names.SRV_PLAN_ROUTE}")
 
@@ -53,9 +53,17 @@ class PlannerNode(Node):
                                f"{int(grid_map.obstacles.sum())} obstacles")
 
     def _on_plan(self, req: PlanRoute.Request, res: PlanRoute.Response) -> PlanRoute.Response:
+        try:
+            return self._plan(req, res)
+        except Exception as exc:  # a bad request must never take the service down
+            self.get_logger().error(f"PlanRoute failed: {type(exc).__name__}: {exc}")
+            res.success, res.message = False, f"internal error: {type(exc).__name__}: {exc}"
+            return res
+
+    def _plan(self, req: PlanRoute.Request, res: PlanRoute.Response) -> PlanRoute.Response:
         with self._lock:
             grid_map, action_set = self._map, self._action_set
-        self.requests_served += 1
+            self.requests_served += 1
         if grid_map is None:
             res.success, res.message = False, "no map received yet on " + names.WORLD_MAP
             return res
@@ -64,13 +72,20 @@ class PlannerNode(Node):
             res.message = (f"request made for map version {req.map_version}, "
                            f"but the planner holds version {grid_map.version}")
             return res
+        if req.algorithm not in ALGORITHM_NAMES:
+            allowed = ", ".join(f"{code} ({name})" for code, name in ALGORITHM_NAMES.items())
+            res.success = False
+            res.message = f"unknown algorithm code {req.algorithm}; allowed: {allowed}"
+            return res
         try:
             weights = weights_from_request(req)
         except ValueError as err:
             res.success, res.message = False, f"bad cost weights: {err}"
             return res
         args = request_arguments(req)
-        args["time_budget_s"] = min(args["time_budget_s"], self.max_time_budget_s)
+        # read per request: a later set_parameters takes effect at once (NaN stays NaN: refused)
+        cap = self.get_parameter("max_time_budget_s").value
+        args["time_budget_s"] = min(args["time_budget_s"], cap)
         result = plan_route(grid_map, weights=weights, action_set=action_set, **args)
         return fill_response(res, result)
 
