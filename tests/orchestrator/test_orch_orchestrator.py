@@ -125,3 +125,27 @@ def test_gating_changes_who_is_chosen():
             orch.registry.uavs["uav0"].status.rep = 0.1
         picks[gating] = counts.count("uav0")
     assert picks[True] == 0 and picks[False] > 5
+
+
+def test_signed_info_fields_validated_and_outcome_dropout_redispatches():
+    orch, parts = build(2)
+    orch.submit_task("t0", (0, 5), 0.9, 0.0, 100, 1.0, 0.0, region_radius=1.5)
+    assert orch.pool.tasks["t0"].region_radius == 1.5
+    (a,) = orch.dispatch_round(1.0)
+    p = parts[a.uav_id]
+    with pytest.raises(Rejected) as exc:
+        orch.report_status(p.sign({"kind": "status", "cell": [0, 0], "energy": 0.5, "payload": 0.0,
+                                   "available": True, "tick": -1}), 1.0)
+    assert exc.value.reason == "out_of_range"
+    with pytest.raises(Rejected) as exc:
+        orch.report_outcome(p.sign({"kind": "outcome", "task_id": "t0", "success": True,
+                                    "collision": False, "dropout": True}), 2.0)
+    assert exc.value.reason == "bad_type"
+    s = orch.report_outcome(p.sign({"kind": "outcome", "task_id": "t0", "success": False,
+                                    "collision": False, "dropout": True, "steps": 7}), 2.0)
+    assert s.dropout and orch.pool.tasks["t0"].state is TaskState.REASSIGNED
+    # it names its old task afterwards: heard, the stale task ignored; it never gets t0 again
+    orch.report_status(p.status((0, 0), 0.5, 0.0, "t0"), 3.0)
+    (b,) = orch.dispatch_round(3.0)
+    assert b.uav_id != a.uav_id and b.reassignment
+    assert orch.end_episode(4.0).metrics.c_col == 0 and orch.uav_steps_reported == 7

@@ -30,9 +30,19 @@ from .registry import Availability, Registry, UavProfile
 from .settlement import Settlement, settle
 from .task_pool import ACTIVE_STATES, TaskPool, TaskState
 from .validation import (BAD_TYPE, NOT_ASSIGNED, Rejected, check_bool, check_cell, check_id,
-                         check_keys, check_real, check_time)
+                         check_int, check_keys, check_real, check_time)
 
 MODES = ("crowd", "centralized")
+# Informational fields a signed report may carry besides the ones the orchestrator acts on
+# (the ROS messages sign every field they carry, see edge_orchestrator.conversions).
+STATUS_INFO_KEYS = ("episode", "tick", "state")
+OUTCOME_INFO_KEYS = ("dropout", "steps", "energy_used", "distance", "episode", "tick")
+
+
+def _check_info(body: dict) -> None:
+    check_int("episode", body.get("episode", 0), 0, 2**32 - 1)
+    check_int("tick", body.get("tick", 0), 0, 2**32 - 1)
+    check_int("state", body.get("state", 0), 0, 4)
 
 
 @dataclass(frozen=True)
@@ -109,6 +119,7 @@ class Orchestrator:
         self.participants: set[str] = set()
         self.settlements: list[Settlement] = []
         self.collisions = 0
+        self.uav_steps_reported = 0
         self._assign_info: dict[str, tuple[str, float, float]] = {}  # task -> (uav, d_i, b_i at start)
         self._episode_rejections: collections.Counter = collections.Counter()
         for rec in self.registry.uavs.values():
@@ -128,8 +139,10 @@ class Orchestrator:
 
     @_counted
     def submit_task(self, task_id: str, goal, urgency: float, payload_req: float,
-                    deadline_steps: int, value: float, now: float, zone_safe: bool = True) -> None:
-        self.pool.submit(task_id, goal, urgency, payload_req, deadline_steps, value, now, zone_safe)
+                    deadline_steps: int, value: float, now: float, zone_safe: bool = True,
+                    region_radius: float = 0.0) -> None:
+        self.pool.submit(task_id, goal, urgency, payload_req, deadline_steps, value, now, zone_safe,
+                         region_radius)
 
     @_counted
     def report_status(self, env: SignedEnvelope, now: float) -> None:
@@ -137,14 +150,19 @@ class Orchestrator:
         now = check_time("now", now)
         rec, seq, body = self._authenticated(env, "status")
         check_keys("payload", body, ("kind", "uav_id", "cell", "energy", "payload", "available"),
-                   ("task_id",))
+                   ("task_id",) + STATUS_INFO_KEYS)
         cell = check_cell("cell", body["cell"], self.config.grid_size)
         energy = check_real("energy", body["energy"], 0.0, 1.0)
         carried = check_real("payload", body["payload"], 0.0, 1e4)
         available = check_bool("available", body["available"])
+        _check_info(body)
         task_id = body.get("task_id")
         if task_id is not None and check_id("task_id", task_id) != rec.task_id:
-            raise Rejected(NOT_ASSIGNED, "task_id", f"{task_id!r} is not assigned to {rec.uav_id}")
+            stale = self.pool.tasks.get(task_id)
+            # a UAV back from a dropout may still name the task taken from it: heard, task ignored
+            if stale is None or rec.uav_id not in stale.excluded:
+                raise Rejected(NOT_ASSIGNED, "task_id", f"{task_id!r} is not assigned to {rec.uav_id}")
+            task_id = None
         self._heard(rec, seq, now)
         st = rec.status
         st.cell, st.energy, st.payload = cell, energy, carried
@@ -166,15 +184,26 @@ class Orchestrator:
         """A signed outcome for the task this UAV holds: settle it (Eqs. (2)-(4), (14))."""
         now = check_time("now", now)
         rec, seq, body = self._authenticated(env, "outcome")
-        check_keys("payload", body, ("kind", "uav_id", "task_id", "success", "collision"))
+        check_keys("payload", body, ("kind", "uav_id", "task_id", "success", "collision"),
+                   OUTCOME_INFO_KEYS)
         task = self.pool.get(check_id("task_id", body["task_id"]))
         success = check_bool("success", body["success"])
         collision = check_bool("collision", body["collision"])
+        dropout = check_bool("dropout", body.get("dropout", False))
+        steps = check_int("steps", body.get("steps", 0), 0, 10**7)
+        check_real("energy_used", body.get("energy_used", 0.0), 0.0, 1.0)
+        check_real("distance", body.get("distance", 0.0), 0.0, 1e7)
+        _check_info(body)
+        if success and dropout:
+            raise Rejected(BAD_TYPE, "dropout", "an outcome cannot be both a success and a dropout")
         if task.uav != rec.uav_id or task.state not in ACTIVE_STATES:
             raise Rejected(NOT_ASSIGNED, "task_id",
                            f"{task.task_id} is not held by {rec.uav_id} (state {task.state.value})")
         self._heard(rec, seq, now)
         self.collisions += int(collision)
+        self.uav_steps_reported += steps
+        if dropout:   # the UAV gives the task up: same as a detected dropout, but it stays registered
+            return self._release(rec, task, now)
         new = TaskState.COMPLETED if success else TaskState.FAILED
         self.pool.transition(task, new, now, rec.uav_id, "collision" if collision else "outcome")
         return self._settle(rec, task, now, success, collision, dropout=False)
@@ -239,10 +268,13 @@ class Orchestrator:
         return out
 
     @_counted
-    def end_episode(self, now: float, uav_steps: int, collision_events: Optional[int] = None) -> EpisodeReport:
+    def end_episode(self, now: float, uav_steps: Optional[int] = None,
+                    collision_events: Optional[int] = None) -> EpisodeReport:
         """Close the episode: undelivered tasks expire (held ones settle as not delivered);
-        metrics from metrics.py. collision_events defaults to the collisions reported."""
+        metrics from metrics.py. uav_steps and collision_events default to what the
+        outcomes reported."""
         now = check_time("now", now)
+        uav_steps = self.uav_steps_reported if uav_steps is None else uav_steps
         if isinstance(uav_steps, bool) or not isinstance(uav_steps, int) or uav_steps < 0:
             raise Rejected(BAD_TYPE, "uav_steps", "must be an int >= 0")
         for task in sorted(self.pool.tasks.values(), key=lambda t: t.task_id):
@@ -286,13 +318,17 @@ class Orchestrator:
                 rec.status.rep = reliability_update(rec.status.rep, False, False, True,
                                                     self.config.incentives.eta)
             return
+        self._release(rec, task, now)
+
+    def _release(self, rec, task, now) -> Settlement:
+        """A dropout on a held task: re-dispatch it once (else fail it) and settle Eq. (2)-(4)."""
         again = task.reassign_count < self.config.dropout.max_reassignments
         if again:
             self.pool.transition(task, TaskState.REASSIGNED, now, rec.uav_id, "dropout")
         else:
             task.excluded.add(rec.uav_id)
             self.pool.transition(task, TaskState.FAILED, now, rec.uav_id, "dropout; re-dispatch used")
-        self._settle(rec, task, now, False, False, True)
+        return self._settle(rec, task, now, False, False, True)
 
     def _settle(self, rec, task, now, success, collision, dropout) -> Settlement:
         _, d, b0 = self._assign_info.pop(task.task_id)

@@ -110,7 +110,7 @@ class Registry:
         Returns (record, seq, payload body); commits nothing."""
         if not isinstance(env, SignedEnvelope):
             raise Rejected(BAD_TYPE, "envelope", "must be a SignedEnvelope")
-        rec = self.get(env.uav_id)
+        rec = self.get(check_id("uav_id", env.uav_id))
         seq = verify_message(rec.message_key, rec.uav_id, env.seq, env.payload, env.signature,
                              rec.last_seq)
         body = decode_payload(env.payload)

@@ -69,6 +69,7 @@ class Task:
     excluded: set = field(default_factory=set)
     history: list = field(default_factory=list)
     delivered_at: Optional[float] = None
+    region_radius: float = 0.0   # reached within this many cells of goal (echoed to the UAV)
 
     @property
     def due_at(self) -> float:
@@ -83,7 +84,8 @@ class TaskPool:
         self.tasks: dict[str, Task] = {}
 
     def submit(self, task_id: str, goal, urgency: float, payload_req: float, deadline_steps: int,
-               value: float, now: float, zone_safe: bool = True) -> Task:
+               value: float, now: float, zone_safe: bool = True,
+               region_radius: float = 0.0) -> Task:
         """Validate every field, then queue the task (pheromone starts at tau0)."""
         check_id("task_id", task_id)
         goal = check_cell("goal", goal, self.grid_size)
@@ -93,12 +95,13 @@ class TaskPool:
         value = check_real("value", value, 0.0, 1e9)
         now = check_time("now", now)
         zone_safe = check_bool("zone_safe", zone_safe)
+        region_radius = check_real("region_radius", region_radius, 0.0, 2.0 * self.grid_size)
         if task_id in self.tasks:
             raise Rejected(DUPLICATE_ID, "task_id", f"{task_id!r} already submitted")
         if len(self.tasks) >= self.max_tasks:
             raise Rejected(CAPACITY, "task_id", f"task pool full ({self.max_tasks})")
         task = Task(task_id, goal, urgency, payload_req, deadline_steps, value, now, zone_safe,
-                    pheromone=self.tau0)
+                    pheromone=self.tau0, region_radius=region_radius)
         task.history.append(HistoryEntry(now, S.QUEUED, None, "submitted"))
         self.tasks[task_id] = task
         return task
