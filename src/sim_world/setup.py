@@ -21,5 +21,8 @@ setup(
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "world_node = sim_world.node:main",
+        "recorder = sim_world.recording.recorder:main",
+        "bag_summary = sim_world.recording.summary:main",
+        "bag_replay = sim_world.recording.replay:main",
     ]},
 )
