@@ -1,0 +1,142 @@
+"""Double DQN: replay buffer, target network, linear epsilon schedule, Huber TD loss, with
+all B*N streams of TrainEnv stepped at once (one vector step = B*N transitions).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from sim_world.core.observation import OBS_DIM
+
+from .envs import TrainEnv
+from .networks import QNetwork
+
+
+@dataclass
+class DQNConfig:
+    n_envs: int = 64
+    total_steps: int = 300_000    # env transitions
+    buffer_size: int = 100_000
+    batch_size: int = 256
+    lr: float = 5e-4
+    lr_anneal: bool = True        # linear decay to 0: the late, near-greedy buffer cannot unlearn
+    gamma: float = 0.99
+    eps_start: float = 1.0
+    eps_end: float = 0.02
+    eps_fraction: float = 0.3     # of total_steps spent annealing epsilon
+    learning_starts: int = 5_000  # transitions before the first update
+    updates_per_step: int = 1     # gradient steps per vector step
+    target_every: int = 250       # gradient steps between target-network copies
+    max_grad_norm: float = 10.0
+    hidden: tuple = (64, 64)
+    activation: str = "relu"
+    pool_size: int = 1024
+    log_every: int = 4096         # transitions per history row
+    seed: int = 0
+    threads: int = 1
+    extra: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["hidden"] = list(self.hidden)
+        return d
+
+
+class ReplayBuffer:
+    """Ring buffer of (obs, action, reward, next_obs, terminal)."""
+
+    def __init__(self, size: int, obs_dim: int):
+        self.obs = np.zeros((size, obs_dim), np.float32)
+        self.next_obs = np.zeros((size, obs_dim), np.float32)
+        self.act = np.zeros(size, np.int64)
+        self.rew = np.zeros(size, np.float32)
+        self.term = np.zeros(size, np.float32)
+        self.size, self.ptr, self.full = size, 0, False
+
+    def __len__(self) -> int:
+        return self.size if self.full else self.ptr
+
+    def add(self, obs, act, rew, next_obs, term) -> None:
+        n = len(act)
+        i = (self.ptr + np.arange(n)) % self.size
+        self.obs[i], self.act[i], self.rew[i], self.next_obs[i], self.term[i] = obs, act, rew, next_obs, term
+        self.full = self.full or self.ptr + n >= self.size
+        self.ptr = (self.ptr + n) % self.size
+
+    def sample(self, rng: np.random.Generator, k: int):
+        i = rng.integers(0, len(self), k)
+        return tuple(torch.from_numpy(a[i]) for a in (self.obs, self.act, self.rew, self.next_obs, self.term))
+
+
+def epsilon(cfg: DQNConfig, steps: int) -> float:
+    """Linear anneal from eps_start to eps_end over eps_fraction of the run."""
+    frac = min(1.0, steps / max(1.0, cfg.eps_fraction * cfg.total_steps))
+    return cfg.eps_start * (1.0 - frac) + cfg.eps_end * frac
+
+
+def train_dqn(env_source, cfg: DQNConfig, callback=None, stop=None):
+    """Train; returns (q_network, history) like train_ppo (one row per log_every transitions)."""
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(cfg.threads)
+    rng = np.random.default_rng(cfg.seed)
+    t0 = time.perf_counter()
+    env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size)
+    n_act = env.action_set
+    q = QNetwork(OBS_DIM, n_act, cfg.hidden, cfg.activation)
+    target = QNetwork(OBS_DIM, n_act, cfg.hidden, cfg.activation)
+    target.load_state_dict(q.state_dict())
+    opt = torch.optim.Adam(q.parameters(), lr=cfg.lr)
+    buf = ReplayBuffer(cfg.buffer_size, OBS_DIM)
+    obs = env.reset()
+    steps, updates, next_log, it = 0, 0, cfg.log_every, 0
+    rets, succ, losses, history = [], [], [], []
+    while steps < cfg.total_steps:
+        eps = epsilon(cfg, steps)
+        if cfg.lr_anneal:
+            for g in opt.param_groups:
+                g["lr"] = cfg.lr * max(0.0, 1.0 - steps / cfg.total_steps)
+        with torch.no_grad():
+            greedy = q(torch.from_numpy(obs)).argmax(1).numpy()
+        explore = rng.random(len(greedy)) < eps
+        a = np.where(explore, rng.integers(0, n_act, len(greedy)), greedy)
+        nxt, r, done, mask, final_obs, timeout, stats = env.step(a)
+        keep = mask.astype(bool)
+        # a timeout is a truncation: bootstrap through it
+        buf.add(obs[keep], a[keep], r[keep], final_obs[keep], (done & ~timeout)[keep])
+        obs = nxt
+        steps += int(keep.sum())
+        rets += stats.returns.tolist()
+        succ += stats.success.tolist()
+        if len(buf) >= cfg.learning_starts:
+            for _ in range(cfg.updates_per_step):
+                o, ac, rw, no, tm = buf.sample(rng, cfg.batch_size)
+                with torch.no_grad():
+                    best = q(no).argmax(1, keepdim=True)  # double DQN: online picks, target rates
+                    y = rw + cfg.gamma * (1 - tm) * target(no).gather(1, best).squeeze(1)
+                loss = F.smooth_l1_loss(q(o).gather(1, ac[:, None]).squeeze(1), y)
+                opt.zero_grad()
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(q.parameters(), cfg.max_grad_norm)
+                opt.step()
+                updates += 1
+                losses.append(loss.item())
+                if updates % cfg.target_every == 0:
+                    target.load_state_dict(q.state_dict())
+        if steps >= next_log:
+            next_log += cfg.log_every
+            row = {"iteration": it, "steps": steps, "wall_s": time.perf_counter() - t0,
+                   "mean_return": float(np.mean(rets)) if rets else float("nan"),
+                   "success": float(np.mean(succ)) if succ else float("nan"), "episodes": len(rets),
+                   "loss": float(np.mean(losses)) if losses else float("nan"), "epsilon": eps}
+            history.append(row)
+            it += 1
+            rets, succ, losses = [], [], []
+            if callback is not None:
+                callback(row, q)
+            if stop is not None and stop(row, q):
+                break
+    return q, history

@@ -1,0 +1,150 @@
+"""Held-out evaluation of a greedy policy: Success, ReachSteps, Coll (event/step), EnergyLeft.
+
+Seed ranges (disjoint by construction: rng_for keys every draw by the scenario seed):
+  training   the run's --seed (0 .. 999_999), episode indices 0 .. pool_size-1
+  validation VAL_SEED  (early stopping / training-speed checks), episodes 0 .. n-1
+  test       EVAL_SEED (evaluate CLI, policy_quality benchmark), episodes 0 .. n-1
+Per UAV episode (the policy alone, goal = the disaster region, or the planner's waypoint
+a few cells ahead when guidance is on):
+  success      reached the region before T_max (and before its energy ran out)
+  reach_steps  steps to the region (successful episodes)
+  reach_ratio  reach_steps / BFS shortest path under the action set (successful episodes)
+  coll         collision events / steps flown
+  energy_left  normalized energy left at the end
+"""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from sim_world.core.batch import BatchWorld
+from sim_world.core.config import ScenarioConfig
+from sim_world.core.distance import distance_field
+from sim_world.core.observation import build_observations
+from sim_world.core.scenario import FixedMap, sample_episode
+
+VAL_SEED = 1_000_001
+EVAL_SEED = 1_000_003
+MAX_TRAIN_SEED = 999_999
+METRICS = ("success", "reach_steps", "reach_ratio", "coll", "energy_left")
+
+
+def held_out_specs(config: ScenarioConfig, n: int, seed: int = EVAL_SEED, start: int = 0) -> list:
+    return [sample_episode(config, seed, start + i) for i in range(n)]
+
+
+class _Guide:
+    """Local goal = the planner path cell `lookahead` cells past the furthest path cell reached."""
+
+    def __init__(self, specs, world, algorithm, time_budget_s, lookahead, seed):
+        from planner_node.core.plan import plan_route  # the planner core, no ROS
+        self.lookahead, self.paths, self.prog, self._fields = lookahead, [], [], {}
+        self.blocked = world.blocked
+        for b, s in enumerate(specs):
+            row = []
+            for n in range(s.n_uavs):
+                res = plan_route(s.grid, tuple(int(v) for v in s.starts[n]), tuple(world.targets[b, n]),
+                                 algorithm=algorithm, action_set=world.action_set,
+                                 time_budget_s=time_budget_s, seed=seed)
+                row.append([tuple(c) for c in res.path] if res.success and res.path
+                           else [tuple(int(v) for v in world.targets[b, n])])
+            self.paths.append(row)
+            self.prog.append([0] * s.n_uavs)
+        self.action_set = world.action_set
+
+    def goals_and_fields(self, world):
+        pos = world.positions
+        goals = np.zeros((world.B, world.N, 2), np.int32)
+        fields = np.zeros((world.B, world.N, world.G, world.G), np.int32)
+        for b in range(world.B):
+            for n in range(world.N):
+                path, p = self.paths[b][n], self.prog[b][n]
+                here = (int(pos[b, n, 0]), int(pos[b, n, 1]))
+                for j in range(len(path) - 1, p, -1):
+                    if path[j] == here:
+                        p = j
+                        break
+                self.prog[b][n] = p
+                g = path[min(p + self.lookahead, len(path) - 1)]
+                key = (b, g)
+                if key not in self._fields:
+                    self._fields[key] = distance_field(~self.blocked[b], g, self.action_set)
+                goals[b, n], fields[b, n] = g, self._fields[key]
+        return goals, fields
+
+
+def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
+                 time_budget_s: float = 0.2, seed: int = 0) -> dict:
+    """Fly every spec to the end (one BatchWorld); per-UAV-episode metric arrays."""
+    world = BatchWorld(specs)
+    if world.action_set != policy.action_set:
+        raise ValueError(f"specs: action_set {world.action_set} != policy's {policy.action_set}")
+    full = world.distance_fields().copy()
+    b_idx, n_idx = np.arange(world.B)[:, None], np.arange(world.N)[None, :]
+    pos0 = world.positions
+    shortest = full[b_idx, n_idx, pos0[..., 0], pos0[..., 1]].astype(np.float64)
+    guide = _Guide(specs, world, guidance, time_budget_s, lookahead, seed) if guidance else None
+    for _ in range(world.T):
+        if not world.active.any():
+            break
+        if guide is None:
+            obs = build_observations(world, full)
+        else:
+            goals, fields = guide.goals_and_fields(world)
+            view = SimpleNamespace(B=world.B, N=world.N, G=world.G, positions=world.positions,
+                                   targets=goals, energy=world.energy, alive=world.alive,
+                                   enabled=world.enabled, arrived=world.arrived, blocked=world.blocked)
+            obs = build_observations(view, fields)
+        a = policy.act(obs.reshape(-1, obs.shape[-1])).reshape(world.B, world.N)
+        world.step(a)
+    success = world.arrived.reshape(-1).astype(np.float64)
+    steps = world.steps.reshape(-1).astype(np.float64)
+    reach = np.where(success > 0, steps, np.nan)
+    return {"success": success, "reach_steps": reach,
+            "reach_ratio": reach / np.maximum(shortest.reshape(-1), 1.0),
+            "coll": world.collisions.reshape(-1) / np.maximum(steps, 1.0),
+            "energy_left": world.energy.reshape(-1).astype(np.float64),
+            "shortest": shortest.reshape(-1)}
+
+
+def summarize(per_episode: dict) -> dict:
+    """{metric: (mean, std)} ignoring NaNs (reach_* are over successful episodes)."""
+    out = {}
+    for k in METRICS:
+        v = per_episode[k]
+        v = v[~np.isnan(v)]
+        out[k] = (float(v.mean()), float(v.std())) if len(v) else (float("nan"), float("nan"))
+    out["episodes"] = int(len(per_episode["success"]))
+    return out
+
+
+def evaluate_policy(policy, config: ScenarioConfig | None = None, n_maps: int = 500,
+                    seed: int = EVAL_SEED, specs=None, guidance: str | None = None,
+                    lookahead: int = 3, chunk: int = 500) -> dict:
+    """Mean/std metrics of `policy` on n_maps held-out maps of `config` (action set forced to
+    the policy's; n_uavs kept) or on the given specs. guidance: a planner algorithm name
+    ("GA_ACO", "ASTAR", ...) to steer by the planner's waypoints, None for the policy alone.
+    """
+    if specs is None:
+        cfg = (config or ScenarioConfig(n_uavs=1)).replace(action_set=policy.action_set)
+        if seed <= MAX_TRAIN_SEED:
+            raise ValueError(f"seed: held-out seeds must be > {MAX_TRAIN_SEED} (training range)")
+        specs = held_out_specs(cfg, n_maps, seed)
+    groups = {}
+    for s in specs:  # one BatchWorld per (G, N, action set, t_max)
+        c = s.config
+        groups.setdefault((c.grid_size, s.n_uavs, c.action_set, c.t_max), []).append(s)
+    parts = []
+    for group in groups.values():
+        for i in range(0, len(group), chunk):
+            parts.append(run_episodes(policy, group[i:i + chunk], guidance, lookahead))
+    per = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return {**summarize(per), "per_episode": per}
+
+
+def specs_from_source(source, n_maps: int, seed: int = EVAL_SEED) -> list:
+    """Held-out specs of a config, or n_maps draws (stressors) of a fixed map."""
+    if isinstance(source, FixedMap):
+        return [sample_episode(source, seed, i) for i in range(n_maps)]
+    return held_out_specs(source, n_maps, seed)

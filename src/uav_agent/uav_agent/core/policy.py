@@ -1,0 +1,111 @@
+"""Greedy navigation policies from checkpoints: load_policy(name | path) -> Policy.
+
+Checkpoint = two files side by side: NAME.pt (the torch state_dict of the trained network)
+and NAME.json (the config that made it: algorithm, action set, obs dim, hidden sizes,
+activation, training seed and steps, grid/density, scenario, metrics). Shipped names live in
+uav_agent/data/checkpoints/. act() runs the MLP in numpy: a single row costs microseconds,
+far less than torch's per-call overhead.
+"""
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+import torch
+
+from sim_world.core.observation import OBS_DIM
+
+from .networks import HEADS, build_network
+
+CHECKPOINT_DIR = pathlib.Path(__file__).resolve().parent.parent / "data" / "checkpoints"
+SHIPPED = ("ppo4", "ppo8", "dqn4", "dqn8")
+
+
+class Policy:
+    """Deterministic greedy policy: argmax of the actor logits (PPO) or of Q (DQN)."""
+
+    def __init__(self, layers, activation: str, meta: dict):
+        self.layers = [(np.ascontiguousarray(w.T, dtype=np.float32), b.astype(np.float32))
+                       for w, b in layers]
+        self._act = np.tanh if activation == "tanh" else (lambda x: np.maximum(x, 0.0))
+        self.meta = dict(meta)
+        self.algo = meta["algo"]
+        self.action_set = int(meta["action_set"])
+        self.obs_dim = int(meta["obs_dim"])
+        self.name = meta.get("name", "")
+
+    @property
+    def n_actions(self) -> int:
+        return self.layers[-1][1].shape[0]
+
+    def scores(self, obs: np.ndarray) -> np.ndarray:
+        """Logits or Q values, (B, n_actions) for (B, obs_dim)."""
+        h = obs
+        last = len(self.layers) - 1
+        for k, (w, b) in enumerate(self.layers):
+            h = h @ w + b
+            if k < last:
+                h = self._act(h)
+        return h
+
+    def act(self, obs: np.ndarray):
+        """Greedy action: int for one (obs_dim,) observation, (B,) int64 for (B, obs_dim)."""
+        o = np.asarray(obs, dtype=np.float32)
+        if o.shape[-1] != self.obs_dim or o.ndim not in (1, 2):
+            raise ValueError(f"obs: shape must be ({self.obs_dim},) or (B, {self.obs_dim}), got {o.shape}")
+        if o.ndim == 1:
+            return int(np.argmax(self.scores(o[None])[0]))
+        return np.argmax(self.scores(o), axis=1).astype(np.int64)
+
+
+def save_checkpoint(model: torch.nn.Module, meta: dict, out_dir, name: str) -> pathlib.Path:
+    """Write NAME.pt (state_dict) and NAME.json (meta + name); returns the .pt path."""
+    for key in ("algo", "action_set", "obs_dim", "hidden", "activation"):
+        if key not in meta:
+            raise ValueError(f"meta: missing {key!r}")
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    pt = out / f"{name}.pt"
+    torch.save(model.state_dict(), pt)
+    (out / f"{name}.json").write_text(json.dumps({**meta, "name": name}, indent=1, default=str) + "\n")
+    return pt
+
+
+def _resolve(name_or_path) -> pathlib.Path:
+    s = str(name_or_path)
+    if s in SHIPPED:
+        return CHECKPOINT_DIR / f"{s}.pt"
+    p = pathlib.Path(s)
+    if p.suffix == ".json":
+        p = p.with_suffix(".pt")
+    elif p.suffix != ".pt":
+        p = p.with_name(p.name + ".pt")
+    if not p.exists():
+        raise ValueError(f"policy: {s!r} is neither a shipped name {SHIPPED} nor a checkpoint path")
+    return p
+
+
+def load_network(name_or_path):
+    """(torch module with the state_dict loaded, meta dict)."""
+    pt = _resolve(name_or_path)
+    meta = json.loads(pt.with_suffix(".json").read_text())
+    if int(meta["obs_dim"]) != OBS_DIM:
+        raise ValueError(f"obs_dim: checkpoint has {meta['obs_dim']}, observation.OBS_DIM is {OBS_DIM}")
+    net = build_network(meta["algo"], int(meta["obs_dim"]), int(meta["action_set"]),
+                        meta["hidden"], meta["activation"])
+    net.load_state_dict(torch.load(pt, map_location="cpu", weights_only=True))
+    return net, meta
+
+
+def policy_from_network(net: torch.nn.Module, meta: dict) -> Policy:
+    head = getattr(net, HEADS[meta["algo"]])
+    layers = [(m.weight.detach().numpy(), m.bias.detach().numpy())
+              for m in head if isinstance(m, torch.nn.Linear)]
+    return Policy(layers, meta["activation"], meta)
+
+
+def load_policy(name_or_path) -> Policy:
+    """A shipped name ("ppo4", "ppo8", "dqn4", "dqn8") or a path to NAME.pt / NAME.json."""
+    net, meta = load_network(name_or_path)
+    return policy_from_network(net, meta)

@@ -1,0 +1,131 @@
+"""PPO (clipped surrogate, GAE, value loss, entropy bonus, minibatch epochs), CleanRL-style,
+trained on TrainEnv (B parallel envs x N UAVs sharing one network: the cooperative variant
+when N > 1).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+
+from sim_world.core.observation import OBS_DIM
+
+from .envs import TrainEnv
+from .networks import ActorCritic
+
+
+@dataclass
+class PPOConfig:
+    n_envs: int = 128
+    rollout: int = 32           # steps per env per iteration
+    total_steps: int = 300_000  # env transitions (streams x steps)
+    lr: float = 1e-3
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip: float = 0.2
+    ent_coef: float = 0.01
+    vf_coef: float = 0.5
+    epochs: int = 4
+    minibatches: int = 4
+    max_grad_norm: float = 0.5
+    hidden: tuple = (64, 64)
+    activation: str = "tanh"
+    pool_size: int = 1024
+    seed: int = 0
+    threads: int = 1
+    extra: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["hidden"] = list(self.hidden)
+        return d
+
+
+def gae(rewards, values, dones, last_value, gamma, lam):
+    """Generalized advantage estimation over (T, S) arrays; done[t] cuts the bootstrap."""
+    T = rewards.shape[0]
+    adv = np.zeros_like(rewards)
+    last = np.zeros(rewards.shape[1], dtype=np.float32)
+    for t in reversed(range(T)):
+        nxt = last_value if t == T - 1 else values[t + 1]
+        nonterm = 1.0 - dones[t]
+        delta = rewards[t] + gamma * nxt * nonterm - values[t]
+        last = delta + gamma * lam * nonterm * last
+        adv[t] = last
+    return adv, adv + values
+
+
+def train_ppo(env_source, cfg: PPOConfig, callback=None, stop=None):
+    """Train; returns (model, history). history: one dict per iteration (mean return and
+    success of the episodes finished in it, losses, steps, wall seconds).
+    callback(it_row, model) after every iteration; stop(it_row, model) -> True ends early.
+    """
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(cfg.threads)
+    rng = np.random.default_rng(cfg.seed)
+    t0 = time.perf_counter()
+    env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size)
+    S, T = env.n_streams, cfg.rollout
+    model = ActorCritic(OBS_DIM, env.action_set, cfg.hidden, cfg.activation)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, eps=1e-5)
+    obs_buf = np.zeros((T, S, OBS_DIM), np.float32)
+    act_buf = np.zeros((T, S), np.int64)
+    logp_buf, val_buf, rew_buf, done_buf, mask_buf = (np.zeros((T, S), np.float32) for _ in range(5))
+    obs = env.reset()
+    n_iter = max(1, cfg.total_steps // (S * T))
+    history, steps = [], 0
+    for it in range(n_iter):
+        frac = 1.0 - it / n_iter
+        for g in opt.param_groups:
+            g["lr"] = frac * cfg.lr
+        rets, succ = [], []
+        for t in range(T):
+            with torch.no_grad():
+                ot = torch.from_numpy(obs)
+                dist = model.dist(ot)
+                a = dist.sample()
+                val_buf[t] = model.value(ot).numpy()
+                logp_buf[t] = dist.log_prob(a).numpy()
+            obs_buf[t], act_buf[t] = obs, a.numpy()
+            obs, r, done, mask, _, _, stats = env.step(act_buf[t])
+            rew_buf[t], done_buf[t], mask_buf[t] = r, done, mask
+            rets += stats.returns.tolist()
+            succ += stats.success.tolist()
+        steps += int(mask_buf.sum())
+        with torch.no_grad():
+            last_v = model.value(torch.from_numpy(obs)).numpy()
+        adv, ret = gae(rew_buf, val_buf, done_buf, last_v, cfg.gamma, cfg.gae_lambda)
+        keep = mask_buf.reshape(-1) > 0
+        b_obs = torch.from_numpy(obs_buf.reshape(-1, OBS_DIM)[keep])
+        b_act = torch.from_numpy(act_buf.reshape(-1)[keep])
+        b_logp = torch.from_numpy(logp_buf.reshape(-1)[keep])
+        b_adv = torch.from_numpy(adv.reshape(-1)[keep])
+        b_adv = (b_adv - b_adv.mean()) / (b_adv.std(correction=0) + 1e-8)
+        b_ret = torch.from_numpy(ret.reshape(-1)[keep])
+        n = len(b_act)
+        for _ in range(cfg.epochs):
+            for i in np.array_split(rng.permutation(n), min(cfg.minibatches, n)):
+                i = torch.from_numpy(i)
+                dist = model.dist(b_obs[i])
+                ratio = torch.exp(dist.log_prob(b_act[i]) - b_logp[i])
+                a_ = b_adv[i]
+                pg = torch.max(-a_ * ratio, -a_ * ratio.clamp(1 - cfg.clip, 1 + cfg.clip)).mean()
+                v_loss = 0.5 * ((model.value(b_obs[i]) - b_ret[i]) ** 2).mean()
+                ent = dist.entropy().mean()
+                loss = pg + cfg.vf_coef * v_loss - cfg.ent_coef * ent
+                opt.zero_grad()
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.max_grad_norm)
+                opt.step()
+        row = {"iteration": it, "steps": steps, "wall_s": time.perf_counter() - t0,
+               "mean_return": float(np.mean(rets)) if rets else float("nan"),
+               "success": float(np.mean(succ)) if succ else float("nan"), "episodes": len(rets),
+               "pg_loss": pg.item(), "value_loss": v_loss.item(), "entropy": ent.item()}
+        history.append(row)
+        if callback is not None:
+            callback(row, model)
+        if stop is not None and stop(row, model):
+            break
+    return model, history

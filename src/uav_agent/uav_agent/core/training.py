@@ -1,0 +1,81 @@
+"""One training run from plain arguments: config -> (network, history, meta), shared by the
+train CLI, the figures mode and the benchmarks."""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import pathlib
+import platform
+
+import torch
+
+from sim_world.core.config import ScenarioConfig
+from sim_world.core.observation import OBS_DIM
+from sim_world.core.scenario import FixedMap
+
+from .dqn import DQNConfig, train_dqn
+from .evaluation import MAX_TRAIN_SEED
+from .ppo import PPOConfig, train_ppo
+
+# steps that reach the quality targets with margin in well under a minute on 2 cores
+DEFAULT_STEPS = {"ppo": 400_000, "dqn": 200_000}
+
+
+def training_source(action_set: int, grid: int = 16, density: float = 0.15, n_uavs: int = 1,
+                    scenario=None, t_max: int = 200):
+    """The training distribution: random starts (more varied than the depot) unless a scenario
+    file says otherwise; the action set always the policy's."""
+    if scenario is None:
+        return ScenarioConfig(grid_size=grid, obstacle_density=density, n_uavs=n_uavs,
+                              action_set=action_set, t_max=t_max,
+                              start_mode="random" if n_uavs == 1 else "depot")
+    if isinstance(scenario, FixedMap):
+        return dataclasses.replace(scenario, config=scenario.config.replace(action_set=action_set))
+    return scenario.replace(action_set=action_set, n_uavs=n_uavs)
+
+
+def train(algo: str, source, steps: int | None = None, seed: int = 0, callback=None, stop=None,
+          **overrides):
+    """Train PPO or DQN on source; returns (network, history, meta for the checkpoint JSON)."""
+    if not 0 <= seed <= MAX_TRAIN_SEED:
+        raise ValueError(f"seed: must be in [0, {MAX_TRAIN_SEED}] (higher seeds are held out)")
+    steps = steps or DEFAULT_STEPS.get(algo, 0)
+    if algo == "ppo":
+        cfg = PPOConfig(total_steps=steps, seed=seed, **overrides)
+        net, hist = train_ppo(source, cfg, callback, stop)
+    elif algo == "dqn":
+        cfg = DQNConfig(total_steps=steps, seed=seed, **overrides)
+        net, hist = train_dqn(source, cfg, callback, stop)
+    else:
+        raise ValueError(f"algo: must be 'ppo' or 'dqn', got {algo!r}")
+    c = source.config if isinstance(source, FixedMap) else source
+    meta = {"algo": algo, "action_set": c.action_set, "obs_dim": OBS_DIM,
+            "hidden": list(cfg.hidden), "activation": cfg.activation, "seed": seed,
+            "steps": hist[-1]["steps"] if hist else 0, "wall_s": hist[-1]["wall_s"] if hist else 0.0,
+            "grid_size": c.grid_size, "obstacle_density": c.obstacle_density, "n_uavs": c.n_uavs,
+            "t_max": c.t_max, "scenario": c.to_dict(), "hyperparameters": cfg.to_dict(),
+            "reward": _weights_dict(), "torch": torch.__version__, "python": platform.python_version()}
+    return net, hist, meta
+
+
+def _weights_dict() -> dict:
+    from dataclasses import asdict
+
+    from .envs import TRAIN_WEIGHTS, W_CONFLICT
+    return {**asdict(TRAIN_WEIGHTS), "w_conflict": W_CONFLICT}
+
+
+def write_csv(history: list, path) -> pathlib.Path:
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    keys = list(dict.fromkeys(k for row in history for k in row))
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(history)
+    return path
+
+
+def read_csv(path) -> list:
+    with pathlib.Path(path).open() as f:
+        return [{k: float(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]

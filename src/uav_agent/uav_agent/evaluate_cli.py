@@ -1,0 +1,73 @@
+"""`evaluate`: Success, ReachSteps, Coll (event/step), EnergyLeft of a policy, mean ± std.
+
+  evaluate --policy dqn8 --maps 500                      # held-out maps (seed EVAL_SEED)
+  evaluate --policy runs/ppo4.pt --grid 20 --density 0.25
+  evaluate --policy ppo8 --scenario src/sim_world/sim_world/data/scenarios/   # FILE or FOLDER
+  evaluate --policy dqn8 --guidance GA_ACO               # steer by the planner's waypoints
+Held-out seeds: EVAL_SEED = 1000003 (default) and VAL_SEED = 1000001; training seeds are
+0..999999, so no evaluated map is ever a training map. A fixed-map scenario file is flown
+--maps times (only its stressor draws change).
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import pathlib
+import sys
+
+from .core.evaluation import EVAL_SEED, MAX_TRAIN_SEED, evaluate_policy, specs_from_source
+from .core.policy import load_policy
+
+
+def _scenario_specs(path: str, policy, n_maps: int, seed: int) -> list:
+    from sim_world.core.scenario import FixedMap
+    from sim_world.core.scenario_io import load_scenarios
+    p = pathlib.Path(path)
+    sources = load_scenarios(p)
+    specs = []
+    for src in sources:
+        if isinstance(src, FixedMap):
+            src = dataclasses.replace(src, config=src.config.replace(action_set=policy.action_set))
+        else:
+            src = src.replace(action_set=policy.action_set)
+        specs += specs_from_source(src, n_maps, seed)
+    return specs
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="evaluate", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--policy", default="dqn8", help="ppo4|ppo8|dqn4|dqn8 or a checkpoint path")
+    p.add_argument("--maps", type=int, default=500, help="held-out maps (per scenario file)")
+    p.add_argument("--grid", type=int, default=16)
+    p.add_argument("--density", type=float, default=0.15)
+    p.add_argument("--t-max", type=int, default=200)
+    p.add_argument("--n-uavs", type=int, default=1)
+    p.add_argument("--scenario", help="scenario FILE or FOLDER (overrides --grid/--density)")
+    p.add_argument("--seed", type=int, default=EVAL_SEED, help=f"held-out seed (> {MAX_TRAIN_SEED})")
+    p.add_argument("--guidance", default=None, help="planner algorithm for waypoints (GA_ACO, ASTAR, ...)")
+    p.add_argument("--lookahead", type=int, default=3, help="waypoint cells ahead on the route")
+    p.add_argument("--json", action="store_true", help="print only the JSON line")
+    a = p.parse_args(argv)
+    if a.seed <= MAX_TRAIN_SEED:
+        p.error(f"--seed must be > {MAX_TRAIN_SEED} (lower seeds are training seeds)")
+    policy = load_policy(a.policy)
+    if a.scenario:
+        res = evaluate_policy(policy, specs=_scenario_specs(a.scenario, policy, a.maps, a.seed),
+                              guidance=a.guidance, lookahead=a.lookahead)
+    else:
+        from sim_world.core.config import ScenarioConfig
+        cfg = ScenarioConfig(grid_size=a.grid, obstacle_density=a.density, t_max=a.t_max, n_uavs=a.n_uavs)
+        res = evaluate_policy(policy, cfg, a.maps, a.seed, guidance=a.guidance, lookahead=a.lookahead)
+    summary = {k: v for k, v in res.items() if k != "per_episode"}
+    if not a.json:
+        print(f"{a.policy}: {summary['episodes']} UAV episodes, guidance={a.guidance}")
+        for k in ("success", "reach_steps", "reach_ratio", "coll", "energy_left"):
+            print(f"  {k:12s} {summary[k][0]:.4f} ± {summary[k][1]:.4f}")
+    print(json.dumps(summary))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

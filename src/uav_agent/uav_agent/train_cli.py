@@ -1,0 +1,139 @@
+"""`train`: PPO or DQN on the batch world; checkpoint (state_dict + JSON), CSV log, PNG curve.
+
+  train --algo dqn --action-set 8 --steps 200000 --seed 0 --out runs/ --name dqn8
+  train --algo ppo --action-set 8 --cooperative --out runs/          # 3 UAVs share the policy
+  train --figures --out figures/      # Figures 6 and 7: trains the five runs, draws both PNGs
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+
+from tqdm import tqdm
+
+from .core.evaluation import evaluate_policy
+from .core.policy import policy_from_network, save_checkpoint
+from .core.training import read_csv, train, training_source, write_csv
+
+COOPERATIVE_UAVS = 3
+FIG6 = [("dqn", 4, 1), ("ppo", 4, 1)]
+FIG7 = [("dqn", 8, 1), ("ppo", 8, 1), ("ppo", 8, COOPERATIVE_UAVS)]
+
+
+def run_name(algo: str, action_set: int, n_uavs: int) -> str:
+    return f"{algo}{action_set}" + (f"_coop{n_uavs}" if n_uavs > 1 else "")
+
+
+def train_one(algo, action_set, out, name=None, grid=16, density=0.15, n_uavs=1, scenario=None,
+              steps=None, seed=0, eval_maps=200, quiet=False, **overrides) -> dict:
+    source = training_source(action_set, grid, density, n_uavs, scenario)
+    name = name or run_name(algo, action_set, n_uavs)
+    bar = tqdm(total=steps, desc=name, unit="step", disable=quiet, file=sys.stderr, dynamic_ncols=True)
+
+    def progress(row, _net):
+        bar.total = bar.total or row["steps"]
+        bar.update(row["steps"] - bar.n)
+        bar.set_postfix(ret=f"{row['mean_return']:.2f}", succ=f"{row['success']:.3f}")
+
+    net, hist, meta = train(algo, source, steps, seed, callback=progress, **overrides)
+    bar.close()
+    out = pathlib.Path(out)
+    write_csv(hist, out / f"{name}_log.csv")
+    if eval_maps:
+        pol = policy_from_network(net, meta)
+        res = evaluate_policy(pol, n_maps=eval_maps)  # held-out EVAL_SEED maps, 1 UAV, depot start
+        meta["held_out"] = {k: v for k, v in res.items() if k != "per_episode"}
+    save_checkpoint(net, meta, out, name)
+    meta["name"] = name
+    plot_curves({name: hist}, out / f"{name}_curve.png", f"{name} learning curve")
+    return meta
+
+
+def plot_curves(runs: dict, path, title: str, smooth: int = 5) -> None:
+    """Mean episode return (the paper's unshaped r_t) and success vs environment steps."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for label, hist in runs.items():
+        x = np.array([r["steps"] for r in hist])
+        for ax, key in zip(axes, ("mean_return", "success")):
+            y = np.array([r[key] for r in hist], dtype=float)
+            k = min(smooth, len(y))
+            ys = np.convolve(np.nan_to_num(y), np.ones(k) / k, mode="valid") if k > 1 else y
+            ax.plot(x[len(x) - len(ys):], ys, label=label)
+    axes[0].set_ylabel("mean episode reward")
+    axes[1].set_ylabel("success rate")
+    for ax in axes:
+        ax.set_xlabel("environment steps (UAV transitions)")
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(3, 3))
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def figures(out, steps=None, seed=0, reuse=False, quiet=False) -> list:
+    """Figure 6 (DQN vs PPO, A4) and Figure 7 (DQN, PPO, cooperative PPO, A8) from fresh runs."""
+    out = pathlib.Path(out)
+    made = []
+    for fig, runs, title in (("fig6_rewards_a4.png", FIG6, "Figure 6: DQN vs PPO, 4-directional"),
+                             ("fig7_rewards_a8.png", FIG7, "Figure 7: DQN, PPO, cooperative, 8-directional")):
+        hists = {}
+        for algo, a, n in runs:
+            name = run_name(algo, a, n)
+            csv_path = out / f"{name}_log.csv"
+            if not (reuse and csv_path.exists()):
+                train_one(algo, a, out, name, n_uavs=n, steps=steps, seed=seed, eval_maps=0, quiet=quiet)
+            label = f"{algo.upper()}" + (f" cooperative ({n} UAVs)" if n > 1 else "")
+            hists[label] = read_csv(csv_path)
+        plot_curves(hists, out / fig, title)
+        made.append(out / fig)
+    return made
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="train", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--algo", choices=("ppo", "dqn"), default="dqn")
+    p.add_argument("--action-set", type=int, choices=(4, 8), default=8)
+    p.add_argument("--grid", type=int, default=16)
+    p.add_argument("--density", type=float, default=0.15)
+    p.add_argument("--scenario", help="scenario file (config or fixed map) to train on")
+    p.add_argument("--steps", type=int, default=None, help="env transitions (default: ppo 400k, dqn 200k)")
+    p.add_argument("--seed", type=int, default=0, help="training seed, 0..999999")
+    p.add_argument("--out", default="runs")
+    p.add_argument("--name", default=None, help="checkpoint base name (default ALGO+ACTIONSET)")
+    p.add_argument("--n-uavs", type=int, default=1, help="UAVs per env sharing the policy")
+    p.add_argument("--cooperative", action="store_true", help=f"same as --n-uavs {COOPERATIVE_UAVS}")
+    p.add_argument("--eval-maps", type=int, default=200, help="held-out maps scored after training")
+    p.add_argument("--figures", action="store_true", help="train the Figure 6/7 runs and draw them")
+    p.add_argument("--reuse", action="store_true", help="--figures: reuse existing CSV logs")
+    p.add_argument("--pool-size", type=int, default=1024, help="training maps drawn up front")
+    p.add_argument("--n-envs", type=int, default=None, help="parallel envs (ppo 128, dqn 64)")
+    p.add_argument("--quiet", action="store_true")
+    a = p.parse_args(argv)
+    if a.figures:
+        for path in figures(a.out, a.steps, a.seed, a.reuse, a.quiet):
+            print(path)
+        return 0
+    scenario = None
+    if a.scenario:
+        from sim_world.core.scenario_io import load_scenario
+        scenario = load_scenario(a.scenario)
+    n = COOPERATIVE_UAVS if a.cooperative else a.n_uavs
+    meta = train_one(a.algo, a.action_set, a.out, a.name, a.grid, a.density, n, scenario,
+                     a.steps, a.seed, a.eval_maps, a.quiet, pool_size=a.pool_size,
+                     **({"n_envs": a.n_envs} if a.n_envs else {}))
+    print(json.dumps({"name": meta["name"], "steps": meta["steps"],
+                      "wall_s": round(meta["wall_s"], 1), "held_out": meta.get("held_out")}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
