@@ -16,3 +16,9 @@ test: bootstrap
 
 clean:
 	rm -rf build install log
+
+paper: bootstrap
+	@$(ENV) python -m uav_crowd_eval.cli $(ARGS)
+
+paper-quick: bootstrap
+	@$(ENV) python -m uav_crowd_eval.cli --quick $(ARGS)

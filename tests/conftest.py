@@ -10,6 +10,8 @@ import pytest
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 TEST_DOMAIN_ID = int(os.environ.get("UAV_CROWD_TEST_DOMAIN_ID", 101 + os.getpid() % 100))
 os.environ["ROS_DOMAIN_ID"] = str(TEST_DOMAIN_ID)
+# The operator secret of this run's participants (HMAC credentials), as the launcher makes one.
+os.environ.setdefault("UAV_CROWD_SECRET", os.urandom(32).hex())
 
 
 @pytest.fixture

@@ -7,6 +7,10 @@ ROOT=$PWD
 VENV=$ROOT/.venv
 PY=${UAV_CROWD_PYTHON:-python3.11}
 
+# One bootstrap at a time per checkout (parallel test runs share the venv and install/).
+exec 9>"$ROOT/.bootstrap.lock"
+flock 9
+
 stamp_ok() { [ -f "$1" ] && [ "$(cat "$1")" = "$2" ]; }
 say() { echo "[bootstrap] $*"; }
 

@@ -10,6 +10,7 @@
   <exec_depend>uav_crowd_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>uav_crowd_common</exec_depend>
+  <exec_depend>edge_orchestrator</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -12,6 +12,7 @@
   <exec_depend>planner_node</exec_depend>
   <exec_depend>edge_orchestrator</exec_depend>
   <exec_depend>uav_agent</exec_depend>
+  <exec_depend>uav_crowd_eval</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <export>
     <build_type>ament_python</build_type>

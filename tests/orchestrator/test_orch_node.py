@@ -27,7 +27,8 @@ class Rig:
     """The node, a probe node that plays the UAVs, and helpers to drive them over ROS."""
 
     def __init__(self, ctx, spin_until, **params):
-        params = {"heartbeat_deadline_s": DEADLINE_S, "dispatch_period_s": 600.0, **params}
+        params = {"heartbeat_deadline_s": DEADLINE_S, "dispatch_period_s": 600.0, "lockstep": False,
+                  **params}
         self.node = OrchestratorNode(context=ctx, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()])
         self.probe = rclpy.create_node("probe", context=ctx)

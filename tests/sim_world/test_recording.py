@@ -38,7 +38,7 @@ def _status(i: int) -> msgs.UavStatus:
 
 def _tick(i: int) -> msgs.WorldTick:
     obs = msgs.UavObservation(uav_id="uav_0", cell=msgs.Cell(x=1, y=i), energy=0.5, active=True,
-                              features=[0.25, float(i)])
+                              reached=bool(i % 2))
     return msgs.WorldTick(episode=1, tick=i, map_version=3, uavs=[obs])
 
 
@@ -92,8 +92,8 @@ DECODE_WITHOUT_PROJECT = textwrap.dedent("""
                 out["mcap_ros2"].append([decoded.seq, decoded.cell.y, decoded.task_id])
                 out["rosbags"].append([other.seq, other.cell.y, other.task_id])
             else:
-                out["mcap_ros2"].append([decoded.tick, list(decoded.uavs[0].features)])
-                out["rosbags"].append([other.tick, other.uavs[0].features.tolist()])
+                out["mcap_ros2"].append(["tick", decoded.tick, decoded.uavs[0].reached, decoded.uavs[0].energy])
+                out["rosbags"].append(["tick", other.tick, bool(other.uavs[0].reached), other.uavs[0].energy])
     print(json.dumps(out))
 """)
 
@@ -111,7 +111,7 @@ def test_recording_decodes_with_mcap_ros2_and_rosbags_from_its_schemas_alone(tmp
     assert out["mcap_ros2"] == out["rosbags"]
     status = [r for r in out["mcap_ros2"] if len(r) == 3]
     assert status == [[i, 2 * i, f"task-{i}"] for i in range(6)]
-    assert [r for r in out["mcap_ros2"] if len(r) == 2] == [[i, [0.25, float(i)]] for i in range(4)]
+    assert [r for r in out["mcap_ros2"] if len(r) == 4] == [["tick", i, bool(i % 2), 0.5] for i in range(4)]
 
 
 def test_summary_counts_times_and_cli(tmp_path):

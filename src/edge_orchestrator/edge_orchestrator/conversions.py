@@ -22,6 +22,7 @@ from uav_crowd_msgs.msg import (AssignmentArray, Cell, EpisodeMetrics as Episode
                                 TaskAssignment, TaskOutcome, UavStatus)
 
 from edge_orchestrator.core.messages import Participant, SignedEnvelope, encode_payload
+from edge_orchestrator.core.metrics import EpisodeMetrics
 from edge_orchestrator.core.registry import OwnerKind, UavProfile
 from edge_orchestrator.core.task_pool import TaskState
 
@@ -154,3 +155,12 @@ def metrics_to_msg(report, episode: int, seed: int, method: str, stamp) -> Episo
                              coll_per_step=float(m.coll_per_step), reach_steps=float(m.reach_steps),
                              energy_left=float(m.energy_left), v_task=float(m.v_task),
                              c_col=float(m.c_col), rejected_inputs=int(m.rejections))
+
+
+def metrics_from_msg(msg: EpisodeMetricsMsg) -> EpisodeMetrics:
+    """The metrics module's EpisodeMetrics of a message (NaN Gini: not applicable)."""
+    gini = None if math.isnan(msg.gini) else float(msg.gini)
+    return EpisodeMetrics(success=msg.success, utility=msg.utility, payment=msg.payment, gini=gini,
+                          coll_per_step=msg.coll_per_step, reach_steps=msg.reach_steps,
+                          energy_left=msg.energy_left, v_task=msg.v_task, c_col=msg.c_col,
+                          rejections=int(msg.rejected_inputs))

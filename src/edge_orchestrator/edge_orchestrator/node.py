@@ -14,6 +14,7 @@ divided by tick_period_s: one core clock unit is one world step.
 """
 from __future__ import annotations
 
+import collections
 import sys
 import threading
 from typing import Optional
@@ -26,19 +27,21 @@ from uav_crowd_msgs.msg import (AssignmentArray, EpisodeMetrics as EpisodeMetric
 from uav_crowd_msgs.srv import RegisterUav, SubmitTask
 
 from edge_orchestrator import conversions as conv
-from edge_orchestrator.core.credentials import load_secret, make_throwaway_secret
+from edge_orchestrator.core.credentials import (CredentialAuthority, load_secret,
+                                                make_throwaway_secret)
 from edge_orchestrator.core.dispatch import DispatchParams
 from edge_orchestrator.core.dropout import DropoutParams
 from edge_orchestrator.core.orchestrator import Orchestrator, OrchestratorConfig
 from edge_orchestrator.core.validation import Rejected
+from edge_orchestrator.lockstep_mode import LockstepMixin
 from uav_crowd_common import names, qos
 from uav_crowd_common.params import declare
 from uav_crowd_common.runtime import run_nodes
 
-CORE_MODE = {"proposed": "crowd", "centralized": "centralized"}
+CORE_MODE = {"proposed": "crowd", "crowd": "crowd", "centralized": "centralized"}
 
 
-class OrchestratorNode(Node):
+class OrchestratorNode(LockstepMixin, Node):
     def __init__(self, node_name: str = names.NODE_ORCHESTRATOR, **kwargs):
         super().__init__(node_name, **kwargs)
         p = self._declare_parameters()
@@ -49,26 +52,42 @@ class OrchestratorNode(Node):
         self.internal_errors = 0
         self.last_report = None
         self._live_watch: set[str] = set()   # UAVs whose status node is named after them
-        config = OrchestratorConfig(
-            grid_size=p["grid_size"], mode=CORE_MODE[p["mode"]], t_max=p["t_max"],
-            dispatch=DispatchParams(gating=p["gating"]),
-            dropout=DropoutParams(deadline=p["heartbeat_deadline_s"] / p["tick_period_s"]),
-            ledger_path=p["ledger_path"] or None)
-        self.orch = Orchestrator(config, self._load_secret(p), p["seed"])
+        self.authority = CredentialAuthority(self._load_secret(p))   # survives episodes
+        self.lockstep = p["lockstep"]
+        if not self.lockstep:
+            config = OrchestratorConfig(
+                grid_size=p["grid_size"], mode=CORE_MODE[p["mode"]], t_max=p["t_max"],
+                dispatch=DispatchParams(gating=p["gating"]),
+                dropout=DropoutParams(deadline=p["heartbeat_deadline_s"] / p["tick_period_s"]),
+                ledger_path=p["ledger_path"] or None, redispatch_failed=p["redispatch_failed"])
+            self.orch = Orchestrator(config, self.authority, p["seed"])
 
         self.pub_assign = self.create_publisher(AssignmentArray, names.ORCH_ASSIGNMENTS, qos.LOCKSTEP)
         self.pub_tasks = self.create_publisher(TaskArray, names.ORCH_TASKS, qos.LOCKSTEP)
         self.pub_pay = self.create_publisher(PaymentArray, names.ORCH_PAYMENTS, qos.EPISODE_RESULTS)
         self.pub_metrics = self.create_publisher(EpisodeMetricsMsg, names.ORCH_METRICS,
                                                  qos.EPISODE_RESULTS)
-        self.create_service(RegisterUav, names.SRV_REGISTER_UAV, self._on_register)
-        self.create_service(SubmitTask, names.SRV_SUBMIT_TASK, self._on_submit)
+        lock = self.lockstep
+        self.create_service(RegisterUav, names.SRV_REGISTER_UAV,
+                            self._lockstep_register if lock else self._on_register,
+                            qos_profile=qos.SERVICE)
+        self.create_service(SubmitTask, names.SRV_SUBMIT_TASK,
+                            self._lockstep_submit if lock else self._on_submit,
+                            qos_profile=qos.SERVICE)
         events = SubscriptionEventCallbacks(deadline=self._on_deadline_missed,
                                             liveliness=self._on_liveliness_changed,
                                             incompatible_qos=self._on_incompatible_qos)
-        self.create_subscription(UavStatus, names.UAV_STATUS, self._on_status,
+        on_status = (lambda m: self._lockstep_report(m, "status")) if lock else self._on_status
+        on_outcome = (lambda m: self._lockstep_report(m, "outcome")) if lock else self._on_outcome
+        self.create_subscription(UavStatus, names.UAV_STATUS, on_status,
                                  qos.status(p["heartbeat_deadline_s"]), event_callbacks=events)
-        self.create_subscription(TaskOutcome, names.UAV_OUTCOME, self._on_outcome, qos.LOCKSTEP)
+        self.create_subscription(TaskOutcome, names.UAV_OUTCOME, on_outcome, qos.LOCKSTEP)
+        if lock:
+            self._setup_lockstep(CORE_MODE[p["mode"]])
+            self.get_logger().info(
+                f"orchestrator (lockstep): mode {p['mode']}, gating {'on' if p['gating'] else 'off'}"
+                f", redispatch_failed {p['redispatch_failed']}, tick timeout {p['tick_timeout_s']} s")
+            return
         self.create_timer(p["dispatch_period_s"], self.dispatch_round)
         check_period = min(max(p["heartbeat_deadline_s"] / 4.0, 0.01), 1.0)
         self.create_timer(check_period, self.check_deadlines)
@@ -81,9 +100,20 @@ class OrchestratorNode(Node):
     # ---- set-up --------------------------------------------------------------------------
     def _declare_parameters(self) -> dict:
         d = {}
-        d["mode"] = declare(self, "mode", "proposed", "proposed (Algorithms 1+3) or the "
-                            "centralized nearest-feasible baseline", choices=tuple(CORE_MODE),
+        d["lockstep"] = declare(self, "lockstep", True, "follow the world's ticks "
+                                "(docs/lockstep.md); false: dispatch and deadline timers",
+                                read_only=True)
+        d["mode"] = declare(self, "mode", "proposed", "crowd (alias proposed: Algorithms 1+3) "
+                            "or the centralized nearest-feasible baseline", choices=tuple(CORE_MODE),
                             read_only=True)
+        d["method"] = declare(self, "method", "proposed", "method name in the episode metrics",
+                              read_only=True)
+        d["redispatch_failed"] = declare(self, "redispatch_failed", False, "re-dispatch a task "
+                                         "once after a failed delivery (the proposed method)",
+                                         read_only=True)
+        d["tick_timeout_s"] = declare(self, "tick_timeout_s", 2.0, "lockstep: wall-clock wait "
+                                      "for a tick's messages before applying it without them (s)",
+                                      low=0.001, high=600.0, read_only=True)
         d["gating"] = declare(self, "gating", True, "reliability gating of dispatch (ablation: off)",
                               read_only=True)
         d["heartbeat_deadline_s"] = declare(self, "heartbeat_deadline_s", 1.0,
@@ -96,7 +126,8 @@ class OrchestratorNode(Node):
         d["episode_length_s"] = declare(self, "episode_length_s", 0.0, "end an episode every so "
                                         "many s (0: only on end_episode(), the world drives it)",
                                         low=0.0, high=1e6, read_only=True)
-        d["seed"] = declare(self, "seed", 0, "seed of the dispatch sampling (Eq. 12)",
+        d["seed"] = declare(self, "seed", 0, "run seed: dispatch sampling (Eq. 12); lockstep: "
+                            "rng_for(seed, episode, 'orchestrator')",
                             low=0, high=2**31 - 1, read_only=True)
         d["ledger_path"] = declare(self, "ledger_path", "", "reliability record L file "
                                    "('' : none)", read_only=True)
@@ -126,7 +157,10 @@ class OrchestratorNode(Node):
 
     # ---- time and helpers ----------------------------------------------------------------
     def now(self) -> float:
-        """Core clock: steps since the node started, on the node's clock (never negative)."""
+        """Core clock: steps since the node started, on the node's clock (never negative);
+        lockstep: the pending tick of the episode."""
+        if self.lockstep:
+            return self._now_tick()
         elapsed = (self.get_clock().now().nanoseconds - self._t0_ns) / 1e9
         return max(elapsed, 0.0) / self.params["tick_period_s"]
 
@@ -136,7 +170,7 @@ class OrchestratorNode(Node):
     @property
     def rejections(self):
         """reason -> count of every refused input since start (the core's counter)."""
-        return self.orch.rejections
+        return self.orch.rejections if self.orch is not None else collections.Counter()
 
     def _guard(self, what: str, fn, *args):
         """Run a core call; a Rejected is logged (the core counted it); returns (ok, value|reason)."""
@@ -153,7 +187,7 @@ class OrchestratorNode(Node):
 
     def issue_credential(self, uav_id: str):
         """Operator side (demo/tests in this process): a Credential for uav_id."""
-        return self.orch.issue_credential(uav_id, self.now())
+        return self.authority.issue(uav_id, self.now())
 
     # ---- services ------------------------------------------------------------------------
     def _on_register(self, req: RegisterUav.Request, res: RegisterUav.Response):
@@ -193,10 +227,14 @@ class OrchestratorNode(Node):
                                    f"rep {s.rep:.3f}")
 
     def _on_deadline_missed(self, event) -> None:
+        if self.lockstep:   # lockstep: only the facade's deadline in ticks drops a UAV
+            return
         self.get_logger().debug(f"status deadline missed ({event.total_count_change} new)")
         self.check_deadlines()
 
     def _on_liveliness_changed(self, event) -> None:
+        if self.lockstep:
+            return
         if event.alive_count_change >= 0 and event.not_alive_count_change <= 0:
             return   # a publisher came (back): nothing to drop
         # MessageInfo carries no publisher gid in these wheels: a UAV is attributed by the name

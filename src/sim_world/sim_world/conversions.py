@@ -50,3 +50,29 @@ def grid_map_from_msg(msg: GridMapMsg) -> GridMap:
     return GridMap(size=size, obstacles=masks[0], restricted=masks[1], restricted_mode=mode,
                    region_center=cell_tuple(msg.region_center),
                    region_radius=float(msg.region_radius), version=int(msg.version))
+
+
+def task_msg(task):
+    """A scenario Task as the SubmitTask request carries it (ids as docs/lockstep.md names them)."""
+    from uav_crowd_msgs.msg import Task as TaskMsg
+
+    return TaskMsg(task_id=f"task{task.task_id}", goal=cell_msg(task.goal), region_radius=0.0,
+                   urgency=float(task.urgency), payload_required_kg=float(task.payload),
+                   deadline_tick=int(task.deadline), value=float(task.value))
+
+
+def tick_msg(stepper, episode: int, stamp):
+    """WorldTick of a lockstep.WorldStepper at its current tick."""
+    from uav_crowd_msgs.msg import UavObservation, WorldTick
+
+    from uav_crowd_common.names import NODE_AGENT_PREFIX
+
+    steps, collisions = stepper.totals()
+    uavs = [UavObservation(uav_id=f"{NODE_AGENT_PREFIX}{i}", cell=cell_msg(v.cell), energy=v.energy,
+                           in_contact=v.in_contact, alive=v.alive, active=v.active, reached=v.reached,
+                           delivery_failed=v.delivery_failed, collided=v.collided, crashed=v.crashed,
+                           out_of_energy=v.out_of_energy, dropped=v.dropped)
+            for i, v in enumerate(stepper.views())]
+    return WorldTick(stamp=stamp, episode=int(episode), tick=int(stepper.tick), t_max=stepper.t_max,
+                     map_version=int(stepper.spec.grid.version), uav_steps=steps,
+                     collision_events=collisions, uavs=uavs)

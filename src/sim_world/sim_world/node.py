@@ -1,11 +1,28 @@
-"""The world node: owns simulated time, the map and the episodes (thin layer over sim_world.core)."""
+"""The world node: owns simulated time, the map and the episodes (docs/lockstep.md).
+
+A thin layer over sim_world.core.lockstep.WorldStepper: it publishes /clock, the map and
+each tick, submits the episode's tasks to the orchestrator, steps when every UAV in contact
+has answered (or the tick deadline passed), records the graph to MCAP, and after K episodes
+prints the metrics table and finishes.
+"""
 from __future__ import annotations
 
 import sys
+import time
 
 from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 
-from uav_crowd_common import names
+from uav_crowd_msgs.msg import AssignmentArray, EpisodeMetrics, GridMap as GridMapMsg, UavAction, WorldTick
+from uav_crowd_msgs.srv import SubmitTask
+
+from edge_orchestrator.conversions import metrics_from_msg
+from edge_orchestrator.core.metrics import format_table
+from sim_world.conversions import grid_map_to_msg, task_msg, tick_msg
+from sim_world.core.lockstep import Intent, WorldStepper
+from sim_world.core.scenario import sample_episode
+from sim_world.core.scenario_io import resolve_scenarios
+from uav_crowd_common import names, qos
 from uav_crowd_common.graph import missing_peers
 from uav_crowd_common.params import declare
 from uav_crowd_common.runtime import run_nodes
@@ -14,38 +31,208 @@ from uav_crowd_common.runtime import run_nodes
 class WorldNode(Node):
     def __init__(self, node_name: str = names.NODE_WORLD, **kwargs):
         super().__init__(node_name, **kwargs)
-        self.scenario = declare(self, "scenario", "", "scenario file or folder; empty: the embedded paper default", read_only=True)
-        self.seed = declare(self, "seed", 0, "base seed of every random draw", low=0, high=2**31 - 1, read_only=True)
-        self.episodes = declare(self, "episodes", 1, "episodes to run before the node finishes", low=1, high=1_000_000)
-        self.n_uavs = declare(self, "n_uavs", 5, "UAV agents taking part", low=0, high=200, read_only=True)
-        self.tick_timeout_s = declare(self, "tick_timeout_s", 2.0, "wait for actions before a tick counts them lost", low=0.001, high=60.0)
-        self.discovery_timeout_s = declare(self, "discovery_timeout_s", 20.0, "time allowed for every peer to appear in the graph", low=0.1, high=600.0)
-        self.exit_after_discovery = declare(self, "exit_after_discovery", False, "finish once every peer is discovered (graph check)")
+        p = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+        self.scenario_path = p("scenario", "", "scenario file or folder; empty: the embedded paper default", read_only=True)
+        self.seed = p("seed", 0, "base seed of every random draw", low=0, high=2**31 - 1, read_only=True)
+        self.episodes = p("episodes", 1, "episodes to run before the node finishes", low=0, high=1_000_000, read_only=True)
+        self.first_episode = p("first_episode", 0, "index of the first episode", low=0, high=2**31 - 1, read_only=True)
+        self.n_uavs = p("n_uavs", 5, "UAV agents taking part (overrides the scenario's n_uavs)", low=0, high=200, read_only=True)
+        self.method = p("method", "proposed", "method name written into the metrics", read_only=True)
+        self.tick_timeout_s = p("tick_timeout_s", 2.0, "wall-clock wait for a tick's answers before they count as lost", low=0.001, high=60.0)
+        self.tick_period_s = p("tick_period_s", 0.1, "simulated seconds per tick (/clock)", low=1e-6, high=3600.0, read_only=True)
+        self.discovery_timeout_s = p("discovery_timeout_s", 20.0, "time allowed for every peer to appear in the graph", low=0.1, high=600.0)
+        self.exit_after_discovery = p("exit_after_discovery", False, "finish once every peer is discovered (a graph check)")
+        self.record = p("record", "", "MCAP file to record every topic to; empty: no recording", read_only=True)
         self.exit_code = 0
-        self._expected = [names.NODE_ORCHESTRATOR, names.NODE_PLANNER] + [
+        self.scenarios = resolve_scenarios(self.scenario_path or None, n_uavs=self.n_uavs)
+        self._expected_peers = [names.NODE_ORCHESTRATOR, names.NODE_PLANNER] + [
             f"{names.NODE_AGENT_PREFIX}{i}" for i in range(self.n_uavs)]
-        self._waited = 0.0
+        self.pub_clock = self.create_publisher(Clock, names.CLOCK, 10)
+        self.pub_map = self.create_publisher(GridMapMsg, names.WORLD_MAP, qos.MAP)
+        self.pub_tick = self.create_publisher(WorldTick, names.WORLD_TICK, qos.LOCKSTEP)
+        self.create_subscription(UavAction, names.UAV_ACTION, self._on_action, qos.LOCKSTEP)
+        self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS, self._on_assignments, qos.LOCKSTEP)
+        self.create_subscription(EpisodeMetrics, names.ORCH_METRICS, self._on_metrics, qos.EPISODE_RESULTS)
+        self.submit = self.create_client(SubmitTask, names.SRV_SUBMIT_TASK, qos_profile=qos.SERVICE)
+        self.recorder = self._make_recorder() if self.record else None
+        self.metrics: list[EpisodeMetrics] = []
+        self.stepper = None
+        self.episode = self.first_episode - 1
+        self.global_tick = 0
+        self._phase = "discovery"
+        self._phase_since = time.monotonic()
+        self._answers: dict[int, Intent] = {}
+        self._assignments = None
+        self._to_submit, self._submitting = [], None
         self.get_logger().info(
-            f"world node: simulator of the crowdsourced multi-UAV grid world "
-            f"({self.n_uavs} UAVs, seed {self.seed}, scenario {self.scenario or 'paper default'})")
-        self._discovery_timer = self.create_timer(0.1, self._check_discovery)
+            f"world node: simulator of the crowdsourced multi-UAV grid world ({self.n_uavs} UAVs, "
+            f"seed {self.seed}, {self.episodes} episodes, scenario {self.scenario_path or 'paper default'})")
+        self._watchdog = self.create_timer(0.01, self._on_watchdog)
 
-    def _check_discovery(self) -> None:
-        self._waited += 0.1
-        missing = missing_peers(self, self._expected)
-        if not missing:
-            self._discovery_timer.cancel()
-            self.get_logger().info(f"discovered all {len(self._expected)} peers: {', '.join(self._expected)}")
-            if self.exit_after_discovery:
-                self._finish(0)
-        elif self._waited >= self.discovery_timeout_s:
-            self._discovery_timer.cancel()
-            self.get_logger().error(f"peers not discovered after {self.discovery_timeout_s} s: {', '.join(missing)}")
-            self._finish(3)
+    # ------------------------------------------------------------ phases
+    def _enter(self, phase: str) -> None:
+        self._phase, self._phase_since = phase, time.monotonic()
+
+    def _waited(self) -> float:
+        return time.monotonic() - self._phase_since
+
+    def _on_watchdog(self) -> None:
+        if self._phase == "discovery":
+            missing = missing_peers(self, self._expected_peers)
+            if not missing:
+                self.get_logger().info(f"discovered all {len(self._expected_peers)} peers: "
+                                       f"{', '.join(self._expected_peers)}")
+                if self.exit_after_discovery or self.episodes == 0:
+                    return self._finish(0)
+                if self.recorder is not None:
+                    self.recorder.discover()
+                self._start_episode()
+            elif self._waited() >= self.discovery_timeout_s:
+                self.get_logger().error(f"peers not discovered after {self.discovery_timeout_s} s: "
+                                        f"{', '.join(missing)}")
+                self._finish(3)
+        elif self._phase == "submitting":
+            self._submit_next()
+        elif self._phase == "tick" and self._waited() >= self.tick_timeout_s:
+            missing = [i for i in self.stepper.expected() if i not in self._answers]
+            self.get_logger().warning(
+                f"episode {self.episode} tick {self.stepper.tick}: no answer from "
+                f"{[f'{names.NODE_AGENT_PREFIX}{i}' for i in missing] or 'none'}"
+                f"{'' if self._assignments is not None else ' and no dispatch from the orchestrator'}")
+            self._step()
+        elif self._phase == "metrics" and (len(self.metrics) > self._episodes_done
+                                           or self._waited() >= self.tick_timeout_s * 5):
+            if len(self.metrics) <= self._episodes_done:
+                self.get_logger().error(f"no metrics for episode {self.episode} from the orchestrator")
+                self.exit_code = 4
+            self._next_episode()
+
+    # ------------------------------------------------------------ episodes
+    @property
+    def _episodes_done(self) -> int:
+        return self.episode - self.first_episode
+
+    def _start_episode(self) -> None:
+        self.episode += 1
+        spec = sample_episode(self.scenarios[self.episode % len(self.scenarios)], self.seed, self.episode)
+        spec.grid.version = self.episode + 1
+        self.stepper = WorldStepper(spec)
+        cfg = spec.config
+        self.pub_map.publish(grid_map_to_msg(spec.grid, episode=self.episode, t_max=cfg.t_max,
+                                             action_set=cfg.action_set))
+        self._to_submit, self._submitting = list(spec.tasks), None
+        self._enter("submitting")
+
+    def _submit_next(self) -> None:
+        """Tasks go to the orchestrator one at a time, in order, as the runner submits them."""
+        if self._submitting is not None and not self._submitting.done():
+            if self._waited() < self.tick_timeout_s * 5:
+                return
+            self.get_logger().error(f"{names.SRV_SUBMIT_TASK}: no answer; the task is lost")
+        elif self._submitting is not None and not self._submitting.result().accepted:
+            self.get_logger().error(f"task refused: {self._submitting.result().message}")
+        if not self._to_submit:
+            return self._begin_tick()
+        if not self.submit.service_is_ready():
+            if self._waited() >= self.tick_timeout_s * 5:
+                self.get_logger().error(f"{names.SRV_SUBMIT_TASK} is not available")
+                self._to_submit = []
+            return
+        task = self._to_submit.pop(0)
+        self._submitting = self.submit.call_async(
+            SubmitTask.Request(episode=self.episode, task=task_msg(task)))
+        self._phase_since = time.monotonic()
+
+    def _begin_tick(self) -> None:
+        self._answers, self._assignments = {}, None
+        st = self.stepper
+        now = self.global_tick * self.tick_period_s
+        self.pub_clock.publish(Clock(clock=_time_msg(now)))
+        self.pub_tick.publish(tick_msg(st, self.episode, self.get_clock().now().to_msg()))
+        self._enter("tick")
+
+    def _on_action(self, msg: UavAction) -> None:
+        st = self.stepper
+        if self._phase != "tick" or msg.episode != self.episode or msg.tick != st.tick:
+            return
+        i = _uav_index(msg.uav_id, st.n_uavs)
+        if i is None or not st.in_contact(i):
+            return
+        if not 0 <= msg.action < st.world.action_set:
+            self.get_logger().warning(f"{msg.uav_id}: action {msg.action} outside the action set")
+            return
+        self._answers[i] = Intent(int(msg.action), bool(msg.flying), bool(msg.new_target),
+                                  (int(msg.target.x), int(msg.target.y)), float(msg.target_radius))
+        self._maybe_step()
+
+    def _on_assignments(self, msg: AssignmentArray) -> None:
+        if self._phase != "tick" or msg.episode != self.episode or msg.tick != self.stepper.tick:
+            return
+        self._assignments = msg
+        if msg.episode_done:
+            self._end_episode()
+        else:
+            self._maybe_step()
+
+    def _maybe_step(self) -> None:
+        if self._assignments is not None and all(i in self._answers for i in self.stepper.expected()):
+            self._step()
+
+    def _step(self) -> None:
+        self.stepper.step(self._answers)
+        self.global_tick += 1
+        self._begin_tick()
+
+    def _end_episode(self) -> None:
+        self._enter("metrics")
+
+    def _on_metrics(self, msg: EpisodeMetrics) -> None:
+        if msg.episode == self.episode and len(self.metrics) == self._episodes_done:
+            self.metrics.append(msg)
+
+    def _next_episode(self) -> None:
+        losses = self.stepper.comm_losses
+        if losses:
+            self.get_logger().warning(f"episode {self.episode}: {losses} answers lost")
+        if self._episodes_done + 1 >= self.episodes:
+            print(format_table([metrics_from_msg(m) for m in self.metrics]), flush=True)
+            if self.recorder is not None:
+                print(f"recording: {self.record}", flush=True)
+            return self._finish(self.exit_code)
+        self._start_episode()
+
+    # ------------------------------------------------------------ recording, shutdown
+    def _make_recorder(self):
+        from sim_world.recording.recorder import GraphRecorder
+        from sim_world.recording.writer import McapBagWriter
+
+        return GraphRecorder(self, McapBagWriter(self.record))
+
+    def close(self) -> None:
+        if self.recorder is not None:
+            self.recorder.stop()
+            self.recorder.writer.close()
+            self.recorder = None
 
     def _finish(self, code: int) -> None:
         self.exit_code = code
+        self._phase = "finished"
         self.context.try_shutdown()
+
+
+def _time_msg(seconds: float):
+    from builtin_interfaces.msg import Time
+
+    sec = int(seconds)
+    return Time(sec=sec, nanosec=int(round((seconds - sec) * 1e9)))
+
+
+def _uav_index(uav_id: str, n: int):
+    prefix = names.NODE_AGENT_PREFIX
+    if not uav_id.startswith(prefix) or not uav_id[len(prefix):].isdigit():
+        return None
+    i = int(uav_id[len(prefix):])
+    return i if i < n else None
 
 
 def main(args=None) -> None:

@@ -228,7 +228,7 @@ def run_in_process(specs: list[NodeSpec], domain_id: Optional[int] = None, threa
 
 
 def main(argv: Optional[list[str]] = None) -> int:
-    from uav_crowd_bringup.system import add_system_arguments, system_specs
+    from uav_crowd_bringup.system import add_system_arguments, system_environment, system_specs
 
     parser = argparse.ArgumentParser(prog="launch", description=__doc__.splitlines()[0])
     parser.add_argument("--domain-id", type=int, default=None,
@@ -241,9 +241,10 @@ def main(argv: Optional[list[str]] = None) -> int:
     args = parser.parse_args(argv)
     specs = system_specs(args)
     if args.in_process:
+        os.environ.update(system_environment(dict(os.environ)))
         return run_in_process(specs, args.domain_id)
-    launcher = Launcher(specs, launch_environment(args.domain_id), args.stop_timeout)
-    return launcher.run()
+    env = system_environment(launch_environment(args.domain_id))
+    return Launcher(specs, env, args.stop_timeout).run()
 
 
 if __name__ == "__main__":

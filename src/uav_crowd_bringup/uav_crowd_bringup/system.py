@@ -19,6 +19,12 @@ def add_system_arguments(parser: argparse.ArgumentParser) -> None:
                         help="a remapping for one node ('all' for every node); repeatable")
     parser.add_argument("--nodes", default="world,orchestrator,planner,agents",
                         help="comma-separated subset of world,orchestrator,planner,agents")
+    parser.add_argument("--method", default="proposed",
+                        help="method of uav_crowd_eval.methods (proposed, centralized_ppo, ...)")
+    parser.add_argument("--episodes", type=int, default=1, help="episodes the world runs")
+    parser.add_argument("--seed", type=int, default=0, help="base seed of every random draw")
+    parser.add_argument("--scenario", default="", help="scenario file or folder (default: embedded)")
+    parser.add_argument("--record", default="", help="MCAP file the world records every topic to")
 
 
 def _parse_value(text: str):
@@ -59,19 +65,51 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
         return NodeSpec(package, exe, name, merged, args.params_file,
                         {**remaps.get("all", {}), **remaps.get(name, {})}, required, node_class)
 
+    m = method_parameters(args.method)
+    episode = {"seed": args.seed, "scenario": args.scenario, "n_uavs": args.uavs}
     specs = []
     if "world" in wanted:
         specs.append(spec("sim_world", "world_node", names.NODE_WORLD,
                           "sim_world.node:WorldNode", required=True,
-                          extra={"n_uavs": args.uavs}))
+                          extra={**episode, "episodes": args.episodes, "method": args.method,
+                                 "record": args.record}))
     if "orchestrator" in wanted:
         specs.append(spec("edge_orchestrator", "orchestrator", names.NODE_ORCHESTRATOR,
-                          "edge_orchestrator.node:OrchestratorNode"))
+                          "edge_orchestrator.node:OrchestratorNode",
+                          extra={"seed": args.seed, "method": args.method, **m["orchestrator"]}))
     if "planner" in wanted:
         specs.append(spec("planner_node", "planner", names.NODE_PLANNER,
-                          "planner_node.node:PlannerNode"))
+                          "planner_node.node:PlannerNode",
+                          extra={"max_time_budget_s": max(2.0, m["agent"]["planner_budget_s"])}))
     if "agents" in wanted:
         for i in range(args.uavs):
             specs.append(spec("uav_agent", "agent", f"{names.NODE_AGENT_PREFIX}{i}",
-                              "uav_agent.node:AgentNode", extra={"uav_index": i}))
+                              "uav_agent.node:AgentNode",
+                              extra={**episode, "uav_index": i, **m["agent"]}))
     return specs
+
+
+def method_parameters(name: str) -> dict:
+    """The node parameters that make a method of the evaluation (uav_crowd_eval.methods)."""
+    from uav_crowd_eval.methods import get_method
+
+    try:
+        m = get_method(name)
+    except ValueError as err:
+        raise SystemExit(f"--method: {err}") from err
+    return {"orchestrator": {"mode": m.mode, "gating": m.gating,
+                             "redispatch_failed": m.redispatch_failed},
+            "agent": {"policy": m.policy, "planner": m.planner or "none",
+                      "lookahead": m.lookahead, "planner_budget_s": m.planner_budget_s}}
+
+
+def system_environment(env: dict) -> dict:
+    """The operator secret every node shares (HMAC credentials): the caller's, or a
+    throwaway one for this launch, which the launcher says it made."""
+    if not (env.get("UAV_CROWD_SECRET") or env.get("UAV_CROWD_SECRET_FILE")):
+        import secrets
+
+        env = {**env, "UAV_CROWD_SECRET": secrets.token_hex(32)}
+        print("[launch] no UAV_CROWD_SECRET(_FILE) set: made a throwaway operator secret "
+              "for this launch", flush=True)
+    return env

@@ -44,6 +44,8 @@ def status(deadline_s: float) -> QoSProfile:
         liveliness=LivelinessPolicy.AUTOMATIC,
         liveliness_lease_duration=period,
     )
+
+
 # Services: the default depth (10) drops requests when more than 10 arrive at once.
 SERVICE = QoSProfile(
     depth=256,

@@ -1,7 +1,9 @@
-# The world's per-tick publication in the lockstep protocol: everything the UAVs observe at `tick`.
+# The world's per-tick publication in the lockstep protocol (docs/lockstep.md).
 builtin_interfaces/Time stamp
 uint32 episode
 uint32 tick
+uint32 t_max
 uint32 map_version
-bool episode_done
-UavObservation[] uavs
+uint64 uav_steps            # UAV-steps flown so far this episode
+uint32 collision_events     # collision events so far this episode
+UavObservation[] uavs       # in UAV index order

@@ -115,3 +115,23 @@ def compute_episode_metrics(*, delivery_steps: Sequence[Optional[float]], collis
         c_col=c_col,
         rejections=int(rejections),
     )
+
+
+def format_table(episodes: Sequence[EpisodeMetrics], labels: Optional[Sequence[str]] = None) -> str:
+    """A plain-text table of per-episode metrics (METRIC_FIELDS) with a mean row."""
+    labels = list(labels) if labels is not None else [f"episode {k}" for k in range(len(episodes))]
+    width = max([len("mean"), *map(len, labels)])
+
+    def cell(v) -> str:
+        return f"{NOT_APPLICABLE:>16}" if v is None else f"{v:>16.3f}"
+
+    lines = [" " * width + "".join(f"{f:>16}" for f in METRIC_FIELDS)]
+    for label, m in zip(labels, episodes):
+        lines.append(f"{label:<{width}}" + "".join(cell(getattr(m, _ATTR[f])) for f in METRIC_FIELDS))
+    if episodes:
+        means = []
+        for f in METRIC_FIELDS:
+            vals = [getattr(m, _ATTR[f]) for m in episodes if getattr(m, _ATTR[f]) is not None]
+            means.append(float(np.mean(vals)) if vals else None)
+        lines.append(f"{'mean':<{width}}" + "".join(cell(v) for v in means))
+    return "\n".join(lines)

@@ -54,6 +54,8 @@ class OrchestratorConfig:
     incentives: IncentiveParams = field(default_factory=IncentiveParams)
     dropout: DropoutParams = field(default_factory=DropoutParams)
     ledger_path: Optional[str] = None   # None: no record L
+    # a failed outcome re-queues the task within the dropout re-dispatch budget (Section 5.7)
+    redispatch_failed: bool = False
     max_uavs: int = 1000
     max_tasks: int = 10000
     rejection_log_size: int = 1000
@@ -204,9 +206,23 @@ class Orchestrator:
         self.uav_steps_reported += steps
         if dropout:   # the UAV gives the task up: same as a detected dropout, but it stays registered
             return self._release(rec, task, now)
-        new = TaskState.COMPLETED if success else TaskState.FAILED
-        self.pool.transition(task, new, now, rec.uav_id, "collision" if collision else "outcome")
+        if success:
+            self.pool.transition(task, TaskState.COMPLETED, now, rec.uav_id,
+                                 "collision" if collision else "outcome")
+        elif (self.config.redispatch_failed
+              and task.reassign_count < self.config.dropout.max_reassignments):
+            # the failing UAV is settled as a failure and excluded (REASSIGNED excludes it)
+            self.pool.transition(task, TaskState.REASSIGNED, now, rec.uav_id, "failed delivery")
+        else:
+            self.pool.transition(task, TaskState.FAILED, now, rec.uav_id,
+                                 "collision" if collision else "outcome")
         return self._settle(rec, task, now, success, collision, dropout=False)
+
+    def expected_outcomes(self, ended) -> list[str]:
+        """Of the UAV ids in `ended` (the world says their last step reached the target,
+        crashed or emptied the battery), those that hold a task here and so owe an outcome."""
+        return sorted(u for u in ended
+                      if u in self.registry.uavs and self.registry.uavs[u].task_id is not None)
 
     @_counted
     def on_liveliness_lost(self, uav_id: str, now: float) -> bool:

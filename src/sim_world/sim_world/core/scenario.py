@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import OWNER_KINDS, ScenarioConfig
-from .distance import UNREACHABLE, distance_field
+from .distance import UNREACHABLE, distance_field, reachable
 from .grid_map import GridMap
 
 NEVER = np.int64(2**31 - 1)  # dropout tick of a UAV that never drops out
@@ -178,11 +178,11 @@ def _sample_map(cfg: ScenarioConfig, rng: np.random.Generator):
         return None
     grid.region_center = (int(center[0, 0]), int(center[0, 1]))
     grid.region_radius = float(cfg.region_radius)
-    # accept only if every start reaches the region center (BFS over the action set)
-    d = distance_field(free, grid.region_center, cfg.action_set)
-    if (d[starts[:, 0], starts[:, 1]] >= UNREACHABLE).any():
+    # accept only if every start reaches the region center (BFS reachability over the action set)
+    reach = reachable(free, grid.region_center, cfg.action_set)
+    if not reach[starts[:, 0], starts[:, 1]].all():
         return None
-    goal_cells = np.argwhere(grid.region_mask() & not_start & (d < UNREACHABLE))
+    goal_cells = np.argwhere(grid.region_mask() & not_start & reach)
     return grid, starts.astype(np.int64), depot, goal_cells
 
 

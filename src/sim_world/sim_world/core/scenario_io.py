@@ -213,3 +213,23 @@ def save_scenario(obj, path) -> pathlib.Path:
 def default_scenario() -> ScenarioConfig:
     """The paper's defaults, shipped as data/scenarios/paper_default.yaml."""
     return load_scenario(DEFAULT_FILE)
+
+
+def resolve_scenarios(path=None, n_uavs: int | None = None) -> list:
+    """What a command's --scenario names: a file, a folder, or None for the paper default.
+
+    n_uavs overrides a ScenarioConfig's UAV count; a fixed map must already have that many
+    starts (ValueError naming the file otherwise)."""
+    sources = load_scenarios(path) if path else [default_scenario()]
+    if n_uavs is None:
+        return sources
+    out = []
+    for src in sources:
+        if isinstance(src, FixedMap):
+            if src.config.n_uavs != n_uavs:
+                raise ValueError(f"{src.name or path}: a fixed map with {src.config.n_uavs} UAV starts, "
+                                 f"but n_uavs = {n_uavs}")
+            out.append(src)
+        else:
+            out.append(src if src.n_uavs == n_uavs else src.replace(n_uavs=n_uavs))
+    return out

@@ -1,0 +1,149 @@
+"""The orchestrator's side of one lockstep episode (docs/lockstep.md, per tick step 3). No rclpy.
+
+Messages of a tick are buffered per UAV and applied in the canonical order once the world's
+tick and every expected message are in (or the caller's wait ran out), so arrival order never
+changes a result: outcome phase (each UAV with an outcome, in index order: its messages up to
+and including the outcome), then the remaining messages in index order, then either the end
+of the episode or check_deadlines + dispatch_round. Time `now` is the tick number.
+"""
+from __future__ import annotations
+
+import collections
+from dataclasses import dataclass, field
+from typing import Optional
+
+from .orchestrator import EpisodeReport, Orchestrator
+from .task_pool import TERMINAL_STATES
+from .validation import Rejected
+
+AGENT_PREFIX = "uav_"   # uav_crowd_common.names.NODE_AGENT_PREFIX (kept rclpy-free here)
+
+
+def uav_order(uav_id: str) -> tuple:
+    """Index order: uav_<i> by i, anything else after them by name."""
+    tail = uav_id[len(AGENT_PREFIX):] if uav_id.startswith(AGENT_PREFIX) else ""
+    return (0, int(tail), "") if tail.isdigit() else (1, 0, uav_id)
+
+
+@dataclass(frozen=True)
+class TickUav:
+    """What the orchestrator needs of one UAV's WorldTick entry."""
+
+    uav_id: str
+    in_contact: bool
+    ended: bool   # the step that ended at this tick reached the target, crashed or emptied it
+
+
+@dataclass
+class TickResult:
+    tick: int
+    done: bool
+    assignments: list = field(default_factory=list)      # core Assignments
+    withdrawals: list = field(default_factory=list)      # (uav_id, task_id) taken back
+    dropped: list = field(default_factory=list)          # uav ids check_deadlines dropped
+    rejected: list = field(default_factory=list)         # (uav_id, kind, reason text)
+    lost: dict = field(default_factory=dict)             # uav_id -> (statuses, outcomes) missing
+    report: Optional[EpisodeReport] = None
+
+
+class LockstepEpisode:
+    """Buffers one episode's messages by tick and applies them in the canonical order."""
+
+    def __init__(self, orch: Orchestrator, episode: int):
+        self.orch, self.episode = orch, int(episode)
+        self.tick = 0            # the next tick to apply
+        self.done = False
+        self._world: dict[int, tuple] = {}
+        self._msgs: dict[int, dict] = collections.defaultdict(lambda: collections.defaultdict(list))
+        self.stale = 0           # messages for a tick already applied (never applied late)
+
+    @property
+    def t_max(self) -> int:
+        return int(self.orch.config.t_max)
+
+    def _stale(self, tick: int) -> bool:
+        if self.done or int(tick) < self.tick:
+            self.stale += 1
+            return True
+        return False
+
+    def offer_tick(self, tick: int, uavs: list, uav_steps: int, collision_events: int) -> bool:
+        """The world's tick; False (counted) when stale."""
+        if self._stale(tick) or int(tick) in self._world:
+            return False
+        self._world[int(tick)] = (list(uavs), int(uav_steps), int(collision_events))
+        return True
+
+    def offer(self, tick: int, uav_id: str, kind: str, seq: int, envelope) -> bool:
+        """A signed status or outcome of a tick; False (counted) when stale."""
+        if kind not in ("status", "outcome"):
+            raise ValueError(f"kind must be status or outcome, got {kind!r}")
+        if self._stale(tick):
+            return False
+        self._msgs[int(tick)][uav_id].append((int(seq), kind, envelope))
+        return True
+
+    def has_world_tick(self) -> bool:
+        return self.tick in self._world
+
+    def missing(self) -> dict:
+        """uav_id -> (statuses, outcomes) still owed for the pending tick ({} once all are in)."""
+        if not self.has_world_tick():
+            return {}
+        uavs = self._world[self.tick][0]
+        owe_outcome = set(self.orch.expected_outcomes([u.uav_id for u in uavs
+                                                       if u.in_contact and u.ended]))
+        got = self._msgs.get(self.tick, {})
+        out = {}
+        for u in uavs:
+            if not u.in_contact:
+                continue
+            kinds = [k for _, k, _ in got.get(u.uav_id, [])]
+            n_out = int(u.uav_id in owe_outcome)
+            lost = (max(1 + n_out - kinds.count("status"), 0), max(n_out - kinds.count("outcome"), 0))
+            if any(lost):
+                out[u.uav_id] = lost
+        return out
+
+    def ready(self) -> bool:
+        return not self.done and self.has_world_tick() and not self.missing()
+
+    def apply(self) -> TickResult:
+        """Apply the pending tick with what has arrived (whatever is missing is reported lost)."""
+        if self.done or not self.has_world_tick():
+            raise ValueError(f"tick: no world tick {self.tick} to apply (done {self.done})")
+        t, orch = self.tick, self.orch
+        lost = self.missing()
+        uavs, uav_steps, collisions = self._world.pop(t)
+        per = {u: sorted(m, key=lambda x: x[0]) for u, m in self._msgs.pop(t, {}).items()}
+        order = sorted(per, key=uav_order)
+        res = TickResult(t, False, lost=lost)
+        for u in order:   # outcome phase
+            kinds = [k for _, k, _ in per[u]]
+            if "outcome" in kinds:
+                cut = kinds.index("outcome") + 1
+                self._feed(u, per[u][:cut], t, res)
+                per[u] = per[u][cut:]
+        # the runner checks for the end after a step's outcomes, so never at tick 0
+        all_done = t > 0 and all(x.state in TERMINAL_STATES for x in orch.pool.tasks.values())
+        for u in order:
+            self._feed(u, per[u], t, res)
+        if all_done or t >= self.t_max:
+            res.done, self.done = True, True
+            res.report = orch.end_episode(float(t), uav_steps, collisions)
+            return res
+        held = {u: r.task_id for u, r in orch.registry.uavs.items() if r.task_id is not None}
+        res.dropped = orch.check_deadlines(float(t))
+        res.assignments = orch.dispatch_round(float(t))
+        res.withdrawals = [(u, held[u]) for u in sorted(held, key=uav_order)
+                           if orch.registry.uavs[u].task_id != held[u]]
+        self.tick = t + 1
+        return res
+
+    def _feed(self, uav_id, msgs, t, res) -> None:
+        for _, kind, env in msgs:
+            call = self.orch.report_status if kind == "status" else self.orch.report_outcome
+            try:
+                call(env, float(t))
+            except Rejected as rej:   # counted by the facade
+                res.rejected.append((uav_id, kind, str(rej)))

@@ -1,0 +1,228 @@
+"""The orchestrator node in lockstep mode (docs/lockstep.md): the ROS side of core.lockstep.
+
+Per episode k a fresh facade Orchestrator(config, authority, rng_for(seed, k, "orchestrator"))
+starts on the first /world/map naming k (config from the map and the node's parameters,
+exactly as uav_crowd_eval MethodConfig.orchestrator_config builds it); messages naming k that
+come before its map are held, and the services wait for it (up to tick_timeout_s). Statuses,
+outcomes and WorldTicks are buffered per tick; once WorldTick t and every expected message of
+t are in, or tick_timeout_s (wall clock) passed since WorldTick t came, tick t is applied in
+the canonical order and AssignmentArray t (+ TaskArray t; payments and metrics at the end)
+is published. Messages for an applied tick or an older episode are refused and counted.
+"""
+from __future__ import annotations
+
+import collections
+import time
+
+from rclpy.task import Future
+
+from uav_crowd_msgs.msg import Cell, GridMap as GridMapMsg, TaskAssignment, WorldTick
+
+from edge_orchestrator import conversions as conv
+from edge_orchestrator.core.dispatch import DispatchParams
+from edge_orchestrator.core.incentives import IncentiveParams
+from edge_orchestrator.core.lockstep import LockstepEpisode, TickUav
+from edge_orchestrator.core.orchestrator import Orchestrator, OrchestratorConfig
+from uav_crowd_common.seeding import rng_for
+from uav_crowd_common import names, qos
+
+_EARLY_LIMIT = 10_000   # messages held for an episode whose map has not come yet
+
+
+def lockstep_config(grid_size: int, t_max: int, action_set: int, mode: str, gating: bool,
+                    redispatch_failed: bool) -> OrchestratorConfig:
+    """The facade config of uav_crowd_eval MethodConfig.orchestrator_config (parity)."""
+    return OrchestratorConfig(
+        grid_size=grid_size, mode=mode, t_max=t_max,
+        dispatch=DispatchParams(gating=gating, action_set=action_set),
+        incentives=IncentiveParams(d_max=2.0 * grid_size), redispatch_failed=redispatch_failed)
+
+
+class LockstepMixin:
+    """Mixed into OrchestratorNode when the `lockstep` parameter is true."""
+
+    def _setup_lockstep(self, core_mode: str) -> None:
+        self._core_mode = core_mode
+        self.ep: LockstepEpisode | None = None
+        self.orch = None
+        self.episode = -1
+        self.counts = collections.Counter()   # stale, lost_status, lost_outcome, timeouts, ...
+        self._early: dict[int, list] = collections.defaultdict(list)
+        self._waiters: dict[int, list] = collections.defaultdict(list)   # (Future, deadline)
+        self._tick_seen: dict[int, float] = {}    # tick -> monotonic time WorldTick came
+        self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP)
+        self.create_subscription(WorldTick, names.WORLD_TICK, self._on_world_tick, qos.LOCKSTEP)
+        period = min(max(self.params["tick_timeout_s"] / 10.0, 0.005), 0.1)
+        self.create_timer(period, self._on_poll)
+
+    # ---- episodes -------------------------------------------------------------------------
+    def _on_map(self, msg: GridMapMsg) -> None:
+        k = int(msg.episode)
+        if k < self.episode:
+            return self._count("stale", f"map of episode {k} (now {self.episode})")
+        if k == self.episode:
+            return   # the same map again (transient local)
+        with self._lock:
+            if self.ep is not None and not self.ep.done:
+                self._count("abandoned", f"episode {self.episode} left at tick {self.ep.tick}")
+            p = self.params
+            cfg = lockstep_config(int(msg.size), int(msg.t_max), int(msg.action_set),
+                                  self._core_mode, p["gating"], p["redispatch_failed"])
+            self.orch = Orchestrator(cfg, self.authority, rng_for(p["seed"], k, "orchestrator"))
+            self.ep, self.episode = LockstepEpisode(self.orch, k), k
+            self._tick_seen = {}
+            self.get_logger().info(f"episode {k}: G {msg.size}, t_max {msg.t_max}, "
+                                   f"A{msg.action_set}")
+            for old in [e for e in self._early if e < k]:
+                self.counts["stale"] += len(self._early.pop(old))
+            held = self._early.pop(k, [])
+            for fut, _ in self._waiters.pop(k, []):
+                fut.set_result(True)
+            for old in [e for e in self._waiters if e < k]:
+                for fut, _ in self._waiters.pop(old):
+                    fut.set_result(False)
+        for fn, m in held:
+            fn(m)
+
+    async def _episode_ready(self, k: int) -> bool:
+        """True once episode k's facade is up (waits up to tick_timeout_s for its map)."""
+        if k == self.episode and self.ep is not None:
+            return True
+        if k < self.episode:
+            return False
+        fut = Future()
+        self._waiters[k].append((fut, time.monotonic() + self.params["tick_timeout_s"]))
+        return bool(await fut)
+
+    def _hold(self, k: int, fn, msg) -> bool:
+        """A message naming a later episode than the current one: keep it for that map."""
+        if k <= self.episode:
+            return False
+        if sum(map(len, self._early.values())) >= _EARLY_LIMIT:
+            self._count("overflow", f"episode {k} message before its map")
+        else:
+            self._early[k].append((fn, msg))
+        return True
+
+    def _now_tick(self) -> float:
+        return float(self.ep.tick) if self.ep is not None else 0.0
+
+    # ---- services ---------------------------------------------------------------------------
+    async def _lockstep_register(self, req, res):
+        k = int(req.episode)
+        if not await self._episode_ready(k):
+            res.accepted, res.message = False, f"episode {k}: not current (now {self.episode})"
+            self.counts["stale"] += 1
+            return res
+        return self._on_register(req, res)
+
+    async def _lockstep_submit(self, req, res):
+        k = int(req.episode)
+        if not await self._episode_ready(k):
+            res.accepted, res.message = False, f"episode {k}: not current (now {self.episode})"
+            self.counts["stale"] += 1
+            return res
+        return self._on_submit(req, res)
+
+    # ---- tick traffic -------------------------------------------------------------------------
+    def _on_world_tick(self, msg: WorldTick) -> None:
+        k = int(msg.episode)
+        if self._hold(k, self._on_world_tick, msg):
+            return
+        if k != self.episode or self.ep is None:
+            return self._count("stale", f"world tick {k}/{msg.tick} (now episode {self.episode})")
+        uavs = [TickUav(u.uav_id, bool(u.in_contact), bool(u.reached or u.crashed or u.out_of_energy))
+                for u in msg.uavs]
+        with self._lock:
+            if not self.ep.offer_tick(int(msg.tick), uavs, int(msg.uav_steps),
+                                      int(msg.collision_events)):
+                return self._count("stale", f"world tick {msg.tick} (pending {self.ep.tick})")
+            self._tick_seen[int(msg.tick)] = time.monotonic()
+            self._advance()
+
+    def _lockstep_report(self, msg, kind: str) -> None:
+        k = int(msg.episode)
+        if self._hold(k, lambda m: self._lockstep_report(m, kind), msg):
+            return
+        env = conv.status_envelope(msg) if kind == "status" else conv.outcome_envelope(msg)
+        with self._lock:
+            if k != self.episode or self.ep is None or not self.ep.offer(
+                    int(msg.tick), msg.uav_id, kind, int(msg.seq), env):
+                return self._count("stale", f"{kind} of {msg.uav_id[:64]} for {k}/{msg.tick} "
+                                            f"(pending {self.episode}/{self._now_tick():.0f})")
+            self._advance()
+
+    def _on_poll(self) -> None:
+        now = time.monotonic()
+        for k in list(self._waiters):
+            keep = []
+            for fut, deadline in self._waiters[k]:
+                if deadline <= now:
+                    fut.set_result(False)
+                else:
+                    keep.append((fut, deadline))
+            self._waiters[k] = keep
+            if not keep:
+                del self._waiters[k]
+        with self._lock:
+            ep = self.ep
+            if ep is None or ep.done or not ep.has_world_tick():
+                return
+            if now - self._tick_seen.get(ep.tick, now) >= self.params["tick_timeout_s"]:
+                self._advance(force=True)
+
+    def _count(self, what: str, text: str) -> None:
+        self.counts[what] += 1
+        self.get_logger().warning(f"refused ({what}): {text}")
+
+    # ---- applying a tick ------------------------------------------------------------------------
+    def _advance(self, force: bool = False) -> None:
+        while self.ep is not None and not self.ep.done and self.ep.has_world_tick() and (
+                force or self.ep.ready()):
+            force = False
+            ok, res = self._guard("tick", self.ep.apply)
+            if not ok:   # a bug: skip the tick rather than stall the episode
+                self.ep._world.pop(self.ep.tick, None)
+                self.ep.tick += 1
+                continue
+            self._publish_tick(res)
+            self._tick_seen.pop(res.tick, None)
+
+    def _publish_tick(self, res) -> None:
+        ep, orch, stamp = self.ep, self.orch, self.get_clock().now().to_msg()
+        if res.lost:
+            self.counts["timeouts"] += 1
+            self.counts["lost_status"] += sum(s for s, _ in res.lost.values())
+            self.counts["lost_outcome"] += sum(o for _, o in res.lost.values())
+            self.get_logger().warning(f"episode {ep.episode} tick {res.tick}: applied without "
+                                      f"{dict(sorted(res.lost.items()))} (statuses, outcomes)")
+        for uid, kind, why in res.rejected:
+            self.get_logger().warning(f"rejected {kind} of {uid}: {why}")
+        for uid in res.dropped:
+            self.get_logger().warning(f"{uid} dropped: silent past the heartbeat deadline")
+        out = conv.assignments_to_msg(res.assignments, orch.pool, ep.episode, res.tick, stamp)
+        out.episode_done = res.done
+        out.withdrawals = [self._withdrawal(uid, tid, res.tick, stamp) for uid, tid in res.withdrawals]
+        if res.done:
+            self._publish_results(res.report, stamp)
+        self.pub_tasks.publish(conv.tasks_to_msg(orch.pool.tasks.values(), ep.episode, res.tick,
+                                                 stamp))
+        self.pub_assign.publish(out)
+        for a in res.assignments:
+            self.get_logger().info(f"t {res.tick}: {a.task_id} -> {a.uav_id}"
+                                   + (" (re-dispatch)" if a.reassignment else ""))
+
+    def _withdrawal(self, uav_id, task_id, tick, stamp) -> TaskAssignment:
+        task = self.orch.pool.tasks[task_id]
+        return TaskAssignment(stamp=stamp, episode=self.ep.episode, tick=tick, uav_id=uav_id,
+                              task_id=task_id, goal=Cell(x=task.goal[0], y=task.goal[1]),
+                              region_radius=float(task.region_radius), urgency=float(task.urgency))
+
+    def _publish_results(self, report, stamp) -> None:
+        p, k = self.params, self.ep.episode
+        self.pub_pay.publish(conv.payments_to_msg(report, k, stamp))
+        self.pub_metrics.publish(conv.metrics_to_msg(report, k, p["seed"], p["method"], stamp))
+        self.last_report = report
+        m = report.metrics
+        self.get_logger().info(f"episode {k} ended at tick {self.ep.tick}: success {m.success:.2f}, "
+                               f"utility {m.utility:.3f}, {m.rejections} rejected inputs")

@@ -1,0 +1,175 @@
+"""`paper` / `python -m uav_crowd_eval.cli`: the batch evaluator of Section 5.
+
+Runs every method and stress level (experiments.plan_cells), then writes into --out:
+episodes/*.csv (one per scenario setting), table5..table8 and ablation as .md and .csv,
+fig8..fig12 PNGs, RESULTS.md and summary.json. --quick is the CI mode (< 1 minute).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import pathlib
+import sys
+import time
+
+from edge_orchestrator.core.incentives import IncentiveParams
+from sim_world.core.scenario import sample_episode
+from sim_world.core.scenario_io import SUFFIXES, default_scenario, load_scenario, load_scenarios
+
+from . import figures
+from .experiments import CSV_COLUMNS, P_DROP_LEVELS, R_LEVELS, nominal_levels, plan_cells, run_cells, \
+    scenario_config, with_stress
+from .report import results_md
+from .tables import build_tables, markdown, summary, write_csv
+
+QUICK = {"seeds": (0, 1), "episodes": 4}
+FIG12 = ("centralized_ppo", "proposed")
+FULL = {"seeds": (0, 1, 2, 3, 4), "episodes": 60}
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(prog="paper", description=__doc__.split("\n")[0])
+    p.add_argument("--quick", action="store_true", help="CI mode: 2 seeds x 4 episodes per row")
+    p.add_argument("--out", default="results", help="output folder (default: results/)")
+    p.add_argument("--scenario", default=None,
+                   help="scenario file or folder (first file used; default: the paper's defaults)")
+    p.add_argument("--seeds", default=None, help="comma-separated seeds (default: 0..4; quick 0,1)")
+    p.add_argument("--episodes", type=int, default=None, help="episodes per seed per row (default 60; quick 4)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    a = p.parse_args(argv)
+    preset = QUICK if a.quick else FULL
+    try:
+        a.seeds = tuple(int(s) for s in a.seeds.split(",")) if a.seeds else preset["seeds"]
+    except ValueError:
+        p.error(f"--seeds: comma-separated integers >= 0, got {a.seeds!r}")
+    if any(s < 0 for s in a.seeds) or not a.seeds:
+        p.error("--seeds: need at least one integer >= 0")
+    a.episodes = preset["episodes"] if a.episodes is None else a.episodes
+    if a.episodes < 1:
+        p.error(f"--episodes: must be >= 1, got {a.episodes}")
+    return a
+
+
+def _csv_name(cell, r0, p0) -> str:
+    if (cell.r, cell.p_drop) == (r0, p0):
+        return "nominal.csv"
+    return f"unreliable_r{cell.r}.csv" if cell.p_drop == p0 else f"dropout_p{cell.p_drop}.csv"
+
+
+def write_episode_csvs(out: pathlib.Path, cell_rows: dict, scenario) -> list:
+    r0, p0 = nominal_levels(scenario)
+    files: dict = {}
+    for cell, rows in cell_rows.items():
+        files.setdefault(_csv_name(cell, r0, p0), []).extend(rows)
+    (out / "episodes").mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, rows in sorted(files.items()):
+        path = out / "episodes" / name
+        with open(path, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(CSV_COLUMNS), lineterminator="\n")
+            w.writeheader()
+            w.writerows(rows)
+        paths.append(path)
+    return paths
+
+
+def _notes(scenario, seeds, episodes) -> list:
+    cfg = scenario_config(scenario)
+    n_tasks = n_bad = 0
+    for seed in seeds:
+        for k in range(episodes):
+            spec = sample_episode(scenario, seed, k)
+            cap = max(u.payload_capacity for u in spec.uavs)
+            n_tasks += len(spec.tasks)
+            n_bad += sum(t.payload > cap for t in spec.tasks)
+    return [f"{n_bad} of {n_tasks} tasks ({100.0 * n_bad / max(n_tasks, 1):.1f}%) in these episodes need more "
+            "payload than any UAV of the pool carries (scenario: tasks.payload up to "
+            f"{cfg.tasks.payload[1]}); no method can deliver them, which caps Success below 1.",
+            f"Dropout: a UAV drops with probability p_drop at a tick uniform in [1, {cfg.t_max}), so in episodes "
+            "that end after 20-40 ticks only a small share of the drops happen before the end; that is why "
+            "p_drop barely moves the numbers here.",
+            "The paper's tables disagree with each other (Table 5 DQN Success 0.970 vs 0.292 at r = 0 in "
+            "Tables 6/8 and 0.487 at p_drop = 0 in Table 7; Table 7's baselines are identical at every p_drop), "
+            "so each of our tables is set beside the matching paper table only.",
+            "Stressors apply to every method (matched settings): the paper's centralized baselines ignore "
+            "dropout, ours fly the same stressed world and use the facade's re-dispatch after dropout.",
+            "Re-dispatch after a failed delivery (proposed and the crowd ablation variants) is the "
+            "orchestrator's redispatch_failed switch (one re-dispatch per task, as after a dropout); "
+            "the centralized baselines keep a failed task failed.",
+            "Gating on/off can differ only once some rep falls below rep_threshold (0.3): in "
+            "edge_orchestrator's dispatch.sample_conflict_free, rep_i^γ scales UAV i's whole row of A, which "
+            "cannot change the task that UAV draws, and UAVs draw in a uniform random order, so reliability "
+            "does not change which UAVs are sent. Hence the identical gating rows of the ablation.",
+            "RL+GA, RL+ACO and the full system differ little from RL only: the policy's observation already "
+            "holds the geodesic (BFS) progress toward its local goal, so it flies shortest routes with or "
+            "without the planner's waypoints; the planner matters only where noise pushes a UAV off its route."]
+
+
+def scenarios_of(arg) -> list:
+    """[(name, scenario)]: the paper's defaults, one file, or every file of a folder."""
+    if arg is None:
+        return [("paper_default", default_scenario())]
+    path = pathlib.Path(arg)
+    if path.is_dir():
+        files = sorted(p for p in path.iterdir() if p.suffix in SUFFIXES)
+        if not files:
+            raise SystemExit(f"--scenario: {path} holds no scenario files ({', '.join(SUFFIXES)})")
+        return [(p.stem, load_scenario(p)) for p in files]
+    return [(path.stem, load_scenarios(path)[0])]
+
+
+def main(argv=None, policies=None) -> int:
+    """Run the evaluation; policies: optional {name: Policy} replacing the shipped checkpoints.
+    A folder of scenarios writes one result folder per file under --out."""
+    args = parse_args(argv)
+    found = scenarios_of(args.scenario)
+    for name, scenario in found:
+        out = pathlib.Path(args.out) / name if len(found) > 1 else pathlib.Path(args.out)
+        evaluate(scenario, out, args, policies)
+    return 0
+
+
+def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
+    """Every artefact of one scenario into `out`."""
+    t0 = time.perf_counter()
+    out.mkdir(parents=True, exist_ok=True)
+    cells = plan_cells(scenario)
+    r0, p0 = nominal_levels(scenario)
+    keep = {(m, r0, p0, args.seeds[0], k) for m in FIG12 for k in range(min(args.episodes, 10))}
+    total = len(cells) * len(args.seeds) * args.episodes
+    from tqdm import tqdm
+    with tqdm(total=total, desc="episodes", unit="ep", disable=args.no_progress, file=sys.stderr) as bar:
+        cell_rows, kept = run_cells(scenario, cells, args.seeds, args.episodes, policies, progress=bar, keep=keep)
+    write_episode_csvs(out, cell_rows, scenario)
+    tables = build_tables(cell_rows, scenario)
+    for name, rows in tables.items():
+        (out / f"{name}.md").write_text(markdown(name, rows))
+        write_csv(out / f"{name}.csv", name, rows)
+    ip = IncentiveParams()
+    figures.fig8_utility_decomposition(tables["table5"], ip.lambda_col, ip.lambda_pay,
+                                       out / "fig8_utility_decomposition.png")
+    figures.fig9_nominal(tables["table5"], out / "fig9_nominal.png")
+    figures.fig_sweep(tables["table6"], "r", R_LEVELS, "Figure 10: unreliable ratio", out / "fig10_unreliable.png")
+    figures.fig_sweep(tables["table7"], "p_drop", P_DROP_LEVELS, "Figure 11: dropout",
+                      out / "fig11_dropout.png")
+    # Figure 12: the first kept episode in which the proposed method delivers every task
+    ks = sorted({k[4] for k in kept})
+    ep = next((k for k in ks if kept[("proposed", r0, p0, args.seeds[0], k)].metrics.success == 1.0), ks[0])
+    spec = sample_episode(with_stress(scenario, r0, p0), args.seeds[0], ep)
+    traj = [(spec, kept[(m, r0, p0, args.seeds[0], ep)]) for m in FIG12]
+    figures.fig12_trajectories(traj, out / "fig12_trajectories.png")
+    (out / "summary.json").write_text(json.dumps(summary(tables), indent=1) + "\n")
+    wall = time.perf_counter() - t0
+    (out / "RESULTS.md").write_text(results_md(tables, scenario_config(scenario), args.seeds, args.episodes,
+                                               wall, _notes(scenario, args.seeds, args.episodes)))
+    nominal = {r.key: r.stats for r in tables["table5"]}
+    for key, st in nominal.items():
+        g = st["Gini"]["mean"]
+        print(f"{key:16s} Success {st['Success']['mean']:.3f}  ReachSteps {st['ReachSteps']['mean']:.1f}  "
+              f"Utility {st['Utility']['mean']:.3f}  Gini {'–' if g is None else f'{g:.3f}'}")
+    print(f"wrote {out}/ ({total} episodes) in {wall:.1f} s")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,100 @@
+"""The evaluation grid: which (method, unreliable ratio r, dropout p_drop) cells to run, and
+running them in batches. Every method of a cell sees the same episodes (same seed and
+episode index -> same map, pool, tasks and stress draws: common random numbers).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from edge_orchestrator.core.metrics import CSV_FIELDS
+from sim_world.core.config import ScenarioConfig
+from sim_world.core.scenario import FixedMap
+
+from .methods import ABLATION, ALIASES, MAIN_METHODS, METHODS, get_method
+from .runner import resolve_policy, run_batch
+
+R_LEVELS = (0.0, 0.2, 0.4)       # Table 6 / 8 / Figure 10
+P_DROP_LEVELS = (0.0, 0.1, 0.2)  # Table 7 / Figure 11
+ABLATION_R = 0.4                 # the ablation is also run under this unreliable ratio
+ID_FIELDS = ("method", "unreliable_ratio", "p_drop", "seed", "episode")
+
+
+@dataclass(frozen=True)
+class Cell:
+    method: str
+    r: float
+    p_drop: float
+
+
+def scenario_config(scenario) -> ScenarioConfig:
+    return scenario.config if isinstance(scenario, FixedMap) else scenario
+
+
+def with_stress(scenario, r: float, p_drop: float):
+    """The scenario with its unreliable ratio and dropout probability set."""
+    cfg = scenario_config(scenario).replace(unreliable_ratio=float(r), p_drop=float(p_drop))
+    if isinstance(scenario, FixedMap):
+        return FixedMap(cfg, scenario.grid, scenario.starts, scenario.tasks, scenario.uavs, scenario.name)
+    return cfg
+
+
+def nominal_levels(scenario) -> tuple:
+    cfg = scenario_config(scenario)
+    return float(cfg.unreliable_ratio), float(cfg.p_drop)
+
+
+def plan_cells(scenario) -> list:
+    """Nominal: every method (aliases reuse their twin); r and p_drop sweeps: the three main
+    methods; the ablation variants again at r = ABLATION_R. Deduplicated, in a fixed order."""
+    r0, p0 = nominal_levels(scenario)
+    cells = [Cell(m, r0, p0) for m in METHODS if m not in ALIASES]
+    cells += [Cell(m, r, p0) for r in R_LEVELS for m in MAIN_METHODS]
+    cells += [Cell(m, r0, p) for p in P_DROP_LEVELS for m in MAIN_METHODS]
+    cells += [Cell(m, ABLATION_R, p0) for m in METHODS if m not in ALIASES and m in ABLATION]
+    seen, out = set(), []
+    for c in cells:
+        if c not in seen:
+            seen.add(c)
+            out.append(c)
+    return out
+
+
+def episode_row(res, cell: Cell) -> dict:
+    """One per-episode CSV row: ids, then the metrics module's CSV fields."""
+    return {"method": cell.method, "unreliable_ratio": cell.r, "p_drop": cell.p_drop, "seed": res.seed,
+            "episode": res.episode_index, **res.metrics.to_csv_row()}
+
+
+def run_cells(scenario, cells, seeds, episodes: int, policies=None, chunk: int = 100,
+              progress=None, keep=None) -> tuple:
+    """Run `episodes` episodes per seed for every cell.
+
+    policies: optional {policy name: Policy} overriding load_policy (tests, custom checkpoints).
+    keep: optional set of (method, r, p_drop, seed, episode) whose EpisodeResult to return.
+    Returns ({Cell: [row, ...]}, {key: EpisodeResult}); aliases are filled from their twin."""
+    policies = policies or {}
+    rows, kept = {}, {}
+    for cell in cells:
+        method = get_method(cell.method)
+        policy = resolve_policy(policies.get(method.policy, method.policy))
+        scen = with_stress(scenario, cell.r, cell.p_drop)
+        out = []
+        for seed in seeds:
+            for start in range(0, episodes, chunk):
+                idx = list(range(start, min(start + chunk, episodes)))
+                for res in run_batch(scen, seed, idx, method, policy):
+                    out.append(episode_row(res, cell))
+                    key = (cell.method, cell.r, cell.p_drop, res.seed, res.episode_index)
+                    if keep and key in keep:
+                        kept[key] = res
+                if progress is not None:
+                    progress.update(len(idx))
+        rows[cell] = out
+    for alias, twin in ALIASES.items():
+        for cell in list(rows):
+            if cell.method == twin:
+                rows[Cell(alias, cell.r, cell.p_drop)] = [{**r, "method": alias} for r in rows[cell]]
+    return rows, kept
+
+
+CSV_COLUMNS = ID_FIELDS + CSV_FIELDS

@@ -1,0 +1,91 @@
+"""Figures 8-12 as PNG (matplotlib Agg): utility decomposition, success/utility against the
+stress levels with 95% bootstrap CI error bars, and trajectories (sim_world render)."""
+from __future__ import annotations
+
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .methods import MAIN_METHODS, METHODS  # noqa: E402
+
+_COLORS = {"centralized_ppo": "tab:blue", "centralized_dqn": "tab:orange", "proposed": "tab:green"}
+
+
+def _err(s: dict):
+    if s["n"] == 0:
+        return 0.0, np.zeros((2, 1))
+    return s["mean"], np.array([[s["mean"] - s["ci_low"]], [s["ci_high"] - s["mean"]]])
+
+
+def _save(fig, path) -> pathlib.Path:
+    path = pathlib.Path(path)
+    fig.savefig(path, dpi=110, bbox_inches="tight", metadata={"Software": None})
+    plt.close(fig)
+    return path
+
+
+def fig8_utility_decomposition(rows: list, lambda_col: float, lambda_pay: float, path):
+    """Figure 8: U = V_task - lambda_col C_col - lambda_pay P per method (means, CI on U)."""
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    x = np.arange(len(rows))
+    w = 0.2
+    parts = [("V_task", 1.0, "V_task", "tab:green"), ("C_col", -lambda_col, "-λ_col·C_col", "tab:red"),
+             ("Payment", -lambda_pay, "-λ_pay·P", "tab:purple")]
+    for k, (metric, sign, label, color) in enumerate(parts):
+        vals = [sign * (r.stats[metric]["mean"] or 0.0) for r in rows]
+        ax.bar(x + (k - 1.5) * w, vals, w, label=label, color=color)
+    u = [_err(r.stats["Utility"]) for r in rows]
+    ax.bar(x + 1.5 * w, [m for m, _ in u], w, yerr=np.hstack([e for _, e in u]), capsize=3,
+           label="U (95% CI)", color="tab:gray")
+    ax.axhline(0, color="k", lw=0.6)
+    ax.set_xticks(x, [r.label for r in rows], rotation=15)
+    ax.set_ylabel("per-episode mean")
+    ax.set_title("Figure 8: utility decomposition (nominal)")
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig9_nominal(rows: list, path):
+    """Figure 9: success and utility per method at nominal (mean, 95% CI)."""
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    for ax, metric in zip(axes, ("Success", "Utility")):
+        for k, r in enumerate(rows):
+            m, e = _err(r.stats[metric])
+            ax.bar(k, m, yerr=e, capsize=4, color=_COLORS.get(r.method, "tab:gray"))
+        ax.set_xticks(range(len(rows)), [r.label for r in rows], rotation=15, fontsize=8)
+        ax.set_title(metric)
+    fig.suptitle("Figure 9: nominal comparison (error bars: 95% bootstrap CI)")
+    return _save(fig, path)
+
+
+def fig_sweep(rows: list, param: str, levels, title: str, path):
+    """Figures 10/11: success and utility against a stress level, one line per method."""
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    by_key = {r.key: r for r in rows}
+    for ax, metric in zip(axes, ("Success", "Utility")):
+        for k, m in enumerate(MAIN_METHODS):
+            pts = [_err(by_key[f"{m}@{param}={lv}"].stats[metric]) for lv in levels]
+            xs = np.asarray(levels) + (k - 1) * 0.004
+            ax.errorbar(xs, [p for p, _ in pts], yerr=np.hstack([e for _, e in pts]), marker="o", capsize=3,
+                        label=METHODS[m].label, color=_COLORS[m])
+        ax.set_xlabel(param)
+        ax.set_xticks(levels)
+        ax.set_title(metric)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title + " (error bars: 95% bootstrap CI)")
+    return _save(fig, path)
+
+
+def fig12_trajectories(results: list, path):
+    """Figure 12: the same episode flown by each method (sim_world render.draw_episode)."""
+    from sim_world.core.render import draw_episode
+
+    fig, axes = plt.subplots(1, len(results), figsize=(5.5 * len(results), 5.5))
+    for ax, (spec, res) in zip(np.atleast_1d(axes), results):
+        draw_episode(spec, res.trajectories, title=f"{METHODS[res.method].label}: seed {res.seed}, episode "
+                                        f"{res.episode_index}, Success {res.metrics.success:.2f}", ax=ax)
+    return _save(fig, path)

@@ -1,0 +1,119 @@
+"""Summary statistics over evaluation episodes: mean, std, seeded bootstrap CI, Welch's t-test
+and a permutation test. Pure numpy + math (scipy is not in the venv)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+N_BOOT = 2000
+N_PERM = 2000
+
+
+def _arr(x) -> np.ndarray:
+    a = np.asarray([v for v in x if v is not None], dtype=np.float64)
+    if not np.all(np.isfinite(a)):
+        raise ValueError("x: values must be finite")
+    return a
+
+
+def mean_std(x) -> tuple:
+    """(mean, sample std with ddof=1; 0 for a single value). Empty -> (nan, nan)."""
+    a = _arr(x)
+    if a.size == 0:
+        return math.nan, math.nan
+    return float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else 0.0
+
+
+def bootstrap_ci(x, level: float = 0.95, n_boot: int = N_BOOT, seed: int = 0) -> tuple:
+    """Percentile bootstrap CI of the mean: resample episodes with replacement (seeded)."""
+    if not 0 < level < 1:
+        raise ValueError(f"level: must be in (0, 1), got {level!r}")
+    a = _arr(x)
+    if a.size == 0:
+        return math.nan, math.nan
+    rng = np.random.default_rng(seed)
+    means = a[rng.integers(0, a.size, size=(n_boot, a.size))].mean(axis=1)
+    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
+    return float(lo), float(hi)
+
+
+def summarize(x, seed: int = 0) -> dict:
+    """{mean, std, ci_low, ci_high, n}; None entries (not applicable) are left out, and a
+    metric with no applicable value gives None statistics and n = 0."""
+    a = _arr(x)
+    if a.size == 0:
+        return {"mean": None, "std": None, "ci_low": None, "ci_high": None, "n": 0}
+    m, s = mean_std(a)
+    lo, hi = bootstrap_ci(a, seed=seed)
+    return {"mean": m, "std": s, "ci_low": lo, "ci_high": hi, "n": int(a.size)}
+
+
+def _betacf(a: float, b: float, x: float) -> float:
+    """Continued fraction of the regularized incomplete beta (modified Lentz)."""
+    tiny = 1e-300
+    c, d = 1.0, 1.0 - (a + b) * x / (a + 1.0)
+    d = 1.0 / (d if abs(d) > tiny else tiny)
+    h = d
+    for m in range(1, 500):
+        for num in (m * (b - m) * x / ((a + 2 * m - 1) * (a + 2 * m)),
+                    -(a + m) * (a + b + m) * x / ((a + 2 * m) * (a + 2 * m + 1))):
+            d = 1.0 + num * d
+            d = 1.0 / (d if abs(d) > tiny else tiny)
+            c = 1.0 + num / c
+            c = c if abs(c) > tiny else tiny
+            h *= d * c
+        if abs(d * c - 1.0) < 1e-14:
+            break
+    return h
+
+
+def betainc(a: float, b: float, x: float) -> float:
+    """Regularized incomplete beta I_x(a, b) for a, b > 0, 0 <= x <= 1."""
+    if not 0.0 <= x <= 1.0:
+        raise ValueError(f"x: must be in [0, 1], got {x!r}")
+    if x in (0.0, 1.0):
+        return x
+    lbt = math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log1p(-x)
+    if x < (a + 1.0) / (a + b + 2.0):
+        return math.exp(lbt) * _betacf(a, b, x) / a
+    return 1.0 - math.exp(lbt) * _betacf(b, a, 1.0 - x) / b
+
+
+def t_cdf(t: float, df: float) -> float:
+    """Student t CDF with df > 0 degrees of freedom."""
+    if df <= 0:
+        raise ValueError(f"df: must be > 0, got {df!r}")
+    tail = 0.5 * betainc(df / 2.0, 0.5, df / (df + t * t))
+    return 1.0 - tail if t > 0 else tail
+
+
+def welch_t_test(x, y) -> dict:
+    """Welch's unequal-variance t-test, two-sided: {t, df, p}. Both samples constant: p = 1
+    if the means are equal, else 0. Fewer than 2 values in a sample: p = None."""
+    a, b = _arr(x), _arr(y)
+    if a.size < 2 or b.size < 2:
+        return {"t": None, "df": None, "p": None}
+    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
+    diff = a.mean() - b.mean()
+    if va + vb == 0:
+        return {"t": None, "df": None, "p": 1.0 if diff == 0 else 0.0}
+    t = diff / math.sqrt(va + vb)
+    df = (va + vb) ** 2 / (va ** 2 / (a.size - 1) + vb ** 2 / (b.size - 1))
+    p = 2.0 * min(t_cdf(t, df), 1.0 - t_cdf(t, df))
+    return {"t": float(t), "df": float(df), "p": float(min(max(p, 0.0), 1.0))}
+
+
+def permutation_test(x, y, n_perm: int = N_PERM, seed: int = 0) -> float:
+    """Two-sided permutation test of the difference in means (seeded; (k + 1) / (n + 1))."""
+    a, b = _arr(x), _arr(y)
+    if a.size == 0 or b.size == 0:
+        return math.nan
+    pooled = np.concatenate([a, b])
+    observed = abs(a.mean() - b.mean())
+    rng = np.random.default_rng(seed)
+    idx = np.argsort(rng.random((n_perm, pooled.size)), axis=1)
+    perm = pooled[idx]
+    diffs = np.abs(perm[:, :a.size].mean(axis=1) - perm[:, a.size:].mean(axis=1))
+    k = int(np.sum(diffs >= observed - 1e-12))
+    return (k + 1) / (n_perm + 1)

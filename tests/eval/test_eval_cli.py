@@ -1,0 +1,49 @@
+"""The batch evaluator writes every artefact, and its per-episode CSVs repeat exactly."""
+import csv
+import json
+
+from edge_orchestrator.core.metrics import CSV_FIELDS
+from uav_crowd_eval.cli import main
+
+from eval_helpers import DOUBLES
+
+ARGS = ["--quick", "--seeds", "0", "--episodes", "2", "--no-progress"]
+TABLES = ("table5", "table6", "table7", "table8", "ablation")
+STAT_KEYS = {"mean", "std", "ci_low", "ci_high", "n"}
+
+
+def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main(ARGS + ["--out", str(a)], policies=DOUBLES) == 0
+    summary = json.loads((a / "summary.json").read_text())
+    assert set(summary) == set(TABLES)
+    assert set(summary["table5"]) == {"centralized_ppo", "centralized_dqn", "proposed"}
+    assert set(summary["ablation"]) == {"rl_only", "rl_ga", "rl_aco", "gating_off", "full", "rl_only@r=0.4",
+                                      "rl_ga@r=0.4", "rl_aco@r=0.4", "gating_off@r=0.4", "full@r=0.4"}
+    assert "proposed@r=0.4" in summary["table6"] and "proposed@p_drop=0.2" in summary["table7"]
+    for rows in summary.values():
+        for metrics in rows.values():
+            for s in metrics.values():
+                assert set(s) == STAT_KEYS
+    assert summary["table5"]["centralized_ppo"]["Gini"]["n"] == 0
+    assert summary["table5"]["proposed"]["Gini"]["n"] == 2
+    csvs = sorted(p.name for p in (a / "episodes").iterdir())
+    assert csvs == ["dropout_p0.1.csv", "dropout_p0.2.csv", "nominal.csv", "unreliable_r0.2.csv",
+                    "unreliable_r0.4.csv"]
+    with open(a / "episodes" / "nominal.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == ["method", "unreliable_ratio", "p_drop", "seed", "episode", *CSV_FIELDS]
+    assert {r["method"] for r in rows} == {"centralized_ppo", "centralized_dqn", "proposed", "rl_only",
+                                           "rl_ga", "rl_aco", "gating_off", "full"}
+    assert {r["Gini"] for r in rows if r["method"].startswith("centralized")} == {"–"}
+    for name in ("fig8_utility_decomposition", "fig9_nominal", "fig10_unreliable", "fig11_dropout",
+                 "fig12_trajectories"):
+        assert (a / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for t in TABLES:
+        assert (a / f"{t}.md").read_text().startswith("| Setting")
+        assert (a / f"{t}.csv").read_text().startswith("table,row")
+    doc = (a / "RESULTS.md").read_text()
+    assert "Paper:" in doc and "λ_pay = 0.1" in doc and "Success with several tasks" in doc
+    assert main(ARGS + ["--out", str(b)], policies=DOUBLES) == 0
+    for name in csvs:
+        assert (a / "episodes" / name).read_bytes() == (b / "episodes" / name).read_bytes()
