@@ -97,10 +97,10 @@ def _notes(scenario, seeds, episodes) -> list:
             "Re-dispatch after a failed delivery (proposed and the crowd ablation variants) is the "
             "orchestrator's redispatch_failed switch (one re-dispatch per task, as after a dropout); "
             "the centralized baselines keep a failed task failed.",
-            "Gating on/off can differ only once some rep falls below rep_threshold (0.3): in "
-            "edge_orchestrator's dispatch.sample_conflict_free, rep_i^γ scales UAV i's whole row of A, which "
-            "cannot change the task that UAV draws, and UAVs draw in a uniform random order, so reliability "
-            "does not change which UAVs are sent. Hence the identical gating rows of the ablation.",
+            "Reliability gating: rep_i^γ scales UAV i's whole row of A, so it cancels in Eq. (12) "
+            "Pr(T_j | U_i). Our dispatch draws (UAV, task) pairs jointly with probability A_ij / Σ A "
+            "(edge_orchestrator.core.dispatch.sample_pairs): Eq. (12) stays the conditional of the chosen "
+            "UAV, and reliable UAVs are sent more often. With gating off, γ = 0 and no rep threshold.",
             "RL+GA, RL+ACO and the full system differ little from RL only: the policy's observation already "
             "holds the geodesic (BFS) progress toward its local goal, so it flies shortest routes with or "
             "without the planner's waypoints; the planner matters only where noise pushes a UAV off its route."]

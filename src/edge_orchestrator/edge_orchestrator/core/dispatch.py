@@ -12,12 +12,15 @@ The second factor is the share of the UAV's usable energy (above the reserve b_m
 left on arrival: 0 when it cannot reach the goal without dipping below b_min, so such
 pairs get probability zero like the infeasible ones of Eq. (13).
 
-Conflict-free rounds: at most one task per UAV and one UAV per task per round. UAVs act
-in a seeded random order; each samples among the tasks not yet taken this round, with
-probability A_ij / sum over remaining k of A_ik (Eq. (12) restricted to what is left).
-This is done with an exponential race: keys E_ij / A_ij with E_ij ~ Exp(1) drawn once;
-UAV i takes the remaining task of smallest key, which has exactly that probability.
-A UAV whose remaining attractiveness is all zero gets nothing this round.
+Conflict-free rounds: at most one task per UAV and one UAV per task per round.
+Eq. (12) is the conditional of the joint draw: the round repeatedly draws one (UAV, task)
+pair among the remaining ones with probability A_ij / sum over remaining (k, l) of A_kl,
+then drops UAV i's row and task j's column. So P(i, j) = P(i) * Pr(T_j | U_i) with P(i)
+proportional to UAV i's row sum: the task a sent UAV draws follows Eq. (12) exactly, and
+rep_i^gamma, which cancels inside Eq. (12), decides how likely UAV i is to be sent (a
+uniform UAV order would make reliability irrelevant except through the threshold).
+Done as an exponential (Gumbel) race over pairs (see `sample_pairs`). Pairs with
+A_ij = 0 are never drawn.
 
 Reliability gating: on -> UAVs with rep_i < rep_threshold are excluded and A uses
 rep_i^gamma; off -> gamma = 0 and no threshold (the ablation).
@@ -119,21 +122,63 @@ def selection_probabilities(a: np.ndarray) -> np.ndarray:
         return np.where(s > 0, a / s, 0.0)
 
 
-def sample_conflict_free(a: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Eq. (12) sampling, one task per UAV and one UAV per task: (N,) task index or NO_TASK."""
+def sample_pairs(a: np.ndarray, rng: np.random.Generator) -> list[tuple[int, int]]:
+    """Eq. (12) as the conditional of a joint draw: (UAV, task) pairs in draw order.
+
+    Each step draws a remaining pair (i, j) with probability A_ij / sum_{(k,l) remaining} A_kl,
+    then removes row i and column j; it stops when no remaining pair has A > 0 (at most
+    min(N, m) steps). Implementation: an exponential race (equivalently Gumbel-top-k with
+    keys log A_ij + G_ij, G = -log E): keys E_ij / A_ij, E_ij ~ Exp(1) drawn once from `rng`
+    as one (N, m) array, so a seed fixes the round; pairs are taken greedily by smallest key,
+    skipping used rows and columns. That equals the sequential draw: key_ij ~ Exp(rate A_ij),
+    and given the history up to the last pick's key t, every pair still available has only
+    been seen to exceed t, so by memorylessness its residual is a fresh Exp(A_kl), independent
+    of the rest, and the next pick is (k, l) with probability A_kl / sum over available pairs.
+    A is scaled by its max first (the draw is scale-free), so E / A overflows only for pairs
+    some 1e-308 times less attractive than the best one.
+    Vectorised by tracking each row's best available column and recomputing only the rows
+    whose best column was just taken."""
     n, m = a.shape
-    out = np.full(n, NO_TASK, dtype=np.int64)
     if n == 0 or m == 0:
-        return out
-    order = rng.permutation(n)
+        return []
     e = rng.exponential(size=(n, m))
-    with np.errstate(divide="ignore"):
-        keys = np.where(a > 0, e / np.where(a > 0, a, 1.0), np.inf)
-    for i in order:
-        j = int(np.argmin(keys[i]))
-        if keys[i, j] < np.inf:
-            out[i] = j
-            keys[:, j] = np.inf   # taken: no later UAV can draw it
+    pos = a > 0
+    amax = np.where(pos, a, 0.0).max()
+    if not amax > 0:
+        return []
+    keys = np.where(pos, e / np.where(pos, a / amax, 1.0), np.inf)
+    best = keys.argmin(axis=1)
+    top = keys[np.arange(n), best]
+    best[top == np.inf] = -1      # -1: row used or nothing left for it
+    pairs = []
+    for _ in range(min(n, m)):
+        i = int(top.argmin())
+        j = int(best[i])
+        if j < 0:
+            break
+        pairs.append((i, j))
+        top[i], best[i] = np.inf, -1   # UAV i is used
+        keys[:, j] = np.inf            # task j is taken
+        stale = np.flatnonzero(best == j)
+        if stale.size:
+            sub = keys[stale]
+            b = sub.argmin(axis=1)
+            t = sub[np.arange(stale.size), b]
+            best[stale] = np.where(t < np.inf, b, -1)
+            top[stale] = t
+    return pairs
+
+
+def sample_conflict_free(a: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Eq. (12) as the conditional of a joint pair draw, one task per UAV and one UAV per
+    task: (N,) task index or NO_TASK.
+
+    P(UAV i is sent to task j first) = A_ij / sum A, so the task a sent UAV gets follows
+    Eq. (12) while UAVs with larger row sums (rep_i^gamma) are more likely to be sent
+    (see `sample_pairs` and the module doc)."""
+    out = np.full(a.shape[0], NO_TASK, dtype=np.int64)
+    for i, j in sample_pairs(a, rng):
+        out[i] = j
     return out
 
 
