@@ -28,13 +28,14 @@ class DQNConfig:
     eps_start: float = 1.0
     eps_end: float = 0.02
     eps_fraction: float = 0.3     # of total_steps spent annealing epsilon
-    learning_starts: int = 5_000  # transitions before the first update
+    learning_starts: int = 2_000  # transitions before the first update
     updates_per_step: int = 1     # gradient steps per vector step
     target_every: int = 250       # gradient steps between target-network copies
     max_grad_norm: float = 10.0
     hidden: tuple = (64, 64)
     activation: str = "relu"
     pool_size: int = 1024
+    pool_start: int = 64          # maps drawn up front; the rest one per vector step
     log_every: int = 4096         # transitions per history row
     seed: int = 0
     threads: int = 1
@@ -84,7 +85,7 @@ def train_dqn(env_source, cfg: DQNConfig, callback=None, stop=None):
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
     t0 = time.perf_counter()
-    env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size)
+    env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size, pool_start=cfg.pool_start)
     n_act = env.action_set
     q = QNetwork(OBS_DIM, n_act, cfg.hidden, cfg.activation)
     target = QNetwork(OBS_DIM, n_act, cfg.hidden, cfg.activation)

@@ -1,8 +1,11 @@
 """The training view of the world: B parallel BatchWorld envs x N UAVs as B*N flat streams.
 
-Maps come from a pool drawn once (sample_episode under the training seed, episode indices
+Maps come from a pool (sample_episode under the training seed, episode indices
 0 .. pool_size-1) with their BFS distance fields precomputed, so a reset is an array copy
-and never a fresh BFS. Held-out evaluation uses other seeds (see evaluation.py).
+and never a fresh BFS. Only the first pool_start maps are drawn up front; the pool then
+grows by pool_growth maps per vector step until it holds pool_size, so training starts at
+once and the draw cost is spread thinly over the run (same maps in the end, same seed ->
+same run). Held-out evaluation uses other seeds (see evaluation.py).
 Every stream is one UAV; `mask` says which streams acted this step (a UAV that already
 arrived waits, untrained, until its env resets).
 """
@@ -43,23 +46,37 @@ class TrainEnv:
     """B envs x N UAVs on a pool of maps; reset(), step(actions) with flat (B*N,) arrays."""
 
     def __init__(self, source, n_envs: int, seed: int, pool_size: int = 1024,
-                 weights: RewardWeights = TRAIN_WEIGHTS, w_conflict: float = W_CONFLICT):
+                 weights: RewardWeights = TRAIN_WEIGHTS, w_conflict: float = W_CONFLICT,
+                 pool_start: int = 64, pool_growth: int = 1):
         if n_envs < 1 or pool_size < 1:
             raise ValueError("n_envs and pool_size must be >= 1")
+        if pool_start < 1 or pool_growth < 0:
+            raise ValueError("pool_start must be >= 1 and pool_growth >= 0")
         if not isinstance(source, (ScenarioConfig, FixedMap)):
             raise ValueError(f"source: must be a ScenarioConfig or FixedMap, got {type(source).__name__}")
-        self.pool = draw_pool(source, seed, pool_size)
-        blocked = np.stack([s.grid.blocked() for s in self.pool])
-        centers = np.array([s.grid.region_center for s in self.pool])
+        self.source, self.seed = source, seed
+        self.pool_size, self.pool_growth = pool_size, pool_growth
+        self.pool, self.fields = [], None
+        self._grow(min(pool_start, pool_size))
         self.action_set = self.pool[0].config.action_set
-        self.fields = distance_fields(~blocked, centers, self.action_set)  # (P, G, G)
         self.rng = np.random.default_rng(seed)
         self.B, self.N = n_envs, self.pool[0].n_uavs
         self.weights, self.w_conflict = weights, w_conflict
-        self.idx = self.rng.integers(0, pool_size, n_envs)
+        self.idx = self.rng.integers(0, len(self.pool), n_envs)
         self.world = BatchWorld([self.pool[i] for i in self.idx])
         self.G = self.world.G
         self._ret = np.zeros(self.B)
+
+    def _grow(self, count: int) -> None:
+        """Draw the next `count` pool episodes and their distance fields."""
+        new = draw_pool(self.source, self.seed, count, start=len(self.pool))
+        blocked = np.stack([s.grid.blocked() for s in new])
+        centers = np.array([s.grid.region_center for s in new])
+        f = distance_fields(~blocked, centers, new[0].config.action_set)  # (count, G, G)
+        if self.fields is None:  # room for the whole pool: growing never copies
+            self.fields = np.empty((self.pool_size,) + f.shape[1:], f.dtype)
+        self.fields[len(self.pool):len(self.pool) + count] = f
+        self.pool += new
 
     @property
     def n_streams(self) -> int:
@@ -103,6 +120,8 @@ class TrainEnv:
         ended = np.flatnonzero(env_done)
         stats = EpisodeStats(self._ret[ended].copy(), w.arrived[ended].mean(axis=1))
         obs = final_obs
+        if self.pool_growth and len(self.pool) < self.pool_size:
+            self._grow(min(self.pool_growth, self.pool_size - len(self.pool)))
         if len(ended):
             self._ret[ended] = 0.0
             self.idx[ended] = self.rng.integers(0, len(self.pool), len(ended))

@@ -1,7 +1,7 @@
 """Held-out evaluation of a greedy policy: Success, ReachSteps, Coll (event/step), EnergyLeft.
 
 Seed ranges (disjoint by construction: rng_for keys every draw by the scenario seed):
-  training   the run's --seed (0 .. 999_999), episode indices 0 .. pool_size-1
+  training   the run's --seed (0 .. 999_999), episode indices 0 .. pool_size-1 (drawn lazily)
   validation VAL_SEED  (early stopping / training-speed checks), episodes 0 .. n-1
   test       EVAL_SEED (evaluate CLI, policy_quality benchmark), episodes 0 .. n-1
 Per UAV episode (the policy alone, goal = the disaster region, or the planner's waypoint

@@ -21,7 +21,7 @@ class PPOConfig:
     n_envs: int = 128
     rollout: int = 32           # steps per env per iteration
     total_steps: int = 300_000  # env transitions (streams x steps)
-    lr: float = 1e-3
+    lr: float = 3e-3            # annealed to 0; 1e-3 greedy success wobbled 0.8-0.95 early
     gamma: float = 0.99
     gae_lambda: float = 0.95
     clip: float = 0.2
@@ -33,6 +33,7 @@ class PPOConfig:
     hidden: tuple = (64, 64)
     activation: str = "tanh"
     pool_size: int = 1024
+    pool_start: int = 64        # maps drawn up front; the rest one per vector step
     seed: int = 0
     threads: int = 1
     extra: dict = field(default_factory=dict)
@@ -66,7 +67,7 @@ def train_ppo(env_source, cfg: PPOConfig, callback=None, stop=None):
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
     t0 = time.perf_counter()
-    env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size)
+    env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size, pool_start=cfg.pool_start)
     S, T = env.n_streams, cfg.rollout
     model = ActorCritic(OBS_DIM, env.action_set, cfg.hidden, cfg.activation)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, eps=1e-5)
