@@ -23,9 +23,12 @@ from sim_world.core.lockstep import Intent, WorldStepper
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import resolve_scenarios
 from uav_crowd_common import names, qos
-from uav_crowd_common.graph import missing_peers
+from uav_crowd_common.graph import missing_endpoints, missing_peers
 from uav_crowd_common.params import declare
 from uav_crowd_common.runtime import run_nodes
+
+
+SETTLE_S = 0.5  # after the world sees every endpoint, time for the peers to match each other
 
 
 class WorldNode(Node):
@@ -60,6 +63,7 @@ class WorldNode(Node):
         self.episode = self.first_episode - 1
         self.global_tick = 0
         self._phase = "discovery"
+        self._settled = None
         self._phase_since = time.monotonic()
         self._answers: dict[int, Intent] = {}
         self._assignments = None
@@ -78,19 +82,7 @@ class WorldNode(Node):
 
     def _on_watchdog(self) -> None:
         if self._phase == "discovery":
-            missing = missing_peers(self, self._expected_peers)
-            if not missing:
-                self.get_logger().info(f"discovered all {len(self._expected_peers)} peers: "
-                                       f"{', '.join(self._expected_peers)}")
-                if self.exit_after_discovery or self.episodes == 0:
-                    return self._finish(0)
-                if self.recorder is not None:
-                    self.recorder.discover()
-                self._start_episode()
-            elif self._waited() >= self.discovery_timeout_s:
-                self.get_logger().error(f"peers not discovered after {self.discovery_timeout_s} s: "
-                                        f"{', '.join(missing)}")
-                self._finish(3)
+            self._discover()
         elif self._phase == "submitting":
             self._submit_next()
         elif self._phase == "tick" and self._waited() >= self.tick_timeout_s:
@@ -106,6 +98,30 @@ class WorldNode(Node):
                 self.get_logger().error(f"no metrics for episode {self.episode} from the orchestrator")
                 self.exit_code = 4
             self._next_episode()
+
+    def _discover(self) -> None:
+        graph_check = self.exit_after_discovery or self.episodes == 0
+        missing = missing_peers(self, self._expected_peers)
+        if not missing and not graph_check:
+            missing = missing_endpoints(self, self.n_uavs)
+        if missing:
+            self._settled = None
+            if self._waited() >= self.discovery_timeout_s:
+                self.get_logger().error(f"peers not discovered after {self.discovery_timeout_s} s: "
+                                        f"{', '.join(missing)}")
+                self._finish(3)
+            return
+        if self._settled is None:
+            self._settled = time.monotonic() + (0.0 if graph_check else SETTLE_S)
+        if time.monotonic() < self._settled:
+            return
+        self.get_logger().info(f"discovered all {len(self._expected_peers)} peers: "
+                               f"{', '.join(self._expected_peers)}")
+        if graph_check:
+            return self._finish(0)
+        if self.recorder is not None:
+            self.recorder.discover()
+        self._start_episode()
 
     # ------------------------------------------------------------ episodes
     @property
