@@ -1,8 +1,12 @@
 """Training speed (issue 4): our PPO and DQN from scratch vs Stable-Baselines3 on the same task.
 
 Task: one UAV, 16x16, density 0.15, A8, T_max 200, goal = the disaster region. Success is
-always measured the same way: the greedy policy on 100 validation maps (VAL_SEED, never
-trained on) every few seconds of training; wall seconds exclude those evaluations.
+always measured the same way, for ours and SB3 alike: the greedy policy on all 100 validation
+maps (VAL_SEED, never trained on), checked after 0.2 s of training, then every max(0.2 s,
+10 % of the time so far). seconds_to_095 = training wall seconds (env/map-pool set-up
+included, the evaluations themselves excluded) at the first check with success >= 0.95 on
+those 100 held-out maps. Our DQN reports every 1024 transitions (log_every) so its checks
+can fall as often as SB3's per-step callback allows.
   ours  core.ppo / core.dqn on the vectorized batch world (default steps, capped at the budget)
   sb3   stable_baselines3 PPO and DQN (default hyperparameters, MlpPolicy 64x64) on the
         project's Gymnasium env sim_world.core.gym_env.UavNavEnv, with the same reward
@@ -39,6 +43,7 @@ from uav_agent.core.training import train, training_source  # noqa: E402
 
 ACTION_SET = 8
 VAL_MAPS = 100
+CHECK_EVERY = 0.2  # s of training between success checks (both sides)
 
 
 class Clock:
@@ -78,7 +83,8 @@ def run_ours(algo: str, specs, budget: float, every: float) -> dict:
     def stop(row, net):
         return clock.train_s() >= budget
 
-    net, hist, meta = train(algo, training_source(ACTION_SET), seed=0, callback=cb, stop=stop)
+    extra = {"log_every": 1024} if algo == "dqn" else {}  # callbacks only, not the learning
+    net, hist, meta = train(algo, training_source(ACTION_SET), seed=0, callback=cb, stop=stop, **extra)
     clock.check(policy_from_network(net, meta), specs, force=True)
     return {"seconds_to_095": clock.first_095, "final_success": clock.curve[-1][1],
             "train_s": clock.train_s(), "curve": clock.curve}
@@ -139,16 +145,19 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     budget = 45.0 if a.quick else a.budget
     torch.set_num_threads(1)
+    # the first torch optimizer imports torch._dynamo (~1 s, once per process): pay it here, off
+    # every clock, as SB3's own imports are paid before its clock starts
+    torch.optim.Adam([torch.zeros(1, requires_grad=True)])
     import stable_baselines3
     specs = held_out_specs(ScenarioConfig(n_uavs=1, action_set=ACTION_SET), VAL_MAPS, VAL_SEED)
     out = {"seconds_to_095": {}, "sb3_seconds_to_095": {}, "sb3_success_same_time": {},
            "ours_success_same_time": {}, "budget_s": budget, "sb3_version": stable_baselines3.__version__}
     ok = True
     for algo in ("ppo", "dqn"):
-        ours = run_ours(algo, specs, budget, every=1.0)
+        ours = run_ours(algo, specs, budget, every=CHECK_EVERY)
         print(f"ours {algo}: 0.95 after {ours['seconds_to_095']} s, final success {ours['final_success']:.3f} "
               f"after {ours['train_s']:.1f} s; curve {ours['curve'][:8]} ...")
-        sb3 = run_sb3(algo, specs, budget, every=1.0)
+        sb3 = run_sb3(algo, specs, budget, every=CHECK_EVERY)
         print(f"sb3  {algo}: 0.95 after {sb3['seconds_to_095']} s, success {sb3['final_success']:.3f} after "
               f"{sb3['train_s']:.1f} s, {sb3['steps']} steps; curve {sb3['curve']}")
         t_ours, t_sb3 = ours["seconds_to_095"], sb3["seconds_to_095"]

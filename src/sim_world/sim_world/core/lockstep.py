@@ -54,6 +54,7 @@ class WorldStepper:
         self.tick = 0
         self.last: Optional[StepInfo] = None
         self.comm_losses = 0  # answers that did not come before the tick deadline
+        self.misses = [0] * spec.n_uavs  # ticks in a row each UAV in contact did not answer
 
     @property
     def n_uavs(self) -> int:
@@ -69,6 +70,12 @@ class WorldStepper:
     def expected(self) -> list[int]:
         """UAVs whose answer this tick waits for."""
         return [i for i in range(self.n_uavs) if self.in_contact(i)]
+
+    def awaited(self, give_up_after: int = 0) -> list[int]:
+        """UAVs in contact still waited for: those that missed fewer than `give_up_after`
+        ticks in a row (0: all of them). A crashed agent then costs no tick deadline; it is
+        waited for again once it answers."""
+        return [i for i in self.expected() if give_up_after <= 0 or self.misses[i] < give_up_after]
 
     def views(self) -> list[UavView]:
         w = self.world
@@ -92,6 +99,7 @@ class WorldStepper:
         actions = np.zeros((1, self.n_uavs), dtype=np.int64)
         for i in range(self.n_uavs):
             intent = intents.get(i)
+            self.misses[i] = int(intent is None and self.in_contact(i)) * (self.misses[i] + 1)
             if intent is None:
                 if self.in_contact(i):
                     self.comm_losses += 1
