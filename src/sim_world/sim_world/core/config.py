@@ -121,7 +121,11 @@ class ScenarioConfig:
     unreliable_ratio r in [0, 1]: exactly round(r * n_uavs) UAVs are unreliable; such a UAV's
         action is replaced by a uniform random one with prob. unreliable_action_noise per
         step, and its delivery fails on arrival with prob. unreliable_delivery_failure.
-    p_drop in [0, 1]: with this prob. a UAV drops out at a tick uniform in [1, t_max).
+    p_drop in [0, 1]: with this prob. a UAV drops out at a tick uniform in [1, min(dropout_window, t_max))
+        (dropout_window None: t_max). The paper does not say when a participant leaves; a
+        window as long as the missions (tens of ticks) makes the dropout sweep bite.
+    Task payloads are drawn uniform in [lo, min(hi, the pool's largest payload capacity)], so
+    some UAV of the pool can carry every task (Eq. 13 then decides which).
     """
 
     grid_size: int = 16
@@ -143,6 +147,7 @@ class ScenarioConfig:
     unreliable_action_noise: float = 0.3
     unreliable_delivery_failure: float = 0.3
     p_drop: float = 0.0
+    dropout_window: int | None = 30
     profiles: dict = field(default_factory=_default_profiles)
     tasks: TaskDistribution = field(default_factory=TaskDistribution)
     max_resamples: int = 1000
@@ -177,6 +182,8 @@ class ScenarioConfig:
             raise ConfigError("restricted_mode", f"must be one of {RESTRICTED_MODES}, got {self.restricted_mode!r}")
         for name in ("unreliable_ratio", "unreliable_action_noise", "unreliable_delivery_failure", "p_drop"):
             _range(name, getattr(self, name), 0.0, 1.0)
+        if self.dropout_window is not None:
+            _range("dropout_window", self.dropout_window, 2, 10**9, integer=True)
         _range("max_resamples", self.max_resamples, 0, 10**7, integer=True)
         _range("seed", self.seed, 0, 2**63 - 1, integer=True)
         # more UAVs than free cells can never be placed

@@ -8,25 +8,17 @@ Components: "map", "tasks", "unreliable"; per UAV: "profile", "dropout", "action
 """
 from __future__ import annotations
 
-import zlib
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from uav_crowd_common.seeding import rng_for  # noqa: F401  (the project's seeding rule)
 
 from .config import OWNER_KINDS, ScenarioConfig
 from .distance import UNREACHABLE, distance_field, reachable
 from .grid_map import GridMap
 
 NEVER = np.int64(2**31 - 1)  # dropout tick of a UAV that never drops out
-
-
-def rng_for(seed: int, episode_index: int, component: str, uav_id: int | None = None
-            ) -> np.random.Generator:
-    """Generator for one (seed, episode, component[, uav]) via numpy SeedSequence spawn keys."""
-    key = (int(episode_index), zlib.crc32(component.encode()))
-    if uav_id is not None:
-        key += (int(uav_id),)
-    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(int(seed), spawn_key=key)))
 
 
 @dataclass(frozen=True)
@@ -201,14 +193,19 @@ def _draw_profiles(cfg: ScenarioConfig, seed: int, ep: int, n: int) -> tuple:
     return tuple(out)
 
 
-def _draw_tasks(cfg: ScenarioConfig, rng: np.random.Generator, goal_cells: np.ndarray) -> tuple:
+def _draw_tasks(cfg: ScenarioConfig, rng: np.random.Generator, goal_cells: np.ndarray,
+                max_payload: float) -> tuple:
+    """Tasks at region cells; payloads capped at the pool's largest capacity, so every task
+    has a UAV that can carry it."""
     td = cfg.tasks
+    p_hi = min(td.payload[1], max_payload)
+    p_lo = min(td.payload[0], p_hi)
     out = []
     for j in range(cfg.n_tasks):
         goal = goal_cells[rng.integers(len(goal_cells))]
         lo, hi = td.urgency
         urgency = hi - (hi - lo) * rng.random()  # in (lo, hi]: urgency is never 0
-        out.append(Task(j, (int(goal[0]), int(goal[1])), float(urgency), float(rng.uniform(*td.payload)),
+        out.append(Task(j, (int(goal[0]), int(goal[1])), float(urgency), float(rng.uniform(p_lo, p_hi)),
                         int(rng.integers(td.deadline[0], td.deadline[1] + 1)), float(rng.uniform(*td.value))))
     return tuple(out)
 
@@ -219,13 +216,14 @@ def _draw_stress(cfg: ScenarioConfig, seed: int, ep: int, n: int) -> dict:
     unreliable = np.zeros(n, dtype=bool)
     unreliable[perm[:cfg.n_unreliable]] = True
     t = cfg.t_max
+    window = min(cfg.dropout_window or t, t)
     dropout = np.full(n, NEVER, dtype=np.int64)
     noise_u = np.empty((n, t), dtype=np.float32)
     noise_a = np.empty((n, t), dtype=np.int8)
     deliv = np.empty((n, t), dtype=np.float32)
     for i in range(n):
         r = rng_for(seed, ep, "dropout", i)
-        u, tick = r.random(), int(r.integers(1, t)) if t > 1 else int(NEVER)
+        u, tick = r.random(), int(r.integers(1, window)) if window > 1 else int(NEVER)
         if u < cfg.p_drop:
             dropout[i] = tick
         r = rng_for(seed, ep, "action_noise", i)
@@ -269,8 +267,10 @@ def sample_episode(source: ScenarioConfig | FixedMap, seed_or_rng=None, episode_
         raise RuntimeError(f"no map with every start reaching the region after {cfg.max_resamples} "
                            f"resamples (grid_size={cfg.grid_size}, obstacles={cfg.n_obstacles})")
     grid, starts, depot, goal_cells = drawn
-    tasks = _draw_tasks(cfg, rng_for(seed, ep, "tasks"), goal_cells)
-    return EpisodeSpec(cfg, seed, ep, grid, starts, _draw_profiles(cfg, seed, ep, cfg.n_uavs), tasks,
+    uavs = _draw_profiles(cfg, seed, ep, cfg.n_uavs)
+    tasks = _draw_tasks(cfg, rng_for(seed, ep, "tasks"), goal_cells,
+                        max(u.payload_capacity for u in uavs))
+    return EpisodeSpec(cfg, seed, ep, grid, starts, uavs, tasks,
                        depot=depot, resamples=attempt, **_draw_stress(cfg, seed, ep, cfg.n_uavs))
 
 

@@ -20,6 +20,7 @@ unreliable_ratio: 0.0      # r, swept over {0.0, 0.2, 0.4}
 unreliable_action_noise: 0.3
 unreliable_delivery_failure: 0.3
 p_drop: 0.0                # swept over {0.0, 0.1, 0.2}
+dropout_window: 30         # a dropout falls on a tick uniform in [1, 30): within the missions
 profiles:
   individual: {weight: 0.5, payload_capacity: [1.0, 2.0], energy_capacity: [0.6, 1.0], rep_prior: [0.5, 0.9]}
   enterprise: {weight: 0.3, payload_capacity: [2.0, 5.0], energy_capacity: [0.9, 1.4], rep_prior: [0.7, 0.95]}
