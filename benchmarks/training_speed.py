@@ -5,8 +5,8 @@ always measured the same way, for ours and SB3 alike: the greedy policy on all 1
 maps (VAL_SEED, never trained on), checked after 0.2 s of training, then every max(0.2 s,
 10 % of the time so far). seconds_to_095 = training wall seconds (env/map-pool set-up
 included, the evaluations themselves excluded) at the first check with success >= 0.95 on
-those 100 held-out maps. Our DQN reports every 1024 transitions (log_every) so its checks
-can fall as often as SB3's per-step callback allows.
+those 100 held-out maps. Our DQN reports every 256 transitions (log_every; 8 vector steps)
+so its checks fall close to the schedule, as SB3's per-step callback does.
   ours  core.ppo / core.dqn on the vectorized batch world (default steps, capped at the budget)
   sb3   stable_baselines3 PPO and DQN (default hyperparameters, MlpPolicy 64x64) on the
         project's Gymnasium env sim_world.core.gym_env.UavNavEnv, with the same reward
@@ -83,7 +83,7 @@ def run_ours(algo: str, specs, budget: float, every: float) -> dict:
     def stop(row, net):
         return clock.train_s() >= budget
 
-    extra = {"log_every": 1024} if algo == "dqn" else {}  # callbacks only, not the learning
+    extra = {"log_every": 256} if algo == "dqn" else {}  # callbacks only, not the learning
     net, hist, meta = train(algo, training_source(ACTION_SET), seed=0, callback=cb, stop=stop, **extra)
     clock.check(policy_from_network(net, meta), specs, force=True)
     return {"seconds_to_095": clock.first_095, "final_success": clock.curve[-1][1],

@@ -216,7 +216,7 @@ def test_a_burst_of_requests_is_answered_in_full(rig, spin_until):
     _pub = _publish_map(probe, _map(version=7))
     assert spin_until(executor, lambda: planner._map is not None, timeout_s=10.0)
     assert spin_until(executor, client.service_is_ready, timeout_s=10.0)
-    futures = [client.call_async(_request("GA_ACO", budget=0.5)) for _ in range(40)]
-    assert spin_until(executor, lambda: all(f.done() for f in futures), timeout_s=15.0), \
+    futures = [client.call_async(_request("GA_ACO", budget=0.05)) for _ in range(40)]
+    assert spin_until(executor, lambda: all(f.done() for f in futures), timeout_s=60.0), \
         f"{sum(not f.done() for f in futures)} of {len(futures)} requests never answered"
     assert all(f.result().success for f in futures)

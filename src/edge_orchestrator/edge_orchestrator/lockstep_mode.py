@@ -199,7 +199,8 @@ class LockstepMixin:
         for uid, kind, why in res.rejected:
             self.get_logger().warning(f"rejected {kind} of {uid}: {why}")
         for uid in res.dropped:
-            self.get_logger().warning(f"{uid} dropped: silent past the heartbeat deadline")
+            self.get_logger().warning(f"episode {ep.episode} tick {res.tick}: {uid} dropped: silent "
+                                      f"past the heartbeat deadline ({orch.monitor.deadline:g} ticks)")
         out = conv.assignments_to_msg(res.assignments, orch.pool, ep.episode, res.tick, stamp)
         out.episode_done = res.done
         out.withdrawals = [self._withdrawal(uid, tid, res.tick, stamp) for uid, tid in res.withdrawals]

@@ -42,13 +42,15 @@ class WorldNode(Node):
         self.n_uavs = p("n_uavs", 5, "UAV agents taking part (overrides the scenario's n_uavs)", low=0, high=200, read_only=True)
         self.method = p("method", "proposed", "method name written into the metrics", read_only=True)
         self.tick_timeout_s = p("tick_timeout_s", 2.0, "wall-clock wait for a tick's answers before they count as lost", low=0.001, high=60.0)
+        self.give_up_after = p("give_up_after_ticks", 3, "stop waiting for an agent that missed this many ticks in a row (a crash) until it answers again; 0: always wait", low=0, high=1_000_000)
         self.tick_period_s = p("tick_period_s", 0.1, "simulated seconds per tick (/clock)", low=1e-6, high=3600.0, read_only=True)
         self.discovery_timeout_s = p("discovery_timeout_s", 20.0, "time allowed for every peer to appear in the graph", low=0.1, high=600.0)
         self.exit_after_discovery = p("exit_after_discovery", False, "finish once every peer is discovered (a graph check)")
+        self.wait_for_planner = p("wait_for_planner", True, "discovery waits for the planner too; false: start without it (agents fly on the policy alone)", read_only=True)
         self.record = p("record", "", "MCAP file to record every topic to; empty: no recording", read_only=True)
         self.exit_code = 0
         self.scenarios = resolve_scenarios(self.scenario_path or None, n_uavs=self.n_uavs)
-        self._expected_peers = [names.NODE_ORCHESTRATOR, names.NODE_PLANNER] + [
+        self._expected_peers = [names.NODE_ORCHESTRATOR] + [names.NODE_PLANNER] * self.wait_for_planner + [
             f"{names.NODE_AGENT_PREFIX}{i}" for i in range(self.n_uavs)]
         self.pub_clock = self.create_publisher(Clock, names.CLOCK, 10)
         self.pub_map = self.create_publisher(GridMapMsg, names.WORLD_MAP, qos.MAP)
@@ -86,7 +88,7 @@ class WorldNode(Node):
         elif self._phase == "submitting":
             self._submit_next()
         elif self._phase == "tick" and self._waited() >= self.tick_timeout_s:
-            missing = [i for i in self.stepper.expected() if i not in self._answers]
+            missing = [i for i in self._awaited() if i not in self._answers]
             self.get_logger().warning(
                 f"episode {self.episode} tick {self.stepper.tick}: no answer from "
                 f"{[f'{names.NODE_AGENT_PREFIX}{i}' for i in missing] or 'none'}"
@@ -190,12 +192,20 @@ class WorldNode(Node):
         else:
             self._maybe_step()
 
+    def _awaited(self) -> list[int]:
+        return self.stepper.awaited(self.give_up_after)
+
     def _maybe_step(self) -> None:
-        if self._assignments is not None and all(i in self._answers for i in self.stepper.expected()):
+        if self._assignments is not None and all(i in self._answers for i in self._awaited()):
             self._step()
 
     def _step(self) -> None:
+        before = set(self._awaited())
         self.stepper.step(self._answers)
+        for i in sorted(before - set(self._awaited())):
+            self.get_logger().warning(
+                f"episode {self.episode} tick {self.stepper.tick}: {names.NODE_AGENT_PREFIX}{i} silent "
+                f"for {self.give_up_after} ticks: not waited for until it answers (its answers count as lost)")
         self.global_tick += 1
         self._begin_tick()
 
@@ -228,6 +238,8 @@ class WorldNode(Node):
         if self.recorder is not None:
             self.recorder.stop()
             self.recorder.writer.close()
+            for line in self.recorder.report():
+                print(line, flush=True)
             self.recorder = None
 
     def _finish(self, code: int) -> None:

@@ -439,6 +439,11 @@ class AgentNode(Node):
         ep.flew = mission.flying
         self.stats["ticks_answered"] += 1
 
+    def close(self) -> None:
+        """On shutdown: what went wrong how often (the counters of `stats`)."""
+        counts = ", ".join(f"{k} {v}" for k, v in self.stats.items() if v)
+        print(f"{self.uav_id} stats: {counts or 'nothing counted'}", flush=True)
+
 
 def main(args=None) -> None:
     sys.exit(run_nodes([AgentNode], args=args))

@@ -72,7 +72,9 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
         specs.append(spec("sim_world", "world_node", names.NODE_WORLD,
                           "sim_world.node:WorldNode", required=True,
                           extra={**episode, "episodes": args.episodes, "method": args.method,
-                                 "record": args.record}))
+                                 "record": args.record,
+                                 # launched without the planner: do not wait for it
+                                 **({} if "planner" in wanted else {"wait_for_planner": False})}))
     if "orchestrator" in wanted:
         specs.append(spec("edge_orchestrator", "orchestrator", names.NODE_ORCHESTRATOR,
                           "edge_orchestrator.node:OrchestratorNode",

@@ -96,7 +96,8 @@ class LockstepEpisode:
         got = self._msgs.get(self.tick, {})
         out = {}
         for u in uavs:
-            if not u.in_contact:
+            # a UAV dropped for silence (a crash) is not waited for; it is heard again if it talks
+            if not u.in_contact or self.orch.monitor.is_dropped(u.uav_id):
                 continue
             kinds = [k for _, k, _ in got.get(u.uav_id, [])]
             n_out = int(u.uav_id in owe_outcome)

@@ -175,6 +175,15 @@ class GraphRecorder:
                 out[t] = lost
         return out
 
+    def report(self) -> list[str]:
+        """What a recorder prints when it closes: the totals, and every loss it can see."""
+        counts = self.writer.counts()
+        lines = [f"recorded {sum(counts.values())} messages on {len(counts)} topics to {self.writer.path}"]
+        for topic, st in sorted(self.stats().items()):
+            if st.get("seq_gaps"):
+                lines.append(f"loss on {topic}: {st['seq_gaps']} messages missing")
+        return lines
+
     def skipped(self) -> Dict[str, str]:
         return dict(self._skipped)
 
@@ -212,12 +221,8 @@ class RecorderNode(Node):
             return
         self.recorder.stop()
         self.writer.close()
-        counts = self.writer.counts()
-        print(f"recorded {sum(counts.values())} messages on {len(counts)} topics to {self.output}",
-              file=sys.stderr, flush=True)
-        for topic, st in sorted(self.recorder.stats().items()):
-            if st.get("seq_gaps"):
-                print(f"loss on {topic}: {st['seq_gaps']} messages missing", file=sys.stderr, flush=True)
+        for line in self.recorder.report():
+            print(line, file=sys.stderr, flush=True)
 
 
 def main(args=None) -> None:

@@ -18,24 +18,25 @@ from .networks import QNetwork
 
 @dataclass
 class DQNConfig:
-    n_envs: int = 64
+    n_envs: int = 32
     total_steps: int = 300_000    # env transitions
     buffer_size: int = 100_000
-    batch_size: int = 256
-    lr: float = 5e-4
+    batch_size: int = 128
+    lr: float = 3e-3
     lr_anneal: bool = True        # linear decay to 0: the late, near-greedy buffer cannot unlearn
     gamma: float = 0.99
-    eps_start: float = 1.0
+    eps_start: float = 0.5        # the geodesic-progress features make greedy moves good early
     eps_end: float = 0.02
     eps_fraction: float = 0.3     # of total_steps spent annealing epsilon
-    learning_starts: int = 2_000  # transitions before the first update
+    learning_starts: int = 512    # transitions before the first update
     updates_per_step: int = 1     # gradient steps per vector step
-    target_every: int = 250       # gradient steps between target-network copies
+    target_every: int = 100       # gradient steps between target-network copies
     max_grad_norm: float = 10.0
     hidden: tuple = (64, 64)
     activation: str = "relu"
     pool_size: int = 1024
-    pool_start: int = 64          # maps drawn up front; the rest one per vector step
+    pool_start: int = 16          # maps drawn up front; the rest one per pool_every vector steps
+    pool_every: int = 2           # one new map per 64 transitions
     log_every: int = 4096         # transitions per history row
     seed: int = 0
     threads: int = 1
@@ -48,29 +49,34 @@ class DQNConfig:
 
 
 class ReplayBuffer:
-    """Ring buffer of (obs, action, reward, next_obs, terminal)."""
+    """Ring buffer of (obs, action, reward, next_obs, terminal), one float32 row per
+    transition so that a sample is a single gather."""
 
     def __init__(self, size: int, obs_dim: int):
-        self.obs = np.zeros((size, obs_dim), np.float32)
-        self.next_obs = np.zeros((size, obs_dim), np.float32)
-        self.act = np.zeros(size, np.int64)
-        self.rew = np.zeros(size, np.float32)
-        self.term = np.zeros(size, np.float32)
+        self.data = np.zeros((size, 2 * obs_dim + 3), np.float32)
+        self.d = obs_dim
         self.size, self.ptr, self.full = size, 0, False
 
     def __len__(self) -> int:
         return self.size if self.full else self.ptr
 
+    @property
+    def act(self) -> np.ndarray:
+        return self.data[:len(self), self.d].astype(np.int64)
+
     def add(self, obs, act, rew, next_obs, term) -> None:
-        n = len(act)
+        n, d = len(act), self.d
         i = (self.ptr + np.arange(n)) % self.size
-        self.obs[i], self.act[i], self.rew[i], self.next_obs[i], self.term[i] = obs, act, rew, next_obs, term
+        row = self.data[i]
+        row[:, :d], row[:, d], row[:, d + 1], row[:, d + 2:2 * d + 2], row[:, -1] = obs, act, rew, next_obs, term
+        self.data[i] = row
         self.full = self.full or self.ptr + n >= self.size
         self.ptr = (self.ptr + n) % self.size
 
     def sample(self, rng: np.random.Generator, k: int):
-        i = rng.integers(0, len(self), k)
-        return tuple(torch.from_numpy(a[i]) for a in (self.obs, self.act, self.rew, self.next_obs, self.term))
+        d = self.d
+        b = torch.from_numpy(self.data[rng.integers(0, len(self), k)])
+        return b[:, :d], b[:, d].long(), b[:, d + 1], b[:, d + 2:2 * d + 2], b[:, -1]
 
 
 def epsilon(cfg: DQNConfig, steps: int) -> float:
@@ -85,7 +91,8 @@ def train_dqn(env_source, cfg: DQNConfig, callback=None, stop=None):
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
     t0 = time.perf_counter()
-    env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size, pool_start=cfg.pool_start)
+    env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size, pool_start=cfg.pool_start,
+                   grow_every=cfg.pool_every)
     n_act = env.action_set
     q = QNetwork(OBS_DIM, n_act, cfg.hidden, cfg.activation)
     target = QNetwork(OBS_DIM, n_act, cfg.hidden, cfg.activation)

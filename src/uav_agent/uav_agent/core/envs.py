@@ -3,8 +3,8 @@
 Maps come from a pool (sample_episode under the training seed, episode indices
 0 .. pool_size-1) with their BFS distance fields precomputed, so a reset is an array copy
 and never a fresh BFS. Only the first pool_start maps are drawn up front; the pool then
-grows by pool_growth maps per vector step until it holds pool_size, so training starts at
-once and the draw cost is spread thinly over the run (same maps in the end, same seed ->
+grows by pool_growth maps every grow_every vector steps until it holds pool_size, so training
+starts at once and the draw cost is spread thinly over the run (same maps in the end, same seed ->
 same run). Held-out evaluation uses other seeds (see evaluation.py).
 Every stream is one UAV; `mask` says which streams acted this step (a UAV that already
 arrived waits, untrained, until its env resets).
@@ -47,15 +47,16 @@ class TrainEnv:
 
     def __init__(self, source, n_envs: int, seed: int, pool_size: int = 1024,
                  weights: RewardWeights = TRAIN_WEIGHTS, w_conflict: float = W_CONFLICT,
-                 pool_start: int = 64, pool_growth: int = 1):
+                 pool_start: int = 64, pool_growth: int = 1, grow_every: int = 1):
         if n_envs < 1 or pool_size < 1:
             raise ValueError("n_envs and pool_size must be >= 1")
-        if pool_start < 1 or pool_growth < 0:
-            raise ValueError("pool_start must be >= 1 and pool_growth >= 0")
+        if pool_start < 1 or pool_growth < 0 or grow_every < 1:
+            raise ValueError("pool_start and grow_every must be >= 1 and pool_growth >= 0")
         if not isinstance(source, (ScenarioConfig, FixedMap)):
             raise ValueError(f"source: must be a ScenarioConfig or FixedMap, got {type(source).__name__}")
         self.source, self.seed = source, seed
-        self.pool_size, self.pool_growth = pool_size, pool_growth
+        self.pool_size, self.pool_growth, self.grow_every = pool_size, pool_growth, grow_every
+        self._steps = 0
         self.pool, self.fields = [], None
         self._grow(min(pool_start, pool_size))
         self.action_set = self.pool[0].config.action_set
@@ -120,7 +121,8 @@ class TrainEnv:
         ended = np.flatnonzero(env_done)
         stats = EpisodeStats(self._ret[ended].copy(), w.arrived[ended].mean(axis=1))
         obs = final_obs
-        if self.pool_growth and len(self.pool) < self.pool_size:
+        self._steps += 1
+        if self.pool_growth and len(self.pool) < self.pool_size and self._steps % self.grow_every == 0:
             self._grow(min(self.pool_growth, self.pool_size - len(self.pool)))
         if len(ended):
             self._ret[ended] = 0.0
