@@ -83,12 +83,18 @@ def _notes(scenario, seeds, episodes) -> list:
             cap = max(u.payload_capacity for u in spec.uavs)
             n_tasks += len(spec.tasks)
             n_bad += sum(t.payload > cap for t in spec.tasks)
-    return [f"{n_bad} of {n_tasks} tasks ({100.0 * n_bad / max(n_tasks, 1):.1f}%) in these episodes need more "
-            "payload than any UAV of the pool carries (scenario: tasks.payload up to "
-            f"{cfg.tasks.payload[1]}); no method can deliver them, which caps Success below 1.",
-            f"Dropout: a UAV drops with probability p_drop at a tick uniform in [1, {cfg.t_max}), so in episodes "
-            "that end after 20-40 ticks only a small share of the drops happen before the end; that is why "
-            "p_drop barely moves the numbers here.",
+    window = min(cfg.dropout_window or cfg.t_max, cfg.t_max)
+    payload = (f"{n_bad} of {n_tasks} tasks ({100.0 * n_bad / max(n_tasks, 1):.1f}%) in these episodes "
+               "need more payload than any UAV of the pool carries; no method can deliver them."
+               if n_bad else
+               f"Every task of these {n_tasks} can be carried by some UAV of its pool (task payloads "
+               "are drawn up to the pool's largest capacity; Eq. (13) decides which UAVs qualify).")
+    return [payload,
+            f"Dropout: a UAV drops with probability p_drop at a tick uniform in [1, {window}) "
+            "(scenario dropout_window), i.e. during the missions, which last 5-40 ticks here.",
+            "Reliability: each episode starts a fresh orchestrator whose rep_i are the owners' priors, "
+            "drawn independently of which UAVs are unreliable, so within one episode gating can only "
+            "act on what rep learns from that episode's outcomes; hence gating on and off differ little.",
             "The paper's tables disagree with each other (Table 5 DQN Success 0.970 vs 0.292 at r = 0 in "
             "Tables 6/8 and 0.487 at p_drop = 0 in Table 7; Table 7's baselines are identical at every p_drop), "
             "so each of our tables is set beside the matching paper table only.",

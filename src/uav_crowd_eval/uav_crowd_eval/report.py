@@ -14,8 +14,8 @@ from .tables import SHOWN, TITLES, fmt, markdown, paper_markdown
 WHY = {
     ("Success", "higher"): "our policies reach the goal cell and every task is dispatched at t = 0, "
                            "while the paper's episodes mostly time out at T_max",
-    ("Success", "lower"): "undelivered tasks here are the ones no UAV in the pool can carry (payload), "
-                          "failed deliveries of unreliable UAVs, or tasks whose re-dispatch budget was spent",
+    ("Success", "lower"): "undelivered tasks here are failed deliveries of unreliable UAVs, tasks whose "
+                          "re-dispatch budget was spent, or tasks of UAVs that dropped out",
     ("Utility", "higher"): "U = V_task - λ_col·C_col - λ_pay·P with our task values (1-10 each, 3 tasks) "
                            "and few collisions; the paper does not give its V_task scale",
     ("Utility", "lower"): "U = V_task - λ_col·C_col - λ_pay·P with our task values (1-10 each, 3 tasks); "
@@ -33,7 +33,7 @@ WHY = {
     ("ReachSteps", "higher"): "an undelivered task counts T_max, which raises the mean",
     ("ReachSteps", "lower"): "tasks are flown on short geodesic routes from t = 0 and the episode ends "
                              "when every task settles; the paper's 200.0 is its timeout saturation",
-    ("EnergyLeft", "higher"): "a flight of 10-20 moves drains only 10-25% of a 60-150-move battery",
+    ("EnergyLeft", "higher"): "a flight of 5-20 moves drains a small share of a 60-150-move battery",
     ("EnergyLeft", "lower"): "long flights and detours drain the battery",
 }
 
