@@ -45,7 +45,7 @@ def fig8_utility_decomposition(rows: list, lambda_col: float, lambda_pay: float,
     ax.set_xticks(x, [r.label for r in rows], rotation=15)
     ax.set_ylabel("per-episode mean")
     ax.set_title("Figure 8: utility decomposition (nominal)")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return _save(fig, path)
 
 
