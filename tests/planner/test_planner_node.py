@@ -48,7 +48,7 @@ def rig(ros_context):
     executor = MultiThreadedExecutor(num_threads=4, context=ros_context)
     probe = rclpy.create_node("planner_probe", context=ros_context)
     executor.add_node(probe)
-    client = probe.create_client(PlanRoute, names.SRV_PLAN_ROUTE)
+    client = probe.create_client(PlanRoute, names.SRV_PLAN_ROUTE, qos_profile=qos.SERVICE)
     started = []
 
     def start_planner(**kwargs):
