@@ -17,3 +17,14 @@ def build(n_uavs=3, mode="crowd", ledger_path=None, seed=0, **cfg):
         orch.report_status(parts[uid].status((k, 0), 1.0, 0.0), 0.0)
     return orch, parts
 
+
+
+class NodeRig:
+    """Base of the node test rigs: an orchestrator node and a probe node on one executor
+    (subclasses set self.node, self.probe, self.ex)."""
+
+    def close(self):
+        for n in (self.node, self.probe):
+            self.ex.remove_node(n)
+            n.destroy_node()
+        self.ex.shutdown()

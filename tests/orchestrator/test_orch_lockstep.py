@@ -26,12 +26,13 @@ from sim_world.core.config import ScenarioConfig
 from sim_world.core.lockstep import Intent, WorldStepper
 from sim_world.core.scenario import rng_for, sample_episode
 from uav_agent.core.mission import StepFlags, UavMission
+from orchestrator_helpers import NodeRig
 from uav_crowd_common import names, qos
 
 OWNER_CODE = {v: k for k, v in OWNER_KINDS.items()}
 
 
-class Rig:
+class Rig(NodeRig):
     """The node in lockstep mode and a probe playing world and agents over ROS."""
 
     def __init__(self, ctx, spin_until, **params):
@@ -101,23 +102,11 @@ class Rig:
         assert ok, f"no AssignmentArray for tick {t}"
         return [a for a in self.got[AssignmentArray] if a.tick == t and a.episode == self.episode][-1]
 
-    def close(self):
-        for n in (self.node, self.probe):
-            self.ex.remove_node(n)
-            n.destroy_node()
-        self.ex.shutdown()
 
 
 @pytest.fixture
-def rig(ros_context, spin_until):
-    made = []
-
-    def make(**params):
-        made.append(Rig(ros_context, spin_until, **params))
-        return made[-1]
-    yield make
-    for r in made:
-        r.close()
+def rig(make_rig):
+    return lambda **params: make_rig(Rig, **params)
 
 
 def _map(k=0, size=8, t_max=20):

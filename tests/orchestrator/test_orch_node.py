@@ -18,12 +18,13 @@ from edge_orchestrator.core.credentials import CredentialAuthority, make_throwaw
 from edge_orchestrator.core.messages import Participant
 from edge_orchestrator.core.task_pool import TaskState
 from edge_orchestrator.node import OrchestratorNode
+from orchestrator_helpers import NodeRig
 from uav_crowd_common import names, qos
 
 DEADLINE_S = 0.3
 
 
-class Rig:
+class Rig(NodeRig):
     """The node, a probe node that plays the UAVs, and helpers to drive them over ROS."""
 
     def __init__(self, ctx, spin_until, **params):
@@ -107,23 +108,11 @@ class Rig:
             setattr(task, k, v)
         return self.call(self.sub, SubmitTask.Request(task=task))
 
-    def close(self):
-        for n in (self.node, self.probe):
-            self.ex.remove_node(n)
-            n.destroy_node()
-        self.ex.shutdown()
 
 
 @pytest.fixture
-def rig(ros_context, spin_until):
-    made = []
-
-    def make(**params):
-        made.append(Rig(ros_context, spin_until, **params))
-        return made[-1]
-    yield make
-    for r in made:
-        r.close()
+def rig(make_rig):
+    return lambda **params: make_rig(Rig, **params)
 
 
 def test_signing_helpers_define_the_payload():
