@@ -36,3 +36,16 @@ def _spin_until(executor, predicate, timeout_s: float = 10.0, step_s: float = 0.
 @pytest.fixture
 def spin_until():
     return _spin_until
+
+
+@pytest.fixture
+def make_rig(ros_context, spin_until):
+    """make_rig(RigClass, **params): a node test rig on this test's context, closed after it."""
+    made = []
+
+    def make(cls, **params):
+        made.append(cls(ros_context, spin_until, **params))
+        return made[-1]
+    yield make
+    for r in made:
+        r.close()
