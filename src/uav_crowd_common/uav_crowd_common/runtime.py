@@ -17,7 +17,8 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
     (the world node does so after its last episode)."""
     # rclpy's own handlers turn SIGINT and SIGTERM into a context shutdown that wakes the
     # executor from inside its C wait (a Python-level handler would only run after it).
-    rclpy.init(args=args)
+    context = rclpy.get_default_context()
+    rclpy.init(args=args, context=context)
     nodes = []
     code = 0
     try:
@@ -29,6 +30,11 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
         executor.spin()
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
+    except Exception:
+        # A signal may shut the context down while a callback is inside an rcl call, which
+        # then fails with "context is invalid": that is the shutdown, not a bug.
+        if context.ok():
+            raise
     except (InvalidParameterValueException, ParameterException, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         code = 2
