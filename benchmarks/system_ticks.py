@@ -15,6 +15,8 @@ Ticks are timed from the recording: the DDS source timestamps of /world/tick per
 the first 2 intervals of each episode (registration, first plans) are left out as start-up.
 Ping-pong: this process and a child process on the same domain bounce an std_msgs/Int64 on
 loopback (reliable, keep-last 10), rclpy on both sides, p50/p99 round trip.
+Fan-out (N <= 10): one Int64 out to N rclpy echo processes and all N answers back
+(benchmarks/dds_fanout.py); a tick holds two of these, so it is the floor for N agents.
 Recorder: McapBagWriter messages/s for 52-byte CDR messages (benchmarks/recorder_rate.py),
 and end to end: the child bursts Int64 messages over DDS into a GraphRecorder here.
 Every process: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, ROS_DOMAIN_ID (default 101 + pid % 100).
@@ -240,12 +242,17 @@ def main() -> None:
     print(f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, loopback discovery; N = {ns}, modes {modes}",
           flush=True)
 
+    from dds_fanout import fanout_rtt
     from recorder_rate import bag_writer_rate
 
     mid = pingpong_and_recorder(trips, 5000 if args.quick else 20000)
     rtt = mid["pingpong_rtt_ms"]
     print(f"DDS ping-pong (2 processes, reliable, depth 10): p50 {rtt:.3f} ms, "
           f"p99 {mid['pingpong_p99_ms']:.3f} ms over {mid['pingpong_trips']} round trips", flush=True)
+    fanout = {n: fanout_rtt(n, trips) for n in ns if n <= 10}
+    for n, f in fanout.items():
+        print(f"DDS fan-out/fan-in to {n} echo processes: p50 {f['p50_ms']:.3f} ms, "
+              f"p99 {f['p99_ms']:.3f} ms over {f['trips']} round trips", flush=True)
     rec_zstd = bag_writer_rate(50_000 if args.quick else 200_000, "zstd", io.BytesIO())
     dds = mid["recorder_dds"]
     print(f"recorder: McapBagWriter (zstd, memory) {rec_zstd:,.0f} msg/s; over DDS "
@@ -284,14 +291,21 @@ def main() -> None:
     med = fig("idle", "median_ms")
     n10 = med.get("processes", {}).get("10")
     ratio = None if n10 is None else n10 / rtt
+    fan10 = fanout.get(10, {}).get("p50_ms")
+    over_fan = None if n10 is None or not fan10 else n10 / fan10
     if ratio is not None:
         print(f"N=10 processes: one tick (median) = {ratio:.2f} x the ping-pong round trip "
               f"(goal <= 4): {'met' if ratio <= 4 else 'NOT met'}", flush=True)
+    if over_fan is not None:
+        print(f"N=10 processes: one tick (median) = {over_fan:.2f} x the 10-way fan-out/fan-in round "
+              f"trip ({fan10:.3f} ms = {fan10 / rtt:.1f} x the ping-pong; a tick holds two)", flush=True)
     print(json.dumps({
         "ticks_per_s": tps, "tick_median_ms": med, "tick_p95_ms": fig("idle", "p95_ms"),
         "busy_ticks_per_s": fig("busy", "ticks_per_s"), "busy_tick_median_ms": fig("busy", "median_ms"),
         "pingpong_rtt_ms": round(rtt, 4), "pingpong_p99_ms": round(mid["pingpong_p99_ms"], 4),
         "tick_over_rtt_n10_processes": None if ratio is None else round(ratio, 2),
+        "fanout_rtt_ms": {str(n): round(f["p50_ms"], 4) for n, f in fanout.items() if f["p50_ms"]},
+        "tick_over_fanout_n10_processes": None if over_fan is None else round(over_fan, 2),
         "recorder_messages_per_s": {"mcap_writer_zstd_memory": round(rec_zstd),
                                     "dds_end_to_end": round(dds["messages_per_s"]),
                                     "dds_recorded": dds["recorded"], "dds_published": dds["published"]},

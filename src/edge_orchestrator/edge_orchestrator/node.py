@@ -62,8 +62,9 @@ class OrchestratorNode(LockstepMixin, Node):
                 ledger_path=p["ledger_path"] or None, redispatch_failed=p["redispatch_failed"])
             self.orch = Orchestrator(config, self.authority, p["seed"])
 
-        self.pub_assign = self.create_publisher(AssignmentArray, names.ORCH_ASSIGNMENTS, qos.LOCKSTEP)
-        self.pub_tasks = self.create_publisher(TaskArray, names.ORCH_TASKS, qos.LOCKSTEP)
+        self.pub_assign = self.create_publisher(AssignmentArray, names.ORCH_ASSIGNMENTS, qos.LOCKSTEP,
+                                                 event_callbacks=qos.QUIET_PUB)
+        self.pub_tasks = self.create_publisher(TaskArray, names.ORCH_TASKS, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
         self.pub_pay = self.create_publisher(PaymentArray, names.ORCH_PAYMENTS, qos.EPISODE_RESULTS)
         self.pub_metrics = self.create_publisher(EpisodeMetricsMsg, names.ORCH_METRICS,
                                                  qos.EPISODE_RESULTS)
@@ -81,7 +82,8 @@ class OrchestratorNode(LockstepMixin, Node):
         on_outcome = (lambda m: self._lockstep_report(m, "outcome")) if lock else self._on_outcome
         self.create_subscription(UavStatus, names.UAV_STATUS, on_status,
                                  qos.status(p["heartbeat_deadline_s"]), event_callbacks=events)
-        self.create_subscription(TaskOutcome, names.UAV_OUTCOME, on_outcome, qos.LOCKSTEP)
+        self.create_subscription(TaskOutcome, names.UAV_OUTCOME, on_outcome, qos.LOCKSTEP,
+                                 event_callbacks=qos.QUIET_SUB)
         if lock:
             self._setup_lockstep(CORE_MODE[p["mode"]])
             self.get_logger().info(

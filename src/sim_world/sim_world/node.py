@@ -52,11 +52,13 @@ class WorldNode(Node):
         self.scenarios = resolve_scenarios(self.scenario_path or None, n_uavs=self.n_uavs)
         self._expected_peers = [names.NODE_ORCHESTRATOR] + [names.NODE_PLANNER] * self.wait_for_planner + [
             f"{names.NODE_AGENT_PREFIX}{i}" for i in range(self.n_uavs)]
-        self.pub_clock = self.create_publisher(Clock, names.CLOCK, 10)
+        self.pub_clock = self.create_publisher(Clock, names.CLOCK, 10, event_callbacks=qos.QUIET_PUB)
         self.pub_map = self.create_publisher(GridMapMsg, names.WORLD_MAP, qos.MAP)
-        self.pub_tick = self.create_publisher(WorldTick, names.WORLD_TICK, qos.LOCKSTEP)
-        self.create_subscription(UavAction, names.UAV_ACTION, self._on_action, qos.LOCKSTEP)
-        self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS, self._on_assignments, qos.LOCKSTEP)
+        self.pub_tick = self.create_publisher(WorldTick, names.WORLD_TICK, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
+        self.create_subscription(UavAction, names.UAV_ACTION, self._on_action, qos.LOCKSTEP,
+                                 event_callbacks=qos.QUIET_SUB)
+        self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS, self._on_assignments, qos.LOCKSTEP,
+                                 event_callbacks=qos.QUIET_SUB)
         self.create_subscription(EpisodeMetrics, names.ORCH_METRICS, self._on_metrics, qos.EPISODE_RESULTS)
         self.submit = self.create_client(SubmitTask, names.SRV_SUBMIT_TASK, qos_profile=qos.SERVICE)
         self.recorder = self._make_recorder() if self.record else None
@@ -73,11 +75,18 @@ class WorldNode(Node):
         self.get_logger().info(
             f"world node: simulator of the crowdsourced multi-UAV grid world ({self.n_uavs} UAVs, "
             f"seed {self.seed}, {self.episodes} episodes, scenario {self.scenario_path or 'paper default'})")
+        # Polled fast while discovering and submitting; while ticking it only times answers out,
+        # and a 100 Hz wake-up there would cost more than the tick's own messages.
         self._watchdog = self.create_timer(0.01, self._on_watchdog)
+        self._tick_watchdog = self.create_timer(min(max(self.tick_timeout_s / 20.0, 0.01), 0.1), self._on_watchdog)
 
     # ------------------------------------------------------------ phases
     def _enter(self, phase: str) -> None:
         self._phase, self._phase_since = phase, time.monotonic()
+        if phase == "tick":
+            self._watchdog.cancel()
+        elif self._watchdog.is_canceled():
+            self._watchdog.reset()
 
     def _waited(self) -> float:
         return time.monotonic() - self._phase_since

@@ -34,6 +34,7 @@ from uav_agent import conversions as conv
 from uav_agent.core.mission import UavMission
 from uav_agent.core.policy import SHIPPED, load_policy
 from uav_crowd_common import names, qos
+from uav_crowd_common.oneshots import OneShots
 from uav_crowd_common.params import declare
 from uav_crowd_common.runtime import run_nodes
 
@@ -117,16 +118,17 @@ class AgentNode(Node):
         self.ep: Optional[_Episode] = None
         self.tick: Optional[_Tick] = None
         self._early: list = []   # WorldTicks of an episode whose map has not come yet
-        self._oneshots: dict = {}
+        self._oneshots = OneShots(self, Clock(clock_type=ClockType.STEADY_TIME))
         self._plan_seq = 0
         self._plan_pending = None  # (token, future, task_id)
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.pub_status = self.create_publisher(UavStatus, names.UAV_STATUS, qos.status(self.heartbeat_deadline_s))
-        self.pub_outcome = self.create_publisher(TaskOutcome, names.UAV_OUTCOME, qos.LOCKSTEP)
-        self.pub_action = self.create_publisher(UavAction, names.UAV_ACTION, qos.LOCKSTEP)
+        self.pub_status = self.create_publisher(UavStatus, names.UAV_STATUS, qos.status(self.heartbeat_deadline_s),
+                                                 event_callbacks=qos.QUIET_PUB)
+        self.pub_outcome = self.create_publisher(TaskOutcome, names.UAV_OUTCOME, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
+        self.pub_action = self.create_publisher(UavAction, names.UAV_ACTION, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
         self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP)
-        self.create_subscription(WorldTick, names.WORLD_TICK, self._on_tick, qos.LOCKSTEP)
-        self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS, self._on_assignments, qos.LOCKSTEP)
+        self.create_subscription(WorldTick, names.WORLD_TICK, self._on_tick, qos.LOCKSTEP, event_callbacks=qos.QUIET_SUB)
+        self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS, self._on_assignments, qos.LOCKSTEP,
+                                 event_callbacks=qos.QUIET_SUB)
         self.register_client = self.create_client(RegisterUav, names.SRV_REGISTER_UAV, qos_profile=qos.SERVICE)
         self.plan_client = self.create_client(PlanRoute, names.SRV_PLAN_ROUTE, qos_profile=qos.SERVICE)
         self.get_logger().info(f"UAV agent {self.uav_id}: {self.policy_name} policy, planner {self.planner}, "
@@ -139,19 +141,10 @@ class AgentNode(Node):
 
     # ------------------------------------------------------------ timers (steady clock)
     def _after(self, key: str, seconds: float, callback) -> None:
-        """One-shot timer `key` (replacing one of that key)."""
-        self._cancel(key)
-
-        def fire():
-            self._cancel(key)
-            callback()
-        self._oneshots[key] = self.create_timer(seconds, fire, clock=self._steady)
+        self._oneshots.after(key, seconds, callback)
 
     def _cancel(self, key: str) -> None:
-        timer = self._oneshots.pop(key, None)
-        if timer is not None:
-            timer.cancel()
-            self.destroy_timer(timer)
+        self._oneshots.cancel(key)
 
     # ------------------------------------------------------------ episodes
     def _on_map(self, msg: GridMapMsg) -> None:

@@ -1,5 +1,13 @@
 """QoS profiles, one per kind of traffic."""
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# Per-tick endpoints go without rclpy's default incompatible-QoS/type event handlers: each
+# handler is a waitable that the executor re-adds on every wake-up, a fifth of an agent's CPU
+# per tick (benchmarks/system_ticks.py). Our own endpoints all take their profiles from this
+# module, so they match; the map and the orchestrator's status subscription keep handlers.
+QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
+QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
 
 # The map is published once per episode; late joiners must still get it.
 MAP = QoSProfile(

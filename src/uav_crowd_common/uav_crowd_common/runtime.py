@@ -1,6 +1,7 @@
 """Run nodes the way every uav-crowd executable does: clean exit (code 0) on SIGINT/SIGTERM."""
 from __future__ import annotations
 
+import os
 import sys
 from typing import Callable, Sequence
 
@@ -27,7 +28,7 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
         executor = MultiThreadedExecutor(threads) if threads > 1 else SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)
-        executor.spin()
+        _spin(executor, nodes)
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
     except Exception:
@@ -46,3 +47,21 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
             node.destroy_node()
         rclpy.try_shutdown()
     return getattr(nodes[0], "exit_code", code) if nodes and code == 0 else code
+
+
+def _spin(executor, nodes) -> None:
+    """executor.spin(); under cProfile when $UAV_CROWD_PROFILE_DIR names a folder (a
+    <first node name>.prof per process, for `python -m pstats`)."""
+    folder = os.environ.get("UAV_CROWD_PROFILE_DIR")
+    if not folder:
+        return executor.spin()
+    import cProfile
+
+    import time
+
+    profile = cProfile.Profile(time.process_time)  # CPU time: blocking waits do not count
+    try:
+        profile.runcall(executor.spin)
+    finally:
+        os.makedirs(folder, exist_ok=True)
+        profile.dump_stats(os.path.join(folder, f"{nodes[0].get_name()}.prof"))

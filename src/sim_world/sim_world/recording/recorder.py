@@ -14,6 +14,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from uav_crowd_common.params import declare
+from uav_crowd_common.qos import QUIET_SUB
 from uav_crowd_common.runtime import run_nodes
 
 from .writer import COMPRESSIONS, McapBagWriter
@@ -132,7 +133,8 @@ class GraphRecorder:
         def on_message(data: bytes, info: dict, topic=topic, type_name=type_name) -> None:
             self._record(topic, type_name, data, info)
 
-        self._subs[topic] = self.node.create_subscription(msg_type, topic, on_message, qos, raw=True)
+        self._subs[topic] = self.node.create_subscription(msg_type, topic, on_message, qos, raw=True,
+                                                          event_callbacks=QUIET_SUB)
         self.node.get_logger().info(
             f"recording {topic} [{type_name}] ({qos.reliability.name.lower()}, {qos.durability.name.lower()})")
 
