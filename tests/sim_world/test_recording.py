@@ -68,6 +68,20 @@ def test_schema_is_the_definition_then_each_dependency_once():
         schema_text("UavStatus")
 
 
+def test_service_event_schema_is_the_generated_type_with_both_halves_of_the_srv():
+    text = schema_text("uav_crowd_msgs/srv/PlanRoute_Event")
+    parts = dict(split_schema(text))
+    assert parts[None].split() == ["service_msgs/ServiceEventInfo", "info", "PlanRoute_Request[<=1]",
+                                   "request", "PlanRoute_Response[<=1]", "response"]
+    request, response = parts["uav_crowd_msgs/srv/PlanRoute_Request"], parts["uav_crowd_msgs/srv/PlanRoute_Response"]
+    assert "uav_crowd_msgs/Cell start" in request and "uint8 ALGO_GA_ACO=2" in request
+    assert "bool success" in response and "uav_crowd_msgs/Cell[] waypoints" in response
+    assert "---" not in request + response and "bool success" not in request
+    assert {"service_msgs/msg/ServiceEventInfo", "builtin_interfaces/msg/Time", "uav_crowd_msgs/msg/Cell"} <= set(parts)
+    with pytest.raises(ValueError, match="type_name"):
+        schema_text("uav_crowd_msgs/srv/PlanRoute")   # a service is no message; its parts are
+
+
 DECODE_WITHOUT_PROJECT = textwrap.dedent("""
     import json, sys
     try:

@@ -69,12 +69,13 @@ class OrchestratorNode(LockstepMixin, Node):
         self.pub_metrics = self.create_publisher(EpisodeMetricsMsg, names.ORCH_METRICS,
                                                  qos.EPISODE_RESULTS)
         lock = self.lockstep
-        self.create_service(RegisterUav, names.SRV_REGISTER_UAV,
-                            self._lockstep_register if lock else self._on_register,
-                            qos_profile=qos.SERVICE)
-        self.create_service(SubmitTask, names.SRV_SUBMIT_TASK,
-                            self._lockstep_submit if lock else self._on_submit,
-                            qos_profile=qos.SERVICE)
+        register = self.create_service(RegisterUav, names.SRV_REGISTER_UAV,
+                                       self._lockstep_register if lock else self._on_register,
+                                       qos_profile=qos.SERVICE)
+        qos.introspect(self, register, contents=False)   # its requests carry credential tokens
+        qos.introspect(self, self.create_service(SubmitTask, names.SRV_SUBMIT_TASK,
+                                                 self._lockstep_submit if lock else self._on_submit,
+                                                 qos_profile=qos.SERVICE))
         events = SubscriptionEventCallbacks(deadline=self._on_deadline_missed,
                                             liveliness=self._on_liveliness_changed,
                                             incompatible_qos=self._on_incompatible_qos)

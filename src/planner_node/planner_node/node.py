@@ -36,8 +36,9 @@ class PlannerNode(Node):
         self.requests_served = 0
         self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP,
                                  callback_group=MutuallyExclusiveCallbackGroup())
-        self.create_service(PlanRoute, names.SRV_PLAN_ROUTE, self._on_plan,
-                            qos_profile=qos.SERVICE, callback_group=ReentrantCallbackGroup())
+        qos.introspect(self, self.create_service(PlanRoute, names.SRV_PLAN_ROUTE, self._on_plan,
+                                                 qos_profile=qos.SERVICE,
+                                                 callback_group=ReentrantCallbackGroup()))
         self.get_logger().info("planner node: GA / ACO / GA_ACO / A* route refinement service "
                                f"on {names.SRV_PLAN_ROUTE}")
 

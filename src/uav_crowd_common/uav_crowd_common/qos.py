@@ -61,3 +61,13 @@ SERVICE = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+
+
+def introspect(node, service, contents: bool = True) -> None:
+    """Publish `service`'s requests and responses on `<service>/_service_event` (service
+    introspection, REP 2012), which the recorder keeps like any topic. `contents=False` sends
+    who/when/sequence only: for a request that carries a credential token."""
+    from rclpy.service_introspection import ServiceIntrospectionState
+
+    state = ServiceIntrospectionState.CONTENTS if contents else ServiceIntrospectionState.METADATA
+    service.configure_introspection(node.get_clock(), SERVICE, state)

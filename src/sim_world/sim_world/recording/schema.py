@@ -3,6 +3,11 @@
 The top-level .msg definition comes first; every dependency follows once, each after a line
 of 80 '=' and a line `MSG: pkg/msg/Type`. Definitions are read from the `share/<pkg>/msg`
 folders of the ament prefixes (AMENT_PREFIX_PATH, then this interpreter's prefix).
+
+Service introspection topics carry `pkg/srv/Name_Event`, which has no .msg file: its text is
+the generated type's (`service_msgs/ServiceEventInfo info`, `Name_Request[<=1] request`,
+`Name_Response[<=1] response`), and `pkg/srv/Name_Request` / `_Response` are the two halves
+of `share/<pkg>/srv/Name.srv`, so a generic ros2msg decoder can read the events.
 """
 from __future__ import annotations
 
@@ -21,14 +26,27 @@ PRIMITIVES = frozenset({
 })
 
 
+SERVICE_PARTS = ("_Request", "_Response", "_Event")
+
+
 def normalize_type_name(type_name: str) -> str:
-    """'pkg/Type' or 'pkg/msg/Type' -> 'pkg/msg/Type'; ValueError otherwise."""
+    """'pkg/Type' or 'pkg/msg/Type' -> 'pkg/msg/Type'; 'pkg/srv/Name_Event' (or _Request,
+    _Response) as it is; ValueError otherwise."""
     parts = type_name.strip().split("/")
     if len(parts) == 2 and all(parts):
         return f"{parts[0]}/msg/{parts[1]}"
     if len(parts) == 3 and all(parts) and parts[1] == "msg":
         return type_name.strip()
-    raise ValueError(f"type_name must be 'pkg/msg/Type' or 'pkg/Type', got {type_name!r}")
+    if len(parts) == 3 and all(parts) and parts[1] == "srv" and parts[2].endswith(SERVICE_PARTS):
+        return type_name.strip()
+    raise ValueError(f"type_name must be 'pkg/msg/Type', 'pkg/Type' or 'pkg/srv/Name_Event' "
+                     f"(_Request, _Response), got {type_name!r}")
+
+
+def _service_part(name: str) -> Tuple[str, str]:
+    """'Name_Event' -> ('Name', '_Event')."""
+    suffix = next(x for x in SERVICE_PARTS if name.endswith(x))
+    return name[: -len(suffix)], suffix
 
 
 def ament_prefixes() -> List[Path]:
@@ -44,11 +62,13 @@ def ament_prefixes() -> List[Path]:
 
 
 def find_msg_file(type_name: str, prefixes: Optional[Sequence[Path]] = None) -> Path:
-    """The .msg file of `type_name`; FileNotFoundError naming the folders searched."""
-    pkg, _, name = normalize_type_name(type_name).split("/")
+    """The .msg file of `type_name` (the .srv file of a service part); FileNotFoundError
+    naming the folders searched."""
+    pkg, kind, name = normalize_type_name(type_name).split("/")
+    file_name = f"{_service_part(name)[0]}.srv" if kind == "srv" else f"{name}.msg"
     searched = []
     for prefix in (prefixes if prefixes is not None else ament_prefixes()):
-        candidate = Path(prefix) / "share" / pkg / "msg" / f"{name}.msg"
+        candidate = Path(prefix) / "share" / pkg / kind / file_name
         if candidate.is_file():
             return candidate
         searched.append(str(candidate.parent))
@@ -80,7 +100,40 @@ def field_dependencies(definition: str, package: str) -> List[str]:
 
 @lru_cache(maxsize=None)
 def _read_definition(type_name: str, prefixes: Tuple[Path, ...]) -> str:
-    return find_msg_file(type_name, prefixes).read_text(encoding="utf-8")
+    text = find_msg_file(type_name, prefixes).read_text(encoding="utf-8")
+    pkg, kind, name = type_name.split("/")
+    if kind != "srv":
+        return text
+    base, part = _service_part(name)
+    if part == "_Event":
+        return (f"service_msgs/ServiceEventInfo info\n{base}_Request[<=1] request\n"
+                f"{base}_Response[<=1] response\n")
+    lines = text.splitlines(keepends=True)
+    cut = next((i for i, ln in enumerate(lines) if ln.strip() == "---"), None)
+    if cut is None:
+        raise ValueError(f"{type_name}: no '---' line in {find_msg_file(type_name, prefixes)}")
+    return _qualify("".join(lines[:cut] if part == "_Request" else lines[cut + 1:]), pkg)
+
+
+def _qualify(text: str, package: str) -> str:
+    """`Cell start` -> `pkg/Cell start`: a service part is named pkg/srv/..., and generic
+    decoders would look a bare field type up under that name instead of pkg/msg/."""
+    out = []
+    for line in text.splitlines(keepends=True):
+        token = line.split()[0] if line.strip() and not line.lstrip().startswith("#") else ""
+        base = token.split("[")[0].split("<=")[0]
+        if base and "/" not in base and "=" not in token and base not in PRIMITIVES:
+            line = line.replace(token, f"{package}/{token}", 1)
+        out.append(line)
+    return "".join(out)
+
+
+def _resolve(dep: str, owner: str) -> str:
+    """A service part's bare `Name_Request`/`_Response` field lives in its package's srv/."""
+    pkg, kind, name = dep.split("/")
+    if owner.split("/")[1] == "srv" and kind == "msg" and name.endswith(SERVICE_PARTS[:2]):
+        return f"{pkg}/srv/{name}"
+    return dep
 
 
 def collect_definitions(type_name: str, prefixes: Optional[Iterable[Path]] = None
@@ -97,7 +150,7 @@ def collect_definitions(type_name: str, prefixes: Optional[Iterable[Path]] = Non
         text = _read_definition(name, key)
         order.append((name, text))
         for dep in field_dependencies(text, name.split("/")[0]):
-            visit(dep)
+            visit(_resolve(dep, name))
 
     visit(normalize_type_name(type_name))
     return order
