@@ -262,6 +262,53 @@ def test_graph_recorder_counts_equal_published_and_latched_map_is_caught(ros_con
     assert seqs == list(range(500))
 
 
+def test_shared_endpoints_record_each_message_once_and_take_over_a_discovered_topic(ros_context, spin_until, tmp_path):
+    """A node that records the topics it publishes or takes itself (the world node)."""
+    path = tmp_path / "shared.mcap"
+    node = rclpy.create_node("shares_its_endpoints", context=ros_context)
+    other = rclpy.create_node("agent_like", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    for n in (node, other):
+        executor.add_node(n)
+    status_pub = other.create_publisher(msgs.UavStatus, names.UAV_STATUS, qos.LOCKSTEP)
+    tick_pub = node.create_publisher(msgs.WorldTick, names.WORLD_TICK, qos.LOCKSTEP)
+    writer = McapBagWriter(str(path))
+    recorder = GraphRecorder(node, writer)
+    try:
+        assert spin_until(executor, lambda: names.UAV_STATUS in recorder._subs
+                          and recorder._subs[names.UAV_STATUS] is not None, timeout_s=10.0)
+        status_pub.publish(_status(0))   # recorded by the recorder's own subscription
+        assert spin_until(executor, lambda: recorder.stats()[names.UAV_STATUS]["received"] == 1)
+        record_tick = recorder.share(names.WORLD_TICK, "uav_crowd_msgs/msg/WorldTick", [qos.LOCKSTEP])
+        record_status = recorder.share(names.UAV_STATUS, "uav_crowd_msgs/msg/UavStatus", [qos.LOCKSTEP])
+        taken = []
+        node.create_subscription(msgs.UavStatus, names.UAV_STATUS,
+                                 lambda data, info: (record_status(data, info), taken.append(data)),
+                                 qos.LOCKSTEP, raw=True)
+        assert spin_until(executor, lambda: status_pub.get_subscription_count() == 1, timeout_s=10.0), \
+            "the recorder's own subscription is gone: the node's endpoint took over"
+        for i in range(1, 6):
+            status_pub.publish(_status(i))
+            data = serialize_message(_tick(i))
+            tick_pub.publish(data)
+            record_tick(data, {})
+        assert spin_until(executor, lambda: len(taken) == 5)
+        for _ in range(30):   # a discovery round must not subscribe the shared topics again
+            executor.spin_once(timeout_sec=0.01)
+        recorder.discover()
+        assert status_pub.get_subscription_count() == 1
+        assert tick_pub.get_subscription_count() == 0
+    finally:
+        recorder.stop()
+        writer.close()
+        for n in (node, other):
+            executor.remove_node(n)
+            n.destroy_node()
+    assert summarize(str(path)).counts() == {names.UAV_STATUS: 6, names.WORLD_TICK: 5}
+    seqs = [m.seq for t, _ty, m, _lt in iter_messages(str(path), [names.UAV_STATUS])]
+    assert seqs == list(range(6))
+
+
 def test_replay_republishes_filtered_faster_and_in_order(ros_context, spin_until, tmp_path):
     path = tmp_path / "replay.mcap"
     step_ns = 50_000_000

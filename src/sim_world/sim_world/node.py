@@ -11,6 +11,7 @@ import sys
 import time
 
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 
 from uav_crowd_msgs.msg import AssignmentArray, EpisodeMetrics, GridMap as GridMapMsg, UavAction, WorldTick
@@ -52,16 +53,21 @@ class WorldNode(Node):
         self.scenarios = resolve_scenarios(self.scenario_path or None, n_uavs=self.n_uavs)
         self._expected_peers = [names.NODE_ORCHESTRATOR] + [names.NODE_PLANNER] * self.wait_for_planner + [
             f"{names.NODE_AGENT_PREFIX}{i}" for i in range(self.n_uavs)]
+        self.recorder = self._make_recorder() if self.record else None
         self.pub_clock = self.create_publisher(Clock, names.CLOCK, 10, event_callbacks=qos.QUIET_PUB)
         self.pub_map = self.create_publisher(GridMapMsg, names.WORLD_MAP, qos.MAP)
         self.pub_tick = self.create_publisher(WorldTick, names.WORLD_TICK, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
-        self.create_subscription(UavAction, names.UAV_ACTION, self._on_action, qos.LOCKSTEP,
-                                 event_callbacks=qos.QUIET_SUB)
-        self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS, self._on_assignments, qos.LOCKSTEP,
-                                 event_callbacks=qos.QUIET_SUB)
+        # The per-tick topics this node publishes or handles are recorded from its own endpoints:
+        # a second subscription in this process would receive each of them again.
+        self._record_clock = self._share(names.CLOCK, Clock, self.pub_clock.qos_profile)
+        self._record_tick = self._share(names.WORLD_TICK, WorldTick, qos.LOCKSTEP)
+        self.create_subscription(UavAction, names.UAV_ACTION, self._taken(names.UAV_ACTION, UavAction, self._on_action),
+                                 qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)
+        self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS,
+                                 self._taken(names.ORCH_ASSIGNMENTS, AssignmentArray, self._on_assignments),
+                                 qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)
         self.create_subscription(EpisodeMetrics, names.ORCH_METRICS, self._on_metrics, qos.EPISODE_RESULTS)
         self.submit = self.create_client(SubmitTask, names.SRV_SUBMIT_TASK, qos_profile=qos.SERVICE)
-        self.recorder = self._make_recorder() if self.record else None
         self.metrics: list[EpisodeMetrics] = []
         self.stepper = None
         self.episode = self.first_episode - 1
@@ -174,8 +180,8 @@ class WorldNode(Node):
         self._answers, self._assignments = {}, None
         st = self.stepper
         now = self.global_tick * self.tick_period_s
-        self.pub_clock.publish(Clock(clock=_time_msg(now)))
-        self.pub_tick.publish(tick_msg(st, self.episode, self.get_clock().now().to_msg()))
+        self._publish(self.pub_clock, Clock(clock=_time_msg(now)), self._record_clock)
+        self._publish(self.pub_tick, tick_msg(st, self.episode, self.get_clock().now().to_msg()), self._record_tick)
         self._enter("tick")
 
     def _on_action(self, msg: UavAction) -> None:
@@ -237,6 +243,31 @@ class WorldNode(Node):
         self._start_episode()
 
     # ------------------------------------------------------------ recording, shutdown
+    def _share(self, topic: str, msg_type, qos_profile):
+        if self.recorder is None:
+            return None
+        from sim_world.recording.recorder import message_type_name
+
+        return self.recorder.share(topic, message_type_name(msg_type), [qos_profile])
+
+    def _taken(self, topic: str, msg_type, handle):
+        """A raw subscription's callback: record the message (if recording), then handle it."""
+        record = self._share(topic, msg_type, qos.LOCKSTEP)
+
+        def on_message(data: bytes, info) -> None:
+            if record is not None:
+                record(data, info)
+            handle(deserialize_message(data, msg_type))
+        return on_message
+
+    @staticmethod
+    def _publish(pub, msg, record) -> None:
+        if record is None:
+            return pub.publish(msg)
+        data = serialize_message(msg)
+        pub.publish(data)
+        record(data, {})
+
     def _make_recorder(self):
         from sim_world.recording.recorder import GraphRecorder
         from sim_world.recording.writer import McapBagWriter

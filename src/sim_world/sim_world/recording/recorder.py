@@ -8,7 +8,7 @@ import sys
 import threading
 import time
 from dataclasses import dataclass
-from typing import Dict, Iterable, Mapping, Optional, Sequence
+from typing import Callable, Dict, Iterable, Mapping, Optional, Sequence
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -28,6 +28,12 @@ def import_message_type(type_name: str):
     """'pkg/msg/Type' -> the rclpy message class."""
     pkg, kind, name = type_name.split("/")
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def message_type_name(msg_type) -> str:
+    """The rclpy message class -> 'pkg/msg/Type' (inverse of import_message_type)."""
+    module = msg_type.__module__.split(".")
+    return f"{module[0]}/{module[1]}/{msg_type.__name__}"
 
 
 @dataclass
@@ -114,6 +120,21 @@ class GraphRecorder:
                 if n > 1:
                     st.seq_tracked = False
 
+    def share(self, topic: str, type_name: str, pub_qos) -> "Callable[[bytes, Mapping], None]":
+        """Record `topic` from the node's own endpoint instead of a subscription of the recorder:
+        returns `record(data, info)` for the node to call with each serialized message it
+        publishes (info {}) or takes raw (its MessageInfo). A process that both handles and
+        records a per-tick topic then receives each message once, not twice."""
+        own = self._subs.get(topic)
+        if own is not None:   # discovered already: the node's endpoint takes over
+            self.node.destroy_subscription(own)
+        elif topic not in self._subs:
+            self.writer.add_channel(topic, type_name, {"offered_qos_profiles": "".join(qos_metadata(q) for q in pub_qos)})
+        with self._lock:
+            self._stats.setdefault(topic, TopicStats(type_name, publishers=len(pub_qos)))
+        self._subs[topic] = None   # discover() leaves it alone
+        return lambda data, info, topic=topic, type_name=type_name: self._record(topic, type_name, data, info)
+
     def _skip(self, topic: str, why: str) -> None:
         self._skipped[topic] = why
         self.node.get_logger().warning(f"not recording {topic}: {why}")
@@ -193,7 +214,8 @@ class GraphRecorder:
         """Stop discovering and receiving (the writer stays open)."""
         self._timer.cancel()
         for sub in self._subs.values():
-            self.node.destroy_subscription(sub)
+            if sub is not None:
+                self.node.destroy_subscription(sub)
         self._subs.clear()
 
 
