@@ -39,3 +39,12 @@ def test_an_error_while_the_context_is_up_still_propagates():
     with pytest.raises(RuntimeError, match="a real bug"):
         run_nodes([_Broken])
     assert not rclpy.ok(), "the context is shut down even so"
+
+
+def _refuses_its_parameters():
+    raise ValueError("uav_index: must be in [0, 4]")
+
+
+def test_bad_input_while_starting_is_exit_code_2_with_the_reason(capsys):
+    assert run_nodes([_refuses_its_parameters]) == 2
+    assert "error: uav_index: must be in [0, 4]" in capsys.readouterr().err

@@ -31,14 +31,14 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
         _spin(executor, nodes)
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
+    except (InvalidParameterValueException, ParameterException, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        code = 2
     except Exception:
         # A signal may shut the context down while a callback is inside an rcl call, which
         # then fails with "context is invalid": that is the shutdown, not a bug.
         if context.ok():
             raise
-    except (InvalidParameterValueException, ParameterException, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        code = 2
     finally:
         for node in nodes:
             close = getattr(node, "close", None)
@@ -50,10 +50,12 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
 
 
 def _spin(executor, nodes) -> None:
-    """executor.spin(); under cProfile when $UAV_CROWD_PROFILE_DIR names a folder (a
-    <first node name>.prof per process, for `python -m pstats`)."""
+    """executor.spin(); under cProfile (CPU time) when $UAV_CROWD_PROFILE_DIR names a folder:
+    a <first node name>.prof per process for `python -m pstats`, only for the nodes named in
+    $UAV_CROWD_PROFILE_NODES (comma-separated) when that is set."""
     folder = os.environ.get("UAV_CROWD_PROFILE_DIR")
-    if not folder:
+    only = [n for n in os.environ.get("UAV_CROWD_PROFILE_NODES", "").split(",") if n]
+    if not folder or (only and nodes[0].get_name() not in only):
         return executor.spin()
     import cProfile
 
