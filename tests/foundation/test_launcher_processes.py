@@ -112,8 +112,13 @@ def test_executables_are_found_through_the_ament_index():
                               "-p", "seed:=3", "-p", "exit_after_discovery:=true", "-r", "/a:=/b"]
 
 
+# A system that keeps playing until it is stopped: with the default few episodes it may
+# finish by itself before the test gets to signal it.
+ENDLESS = ("--episodes", "1000000")
+
+
 def test_all_nodes_discover_each_other_and_sigint_stops_them_cleanly(launch, ros_context):
-    lp = launch()
+    lp = launch(*ENDLESS)
     seen = _graph_names(ros_context, timeout_s=10.0)
     assert EXPECTED <= seen, f"missing from the graph: {EXPECTED - seen}"
     assert lp.wait_for(lambda: any("discovered all 4 peers" in l for l in lp.lines), 10.0), lp.lines
@@ -130,7 +135,7 @@ def test_all_nodes_discover_each_other_and_sigint_stops_them_cleanly(launch, ros
 
 
 def test_sigkill_of_one_node_stops_the_rest_and_names_it(launch, ros_context):
-    lp = launch()
+    lp = launch(*ENDLESS)
     assert lp.wait_for(lambda: len(lp.pids()) == len(EXPECTED), 10.0)
     assert EXPECTED <= _graph_names(ros_context, timeout_s=10.0)
     pids = lp.pids()

@@ -26,6 +26,8 @@ from uav_crowd_common.runtime import run_nodes
 
 
 class PlannerNode(Node):
+    executor_threads = 4   # plans served concurrently (run_nodes)
+
     def __init__(self, node_name: str = names.NODE_PLANNER, **kwargs):
         super().__init__(node_name, **kwargs)
         declare(self, "max_time_budget_s", 2.0, "upper bound on any request's time budget (s)",
@@ -91,8 +93,7 @@ class PlannerNode(Node):
         return fill_response(res, result)
 
 
-PLAN_THREADS = 4  # executor threads: plans served concurrently
 
 
 def main(args=None) -> None:
-    sys.exit(run_nodes([PlannerNode], args=args, threads=PLAN_THREADS))
+    sys.exit(run_nodes([PlannerNode], args=args, threads=PlannerNode.executor_threads))

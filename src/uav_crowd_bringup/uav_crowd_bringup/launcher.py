@@ -205,8 +205,8 @@ class Launcher:
         return self.wait()
 
 
-def run_in_process(specs: list[NodeSpec], domain_id: Optional[int] = None, threads: int = 4) -> int:
-    """All nodes in this process on one executor (for debugging and tests)."""
+def run_in_process(specs: list[NodeSpec], domain_id: Optional[int] = None) -> int:
+    """All nodes in this process, each on an executor of its own (for debugging and tests)."""
     import importlib
 
     from rclpy.parameter import Parameter
@@ -224,7 +224,7 @@ def run_in_process(specs: list[NodeSpec], domain_id: Optional[int] = None, threa
         overrides = [Parameter(k, value=v) for k, v in spec.parameters.items()]
         return lambda: node_cls(node_name=spec.name, parameter_overrides=overrides)
 
-    return run_nodes([factory(s) for s in specs], threads=threads)
+    return run_nodes([factory(s) for s in specs], executor_per_node=True)
 
 
 def main(argv: Optional[list[str]] = None) -> int:
@@ -234,7 +234,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     parser.add_argument("--domain-id", type=int, default=None,
                         help="ROS_DOMAIN_ID for every node (default: $ROS_DOMAIN_ID or one of its own)")
     parser.add_argument("--in-process", action="store_true",
-                        help="run every node in this process on one executor")
+                        help="run every node in this process (an executor and thread each)")
     parser.add_argument("--stop-timeout", type=float, default=DEFAULT_STOP_TIMEOUT_S,
                         help="seconds a node gets to stop before it is killed")
     add_system_arguments(parser)

@@ -11,9 +11,12 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, Si
 
 
 def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
-              threads: int = 1) -> int:
+              threads: int = 1, executor_per_node: bool = False) -> int:
     """Create the nodes, spin them on one executor until shutdown; return an exit code.
 
+    `threads` > 1: a MultiThreadedExecutor. `executor_per_node`: each node its own executor
+    in its own thread (a node's `executor_threads` attribute, if any, sizes its own), so a
+    wake-up walks one node's entities instead of every node's (the in-process system).
     A node may end the run itself by calling `rclpy.shutdown()` on its context
     (the world node does so after its last episode)."""
     # rclpy's own handlers turn SIGINT and SIGTERM into a context shutdown that wakes the
@@ -25,10 +28,13 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
     try:
         for make in factories:
             nodes.append(make())
-        executor = MultiThreadedExecutor(threads) if threads > 1 else SingleThreadedExecutor()
-        for node in nodes:
-            executor.add_node(node)
-        _spin(executor, nodes)
+        if executor_per_node:
+            _spin_each(nodes)
+        else:
+            executor = MultiThreadedExecutor(threads) if threads > 1 else SingleThreadedExecutor()
+            for node in nodes:
+                executor.add_node(node)
+            _spin(executor, nodes)
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
     except (InvalidParameterValueException, ParameterException, ValueError) as err:
@@ -47,6 +53,37 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
             node.destroy_node()
         rclpy.try_shutdown()
     return getattr(nodes[0], "exit_code", code) if nodes and code == 0 else code
+
+
+def _spin_each(nodes) -> None:
+    """Spin every node on an executor of its own, in a thread of its own; the first failure
+    (or the shutdown) ends them all."""
+    import threading
+
+    failures: list = []
+
+    def spin(executor) -> None:
+        try:
+            executor.spin()
+        except ExternalShutdownException:
+            pass
+        except BaseException as err:  # noqa: BLE001 - handed to the main thread
+            failures.append(err)
+            rclpy.try_shutdown()
+
+    executors = []
+    for node in nodes:
+        n = int(getattr(node, "executor_threads", 1))
+        executors.append(MultiThreadedExecutor(n) if n > 1 else SingleThreadedExecutor())
+        executors[-1].add_node(node)
+    workers = [threading.Thread(target=spin, args=(ex,), daemon=True) for ex in executors[1:]]
+    for w in workers:
+        w.start()
+    spin(executors[0])
+    for w in workers:
+        w.join()
+    if failures:
+        raise failures[0]
 
 
 def _spin(executor, nodes) -> None:
