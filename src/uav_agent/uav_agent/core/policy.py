@@ -1,22 +1,22 @@
 """Greedy navigation policies from checkpoints: load_policy(name | path) -> Policy.
 
-Checkpoint = two files side by side: NAME.pt (the torch state_dict of the trained network)
-and NAME.json (the config that made it: algorithm, action set, obs dim, hidden sizes,
-activation, training seed and steps, grid/density, scenario, metrics). Shipped names live in
+Checkpoint = files side by side: NAME.pt (the torch state_dict of the trained network),
+NAME.json (the config that made it: algorithm, action set, obs dim, hidden sizes,
+activation, training seed and steps, grid/density, scenario, metrics) and NAME.npz (the
+acting head's weights, exported from NAME.pt when it is saved). Shipped names live in
 uav_agent/data/checkpoints/. act() runs the MLP in numpy: a single row costs microseconds,
-far less than torch's per-call overhead.
+far less than torch's per-call overhead; and load_policy reads NAME.npz when it is there,
+so a UAV agent process never imports torch (1.4 s and ~180 MB per process).
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import pathlib
 
 import numpy as np
-import torch
 
 from sim_world.core.observation import OBS_DIM
-
-from .networks import HEADS, build_network
 
 CHECKPOINT_DIR = pathlib.Path(__file__).resolve().parent.parent / "data" / "checkpoints"
 SHIPPED = ("ppo4", "ppo8", "dqn4", "dqn8")
@@ -59,8 +59,11 @@ class Policy:
         return np.argmax(self.scores(o), axis=1).astype(np.int64)
 
 
-def save_checkpoint(model: torch.nn.Module, meta: dict, out_dir, name: str) -> pathlib.Path:
-    """Write NAME.pt (state_dict) and NAME.json (meta + name); returns the .pt path."""
+def save_checkpoint(model, meta: dict, out_dir, name: str) -> pathlib.Path:
+    """Write NAME.pt (state_dict), NAME.json (meta + name) and NAME.npz (the acting head);
+    returns the .pt path."""
+    import torch
+
     for key in ("algo", "action_set", "obs_dim", "hidden", "activation"):
         if key not in meta:
             raise ValueError(f"meta: missing {key!r}")
@@ -69,7 +72,23 @@ def save_checkpoint(model: torch.nn.Module, meta: dict, out_dir, name: str) -> p
     pt = out / f"{name}.pt"
     torch.save(model.state_dict(), pt)
     (out / f"{name}.json").write_text(json.dumps({**meta, "name": name}, indent=1, default=str) + "\n")
+    export_head(pt)
     return pt
+
+
+def export_head(pt) -> pathlib.Path:
+    """NAME.npz beside NAME.pt: the acting head's layers (w0, b0, w1, b1, ...) from the state_dict."""
+    pt = pathlib.Path(pt)
+    net, meta = load_network(pt)
+    arrays = {}
+    for k, (w, b) in enumerate(_head_layers(net, meta)):
+        arrays[f"w{k}"], arrays[f"b{k}"] = w, b
+    np.savez(pt.with_suffix(".npz"), source_sha256=np.array(_sha256(pt)), **arrays)
+    return pt.with_suffix(".npz")
+
+
+def _sha256(path: pathlib.Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def _resolve(name_or_path) -> pathlib.Path:
@@ -86,26 +105,54 @@ def _resolve(name_or_path) -> pathlib.Path:
     return p
 
 
-def load_network(name_or_path):
-    """(torch module with the state_dict loaded, meta dict)."""
-    pt = _resolve(name_or_path)
+def _meta(pt: pathlib.Path) -> dict:
     meta = json.loads(pt.with_suffix(".json").read_text())
     if int(meta["obs_dim"]) != OBS_DIM:
         raise ValueError(f"obs_dim: checkpoint has {meta['obs_dim']}, observation.OBS_DIM is {OBS_DIM}")
+    return meta
+
+
+def load_network(name_or_path):
+    """(torch module with the state_dict loaded, meta dict)."""
+    import torch
+
+    from .networks import build_network
+
+    pt = _resolve(name_or_path)
+    meta = _meta(pt)
     net = build_network(meta["algo"], int(meta["obs_dim"]), int(meta["action_set"]),
                         meta["hidden"], meta["activation"])
     net.load_state_dict(torch.load(pt, map_location="cpu", weights_only=True))
     return net, meta
 
 
-def policy_from_network(net: torch.nn.Module, meta: dict) -> Policy:
+def _head_layers(net, meta: dict) -> list:
+    import torch
+
+    from .networks import HEADS
+
     head = getattr(net, HEADS[meta["algo"]])
-    layers = [(m.weight.detach().numpy(), m.bias.detach().numpy())
-              for m in head if isinstance(m, torch.nn.Linear)]
-    return Policy(layers, meta["activation"], meta)
+    return [(m.weight.detach().numpy(), m.bias.detach().numpy())
+            for m in head if isinstance(m, torch.nn.Linear)]
+
+
+def policy_from_network(net, meta: dict) -> Policy:
+    return Policy(_head_layers(net, meta), meta["activation"], meta)
 
 
 def load_policy(name_or_path) -> Policy:
-    """A shipped name ("ppo4", "ppo8", "dqn4", "dqn8") or a path to NAME.pt / NAME.json."""
-    net, meta = load_network(name_or_path)
+    """A shipped name ("ppo4", "ppo8", "dqn4", "dqn8") or a path to NAME.pt / NAME.json:
+    from NAME.npz when it was exported from this very NAME.pt (no torch), else from the
+    state_dict."""
+    pt = _resolve(name_or_path)
+    npz = pt.with_suffix(".npz")
+    layers = None
+    if npz.exists():
+        with np.load(npz) as f:
+            if str(f["source_sha256"]) == _sha256(pt):
+                layers = [(f[f"w{k}"], f[f"b{k}"]) for k in range(sum(n.startswith("w") for n in f.files))]
+    if layers is not None:
+        meta = _meta(pt)
+        return Policy(layers, meta["activation"], meta)
+    net, meta = load_network(pt)
     return policy_from_network(net, meta)
