@@ -230,6 +230,25 @@ def test_stale_tick_and_episode_messages_rejected_and_counted(rig):
     assert r.spin_until(r.ex, lambda: r.node.counts["stale"] == 3, 5.0)
 
 
+def test_requests_before_their_map_wait_for_it_without_shutting_the_node_out(rig):
+    """A registration and a submission for episode 1 come before episode 1's map: the node
+    still takes the map (and its timers run) while they wait, then answers both."""
+    r = rig(tick_timeout_s=5.0)
+    _tick0(r)
+    cred = r.node.issue_credential("uav_0")
+    reg = r.reg.call_async(RegisterUav.Request(episode=1, credential=cred.token, profile=UavProfile(
+        uav_id="uav_0", owner_kind=0, payload_capacity_kg=1.0, energy_capacity=100.0, rep_prior=0.8)))
+    sub = r.sub.call_async(SubmitTask.Request(episode=1, task=_task(0, (5, 5))))
+    r.spin_until(r.ex, lambda: False, 0.3)   # both are in the node, awaiting episode 1
+    assert not reg.done() and not sub.done()
+    r.map_pub.publish(_map(k=1))
+    assert r.spin_until(r.ex, lambda: reg.done() and sub.done(), 3.0), \
+        "the waiting requests kept the map subscription from running"
+    assert r.node.episode == 1
+    assert reg.result().accepted, reg.result().message
+    assert sub.result().accepted, sub.result().message
+
+
 # ---- parity: the runner's protocol on the facade vs the same episode through the node ----------
 SCENARIO = ScenarioConfig(grid_size=8, obstacle_density=0.05, n_uavs=3, n_tasks=2, t_max=25,
                           unreliable_ratio=0.5, unreliable_delivery_failure=0.5, p_drop=0.2)

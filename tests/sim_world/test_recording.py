@@ -351,6 +351,9 @@ def test_sequence_gaps_are_reported_as_loss(ros_context, tmp_path):
         st = recorder.stats()["/x"]
         assert (st["received"], st["seq_gaps"], st["missed_before_subscribe"]) == (4, 2, 3)
         assert recorder.loss() == {"/x": 2}
+        report = recorder.report()
+        assert "loss on /x: 2 messages missing" in report
+        assert "not recorded on /x: 3 messages published before the first one received" in report
     finally:
         recorder.stop()
         writer.close()

@@ -70,9 +70,30 @@ class Proc:
             pytest.fail(f"still running after {timeout_s} s:\n" + "\n".join(self.lines[-40:]))
 
     def kill(self):
+        """Stop it and every node it started before the next test uses the domain: a node
+        still exiting would otherwise take part in that test's system."""
         if self.proc.poll() is None:
-            self.proc.kill()   # the launcher's nodes get SIGTERM (PR_SET_PDEATHSIG)
-            self.proc.wait(timeout=10)
+            self.proc.send_signal(signal.SIGINT)   # the launcher stops its nodes, then exits
+            try:
+                self.proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()   # the launcher's nodes get SIGTERM (PR_SET_PDEATHSIG)
+                self.proc.wait(timeout=10)
+        deadline = time.monotonic() + 10.0
+        for pid in self.pids().values():
+            while _alive(pid) and time.monotonic() < deadline:
+                time.sleep(0.05)
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except (ProcessLookupError, FileNotFoundError):
+        return False
 
 
 @pytest.fixture
@@ -296,7 +317,8 @@ def test_the_world_recorder_under_load_records_or_reports_every_message(start, t
     out = system.text()
     recorded = summarize(str(bag)).counts().get(topic, 0)
     loss = re.search(rf"\[world\] loss on {topic}: (\d+) messages missing", out)
-    reported = int(loss.group(1)) if loss else 0
+    before = re.search(rf"\[world\] not recorded on {topic}: (\d+) messages published before", out)
+    reported = sum(int(m.group(1)) for m in (loss, before) if m)
     print(f"recorder under load: {n} published, {recorded} recorded, {reported} reported lost")
     assert recorded > 0 and recorded + reported == n, (recorded, reported, out[-3000:])
     ticks = [m.tick for _t, _ty, m, _ in iter_messages(str(bag), [topic])]

@@ -33,7 +33,11 @@ def launch_system(tmp_path, domain_id, method, seed, scenario=None):
            "--domain-id", str(domain_id), "--record", str(bag)]
     if scenario:
         cmd += ["--scenario", str(scenario)]
-    run = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+    try:
+        run = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+    except subprocess.TimeoutExpired as err:
+        out = err.stdout.decode() if isinstance(err.stdout, bytes) else (err.stdout or "")
+        raise AssertionError(f"the launch did not finish in 240 s; its output ended:\n{out[-6000:]}") from None
     assert run.returncode == 0, run.stdout[-4000:]
     assert "answers lost" not in run.stdout and "applied without" not in run.stdout, run.stdout[-4000:]
     return [metrics_from_msg(msg) for _t, _type, msg, _ in iter_messages(str(bag), [names.ORCH_METRICS])]

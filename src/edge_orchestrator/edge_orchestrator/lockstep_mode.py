@@ -169,7 +169,8 @@ class LockstepMixin:
             ep = self.ep
             if ep is None or ep.done or not ep.has_world_tick():
                 return
-            if now - self._tick_seen.get(ep.tick, now) >= self.params["tick_timeout_s"]:
+            limit = self.params["first_tick_timeout_s" if ep.tick == 0 else "tick_timeout_s"]
+            if now - self._tick_seen.get(ep.tick, now) >= limit:
                 self._advance(force=True)
 
     def _count(self, what: str, text: str) -> None:

@@ -19,6 +19,7 @@ import sys
 import threading
 from typing import Optional
 
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
@@ -69,13 +70,18 @@ class OrchestratorNode(LockstepMixin, Node):
         self.pub_metrics = self.create_publisher(EpisodeMetricsMsg, names.ORCH_METRICS,
                                                  qos.EPISODE_RESULTS)
         lock = self.lockstep
+        # The lockstep handlers are coroutines that may await the episode's map. A coroutine
+        # holds its callback group while it waits, so in the node's default (mutually exclusive)
+        # group it would shut out the map subscription and the poll timer that end the wait:
+        # a deadlock whenever a request came before its map.
+        services = ReentrantCallbackGroup()
         register = self.create_service(RegisterUav, names.SRV_REGISTER_UAV,
                                        self._lockstep_register if lock else self._on_register,
-                                       qos_profile=qos.SERVICE)
+                                       qos_profile=qos.SERVICE, callback_group=services)
         qos.introspect(self, register, contents=False)   # its requests carry credential tokens
         qos.introspect(self, self.create_service(SubmitTask, names.SRV_SUBMIT_TASK,
                                                  self._lockstep_submit if lock else self._on_submit,
-                                                 qos_profile=qos.SERVICE))
+                                                 qos_profile=qos.SERVICE, callback_group=services))
         events = SubscriptionEventCallbacks(deadline=self._on_deadline_missed,
                                             liveliness=self._on_liveliness_changed,
                                             incompatible_qos=self._on_incompatible_qos)
@@ -117,6 +123,9 @@ class OrchestratorNode(LockstepMixin, Node):
         d["tick_timeout_s"] = declare(self, "tick_timeout_s", 2.0, "lockstep: wall-clock wait "
                                       "for a tick's messages before applying it without them (s)",
                                       low=0.001, high=600.0, read_only=True)
+        d["first_tick_timeout_s"] = declare(self, "first_tick_timeout_s", 10.0, "lockstep: the "
+                                            "same wait for an episode's tick 0, while the agents "
+                                            "register (s)", low=0.001, high=600.0, read_only=True)
         d["gating"] = declare(self, "gating", True, "reliability gating of dispatch (ablation: off)",
                               read_only=True)
         d["heartbeat_deadline_s"] = declare(self, "heartbeat_deadline_s", 1.0,

@@ -43,6 +43,7 @@ class WorldNode(Node):
         self.n_uavs = p("n_uavs", 5, "UAV agents taking part (overrides the scenario's n_uavs)", low=0, high=200, read_only=True)
         self.method = p("method", "proposed", "method name written into the metrics", read_only=True)
         self.tick_timeout_s = p("tick_timeout_s", 2.0, "wall-clock wait for a tick's answers before they count as lost", low=0.001, high=60.0)
+        self.first_tick_timeout_s = p("first_tick_timeout_s", 10.0, "the same wait for an episode's tick 0, while the agents register", low=0.001, high=600.0)
         self.give_up_after = p("give_up_after_ticks", 3, "stop waiting for an agent that missed this many ticks in a row (a crash) until it answers again; 0: always wait", low=0, high=1_000_000)
         self.tick_period_s = p("tick_period_s", 0.1, "simulated seconds per tick (/clock)", low=1e-6, high=3600.0, read_only=True)
         self.discovery_timeout_s = p("discovery_timeout_s", 20.0, "time allowed for every peer to appear in the graph", low=0.1, high=600.0)
@@ -102,7 +103,8 @@ class WorldNode(Node):
             self._discover()
         elif self._phase == "submitting":
             self._submit_next()
-        elif self._phase == "tick" and self._waited() >= self.tick_timeout_s:
+        elif self._phase == "tick" and self._waited() >= (
+                self.first_tick_timeout_s if self.stepper.tick == 0 else self.tick_timeout_s):
             missing = [i for i in self._awaited() if i not in self._answers]
             self.get_logger().warning(
                 f"episode {self.episode} tick {self.stepper.tick}: no answer from "

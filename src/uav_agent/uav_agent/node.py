@@ -98,7 +98,8 @@ class AgentNode(Node):
         self.planner_budget_s = p("planner_budget_s", 5.0, "time budget of each route request", low=0.001, high=3600.0, read_only=True)
         self.planner_timeout_s = p("planner_timeout_s", 1.0, "wall-clock wait for a route before flying on the policy alone", low=0.01, high=30.0)
         self.heartbeat_deadline_s = p("heartbeat_deadline_s", 1.0, "status QoS deadline/lease; <= the orchestrator's", low=0.01, high=3600.0, read_only=True)
-        self.tick_timeout_s = p("tick_timeout_s", 2.0, "wall-clock wait for a tick's assignments (and registration)", low=0.001, high=60.0)
+        self.tick_timeout_s = p("tick_timeout_s", 2.0, "wall-clock wait for a tick's assignments", low=0.001, high=60.0)
+        self.first_tick_timeout_s = p("first_tick_timeout_s", 10.0, "the wait for registration and tick 0's assignments", low=0.001, high=600.0)
         self.add_post_set_parameters_callback(self._on_params_set)   # the two timeouts may change
         self.uav_id = f"{names.NODE_AGENT_PREFIX}{self.uav_index}"
         if self.uav_id != self.get_name():
@@ -136,7 +137,7 @@ class AgentNode(Node):
 
     def _on_params_set(self, params) -> None:
         for prm in params:
-            if prm.name in ("planner_timeout_s", "tick_timeout_s"):
+            if prm.name in ("planner_timeout_s", "tick_timeout_s", "first_tick_timeout_s"):
                 setattr(self, prm.name, float(prm.value))
 
     # ------------------------------------------------------------ timers (steady clock)
@@ -178,14 +179,14 @@ class AgentNode(Node):
     def _register(self) -> None:
         ep = self.ep
         if not self.register_client.service_is_ready():
-            if "register" not in self._oneshots:  # give up after tick_timeout_s of polling
-                self._after("register", self.tick_timeout_s, lambda: self._registered(ep, None))
+            if "register" not in self._oneshots:  # give up after first_tick_timeout_s of polling
+                self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None))
             self._after("register_poll", 0.02, lambda: self._register() if ep is self.ep and not ep.registered else None)
             return
         self._cancel("register_poll")
         req = conv.register_request(ep.k, self.uav_id, ep.profile, self.participant.credential.token)
         future = self.register_client.call_async(req)
-        self._after("register", self.tick_timeout_s, lambda: self._registered(ep, None, future))
+        self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None, future))
         future.add_done_callback(lambda f: self._registered(ep, f))
 
     def _registered(self, ep: _Episode, future, stale=None) -> None:
@@ -200,7 +201,7 @@ class AgentNode(Node):
             ep.rep = float(res.rep)
         else:
             self.stats["registration_failures"] += 1
-            why = res.message if res is not None else f"no answer within {self.tick_timeout_s} s"
+            why = res.message if res is not None else f"no answer within {self.first_tick_timeout_s} s"
             self.get_logger().error(f"episode {ep.k}: registration of {self.uav_id} failed: {why}")
             if stale is not None:
                 self.register_client.remove_pending_request(stale)
@@ -254,7 +255,8 @@ class AgentNode(Node):
         if early is not None:
             self._apply_assignments(early)
         else:
-            self._after("assignments", self.tick_timeout_s, self._assignments_timed_out)
+            self._after("assignments", self.first_tick_timeout_s if t == 0 else self.tick_timeout_s,
+                        self._assignments_timed_out)
 
     def _payload(self, task_id) -> float:
         task = self.ep.tasks.get(task_id) if task_id else None
@@ -287,8 +289,9 @@ class AgentNode(Node):
         if self.tick is None or self.tick.booked or self.tick.answered:
             return
         self.stats["assignment_timeouts"] += 1
+        waited = self.first_tick_timeout_s if self.tick.t == 0 else self.tick_timeout_s
         self.get_logger().warning(f"episode {self.ep.k} tick {self.tick.t}: no assignments within "
-                                  f"{self.tick_timeout_s} s; acting on the current mission")
+                                  f"{waited} s; acting on the current mission")
         self._act()
 
     def _late(self, msg: AssignmentArray) -> None:

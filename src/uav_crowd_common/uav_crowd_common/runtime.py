@@ -1,7 +1,9 @@
 """Run nodes the way every uav-crowd executable does: clean exit (code 0) on SIGINT/SIGTERM."""
 from __future__ import annotations
 
+import faulthandler
 import os
+import signal
 import sys
 from typing import Callable, Sequence
 
@@ -21,6 +23,8 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
     (the world node does so after its last episode)."""
     # rclpy's own handlers turn SIGINT and SIGTERM into a context shutdown that wakes the
     # executor from inside its C wait (a Python-level handler would only run after it).
+    # `kill -USR1 <pid>` prints every thread's Python stack: where a stuck node is stuck.
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     context = rclpy.get_default_context()
     rclpy.init(args=args, context=context)
     nodes = []

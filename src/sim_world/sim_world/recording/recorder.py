@@ -205,6 +205,9 @@ class GraphRecorder:
         for topic, st in sorted(self.stats().items()):
             if st.get("seq_gaps"):
                 lines.append(f"loss on {topic}: {st['seq_gaps']} messages missing")
+            if st.get("missed_before_subscribe"):   # e.g. overwritten before the match completed
+                lines.append(f"not recorded on {topic}: {st['missed_before_subscribe']} messages "
+                             f"published before the first one received")
         return lines
 
     def skipped(self) -> Dict[str, str]:
