@@ -24,7 +24,10 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
     # rclpy's own handlers turn SIGINT and SIGTERM into a context shutdown that wakes the
     # executor from inside its C wait (a Python-level handler would only run after it).
     # `kill -USR1 <pid>` prints every thread's Python stack: where a stuck node is stuck.
-    faulthandler.register(signal.SIGUSR1, all_threads=True)
+    try:
+        faulthandler.register(signal.SIGUSR1, file=sys.__stderr__, all_threads=True)
+    except (AttributeError, ValueError, OSError):   # no real stderr (embedded, captured)
+        pass
     context = rclpy.get_default_context()
     rclpy.init(args=args, context=context)
     nodes = []
