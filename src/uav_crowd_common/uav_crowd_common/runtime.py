@@ -5,6 +5,8 @@ import faulthandler
 import os
 import signal
 import sys
+import threading
+import time
 from typing import Callable, Sequence
 
 import rclpy
@@ -65,8 +67,6 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
 def _spin_each(nodes) -> None:
     """Spin every node on an executor of its own, in a thread of its own; the first failure
     (or the shutdown) ends them all."""
-    import threading
-
     failures: list = []
 
     def spin(executor) -> None:
@@ -102,8 +102,6 @@ def _spin(executor, nodes) -> None:
     if not folder or (only and nodes[0].get_name() not in only):
         return executor.spin()
     import cProfile
-
-    import time
 
     profile = cProfile.Profile(time.process_time)  # CPU time: blocking waits do not count
     try:
