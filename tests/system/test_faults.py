@@ -194,7 +194,8 @@ def test_without_the_planner_agents_fly_on_the_policy_alone(start):
     assert system.wait(60.0) == 0, system.text()[-4000:]
     out = system.text()
     assert "[launch] world finished" in out
-    _agents_fell_back(out, f"{names.SRV_PLAN_ROUTE} is not available")
+    # each waited its bounded planner_timeout_s (1 s) for the service, then flew on
+    _agents_fell_back(out, rf"{names.SRV_PLAN_ROUTE} is not available within 1\.0 s")
     assert len(re.findall(r"\[orchestrator\] .*episode \d ended at tick", out)) == 2, out[-4000:]
     assert re.search(r"\[world\] mean\s+\d", out), out[-4000:]
 
@@ -210,7 +211,9 @@ def test_a_hung_planner_costs_each_agent_one_bounded_wait(start, ros_context):
     from uav_crowd_common import qos
     from uav_crowd_msgs.srv import PlanRoute
 
-    timeout_s, never, requests = 0.5, Future(), []
+    # long enough for the agents' clients to match this server first (discovery can lag
+    # ~2 s behind the node appearing in the graph under load), so requests reach it and hang
+    timeout_s, never, requests = 3.0, Future(), []
 
     async def hang(req, res):
         requests.append(req)
@@ -227,7 +230,8 @@ def test_a_hung_planner_costs_each_agent_one_bounded_wait(start, ros_context):
         params = [a for i in range(3) for a in ("--param", f"uav_{i}:planner_timeout_s={timeout_s}")]
         system = start(launcher("--uavs", "3", "--episodes", "2", "--seed", "1",
                                 "--nodes", "world,orchestrator,agents",
-                                "--param", "world:wait_for_planner=true", *params))
+                                "--param", "world:wait_for_planner=true",
+                                "--param", "world:tick_timeout_s=6.0", *params))   # > the planner wait
         assert system.wait(60.0) == 0, system.text()[-4000:]
     finally:
         executor.shutdown(timeout_sec=5.0)
@@ -237,7 +241,7 @@ def test_a_hung_planner_costs_each_agent_one_bounded_wait(start, ros_context):
     assert re.search(r"\[world\] .*discovered all 5 peers: orchestrator, planner", out), out[-4000:]
     # every route asked for fell back after its bounded wait: "no route within" once the hung
     # server took the request; "not available" while rclpy holds the server as busy
-    n = _agents_fell_back(out, rf"no route within {timeout_s} s|/planner/plan_route is not available")
+    n = _agents_fell_back(out, rf"no route within {timeout_s} s|/planner/plan_route is not available within {timeout_s} s")
     assert n > 0 and re.search(rf"no route within {timeout_s} s", out), out[-4000:]
     assert len(re.findall(r"\[orchestrator\] .*episode \d ended at tick", out)) == 2, out[-4000:]
     assert re.search(r"\[world\] mean\s+\d", out), out[-4000:]

@@ -27,11 +27,10 @@ from edge_orchestrator.conversions import sign_outcome, sign_status
 from edge_orchestrator.core.credentials import CredentialAuthority, load_secret
 from edge_orchestrator.core.messages import Participant
 from sim_world.conversions import grid_map_from_msg
-from sim_world.core.distance import distance_field
-from sim_world.core.scenario import rng_for, sample_episode
+from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import resolve_scenarios
 from uav_agent import conversions as conv
-from uav_agent.core.mission import UavMission
+from uav_agent.core.agent_state import EpisodeState, TickState
 from uav_agent.core.policy import SHIPPED, load_policy
 from uav_crowd_common import names, qos
 from uav_crowd_common.oneshots import OneShots
@@ -40,48 +39,6 @@ from uav_crowd_common.runtime import run_nodes
 
 STATS = ("registrations", "registration_failures", "ticks_answered", "outcomes", "plans",
          "planner_fallbacks", "assignment_timeouts", "late_assignments", "abandoned_ticks", "map_mismatches")
-
-
-class _Episode:
-    """What the agent knows of episode k."""
-
-    def __init__(self, spec, index: int, lookahead: int, map_version: int):
-        self.spec, self.k, self.map_version = spec, int(spec.episode_index), int(map_version)
-        self.dropout = int(spec.dropout_tick[index])
-        self.profile = spec.uavs[index]
-        self.tasks = {f"task{t.task_id}": t for t in spec.tasks}
-        self.blocked = spec.grid.blocked()
-        self.passable = ~self.blocked
-        self.mission = UavMission(lookahead)
-        self.plan_rng = rng_for(spec.seed, spec.episode_index, "planner", index)
-        self.fields: dict = {}
-        self.registered = False     # answer received (or given up on): ticks may be answered
-        self.queue: list = []       # WorldTicks that came before that
-        self.assignments: dict = {}  # tick -> AssignmentArray that came early
-        self.rep = float(self.profile.rep_prior)
-        self.silent = self.done = False
-        self.task_start = None      # [energy at the start, steps flown, cells flown] of the task
-        self.last_cell = None
-        self.flew = False           # the last action flew (a step on the task was taken)
-        self.new_target = False     # a task taken whose target the world has not been told yet
-        self.used_planner = False   # the current task follows a planner route
-
-    def field(self, goal):
-        if goal not in self.fields:
-            self.fields[goal] = distance_field(self.passable, goal, self.spec.config.action_set)
-        return self.fields[goal]
-
-
-class _Tick:
-    """One tick being answered: its WorldTick and what is still awaited."""
-
-    def __init__(self, msg: WorldTick):
-        self.msg, self.t = msg, int(msg.tick)
-        self.withdrawn: set = set()
-        self.assigned: set = set()
-        self.booked = False      # its AssignmentArray applied
-        self.answered = False    # its UavAction published (or given up on)
-        self.plan_token = None   # the pending plan this tick's action waits for
 
 
 class AgentNode(Node):
@@ -116,8 +73,8 @@ class AgentNode(Node):
         self.participant = Participant(CredentialAuthority(load_secret()).issue(self.uav_id, 0.0))
         self.stats = dict.fromkeys(STATS, 0)
         self.last_obs: Optional[np.ndarray] = None
-        self.ep: Optional[_Episode] = None
-        self.tick: Optional[_Tick] = None
+        self.ep: Optional[EpisodeState] = None
+        self.tick: Optional[TickState] = None
         self._early: list = []   # WorldTicks of an episode whose map has not come yet
         self._oneshots = OneShots(self, Clock(clock_type=ClockType.STEADY_TIME))
         self._plan_seq = 0
@@ -158,7 +115,7 @@ class AgentNode(Node):
         self._cancel_plan()
         self._cancel("register")
         self._cancel("register_poll")
-        self.ep = _Episode(spec, self.uav_index, self.lookahead, msg.version)
+        self.ep = EpisodeState(spec, self.uav_index, self.lookahead, msg.version)
         self.ep.queue = [m for m in self._early if int(m.episode) == k]
         self._early = [m for m in self._early if int(m.episode) > k]
         self._register()
@@ -189,7 +146,7 @@ class AgentNode(Node):
         self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None, future))
         future.add_done_callback(lambda f: self._registered(ep, f))
 
-    def _registered(self, ep: _Episode, future, stale=None) -> None:
+    def _registered(self, ep: EpisodeState, future, stale=None) -> None:
         if ep is not self.ep or ep.registered:
             return
         self._cancel("register")
@@ -249,7 +206,7 @@ class AgentNode(Node):
             self.pub_outcome.publish(sign_outcome(out, self.participant))
             ep.task_start = None
         self._status(t, cell, energy, self._payload(ep.mission.task_id), ep.mission.task_id)
-        self.tick = _Tick(msg)
+        self.tick = TickState(msg)
         early = ep.assignments.pop(t, None)
         ep.assignments = {k: v for k, v in ep.assignments.items() if k > t}
         if early is not None:
@@ -348,18 +305,27 @@ class AgentNode(Node):
 
     # ------------------------------------------------------------ planner
     def _plan(self, start, goal, seed: int, task_id: str) -> None:
-        if not self.plan_client.service_is_ready():
-            return self._fallback(f"{names.SRV_PLAN_ROUTE} is not available")
+        """Ask for a route; the action waits for it up to planner_timeout_s, the wait for the
+        service to be matched (an agent may be up before its client has found the planner)
+        included."""
         self._plan_seq += 1
         token = self._plan_seq
         req = conv.plan_request(self.ep.map_version, start, goal, self.planner, self.planner_budget_s, seed)
-        future = self.plan_client.call_async(req)
-        self._plan_pending = (token, future, task_id)
+        self._plan_pending = (token, None, task_id)
         self.tick.plan_token = token
+        self._after("plan", self.planner_timeout_s, lambda: self._plan_timed_out(token))
+        self._send_plan(token, req)
+
+    def _send_plan(self, token: int, req) -> None:
+        if self._plan_pending is None or self._plan_pending[0] != token:
+            return
+        if not self.plan_client.service_is_ready():
+            self._after("plan_ready", 0.01, lambda: self._send_plan(token, req))
+            return
+        future = self.plan_client.call_async(req)
+        self._plan_pending = (token, future, self._plan_pending[2])
         self.stats["plans"] += 1
         future.add_done_callback(lambda f: self._planned(token, f))
-        self._after("plan", self.planner_timeout_s,
-                    lambda: self._plan_timed_out(token))
 
     def _planned(self, token: int, future) -> None:
         if self._plan_pending is None or self._plan_pending[0] != token:
@@ -384,8 +350,10 @@ class AgentNode(Node):
     def _plan_timed_out(self, token: int) -> None:
         if self._plan_pending is None or self._plan_pending[0] != token:
             return
+        asked = self._plan_pending[1] is not None
         self._cancel_plan()
-        self._fallback(f"no route within {self.planner_timeout_s} s")
+        self._fallback(f"no route within {self.planner_timeout_s} s" if asked else
+                       f"{names.SRV_PLAN_ROUTE} is not available within {self.planner_timeout_s} s")
         self._resume(token)
 
     def _fallback(self, why: str) -> None:
@@ -395,7 +363,8 @@ class AgentNode(Node):
     def _cancel_plan(self) -> None:
         pending, self._plan_pending = self._plan_pending, None
         self._cancel("plan")
-        if pending is not None and not pending[1].done():
+        self._cancel("plan_ready")
+        if pending is not None and pending[1] is not None and not pending[1].done():
             self.plan_client.remove_pending_request(pending[1])
 
     def _resume(self, token: int) -> None:
