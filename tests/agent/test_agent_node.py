@@ -154,6 +154,16 @@ def start_episode(rig, spin_until, spec, k=0):
     assert rig.spin(spin_until, lambda: rig.agent.ep is not None and rig.agent.ep.k == k and rig.agent.ep.registered)
 
 
+def registered_agent(rig, spin_until):
+    """The agent under test, registered for episode 0 of the default scenario: (agent, spec)."""
+    rig.serve_register()
+    agent = rig.start_agent()
+    rig.connect(spin_until)
+    spec = sample_episode(CFG, SEED, 0)
+    start_episode(rig, spin_until, spec)
+    return agent, spec
+
+
 def answer(rig, spin_until, tick, arr, timeout_s=5.0, statuses=1, outcomes=0):
     """Publish WorldTick and AssignmentArray of a tick; the agent's action for it (or None),
     once that and `statuses` statuses and `outcomes` outcomes of the tick have come."""
@@ -199,11 +209,7 @@ def test_registers_each_episode_and_queues_ticks_until_registered(rig, spin_unti
 
 
 def test_answers_a_tick_with_a_signed_status_then_an_action(rig, spin_until):
-    rig.serve_register()
-    agent = rig.start_agent()
-    rig.connect(spin_until)
-    spec = sample_episode(CFG, SEED, 0)
-    start_episode(rig, spin_until, spec)
+    agent, spec = registered_agent(rig, spin_until)
     act = answer(rig, spin_until, world_tick(spec, 0, 0, energy=[1.0, 0.9, 1.0]), assignments(0, 0))
     assert act is not None and act.tick == 0 and act.uav_id == "uav_1" and not act.flying
     kinds = [t for t, m in rig.got if t != names.UAV_STATUS or m.tick == 0]
@@ -228,11 +234,7 @@ def test_answers_a_tick_with_a_signed_status_then_an_action(rig, spin_until):
 
 
 def test_reports_the_outcome_of_a_reached_or_crashed_task(rig, spin_until):
-    rig.serve_register()
-    agent = rig.start_agent()
-    rig.connect(spin_until)
-    spec = sample_episode(CFG, SEED, 0)
-    start_episode(rig, spin_until, spec)
+    agent, spec = registered_agent(rig, spin_until)
     answer(rig, spin_until, world_tick(spec, 0, 0), assignments(0, 0, assign=[(ME, "task0")], spec=spec))
     goal = spec.tasks[0].goal
     cells = [tuple(c) for c in spec.starts.tolist()]

@@ -3,54 +3,24 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
 import sys
-import threading
 import time
 
 import pytest
 import rclpy
 
+from launched import Launched, alive
 from uav_crowd_bringup.launcher import NodeSpec, find_executable, ros_args
 
 EXPECTED = {"world", "orchestrator", "planner", "uav_0", "uav_1"}
 
 
-class LaunchProcess:
+class LaunchProcess(Launched):
     """`launch --uavs 2` in a subprocess, its output collected line by line."""
 
     def __init__(self, domain_id: int, *extra: str):
-        cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", "2",
-               "--domain-id", str(domain_id), *extra]
-        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        self.lines: list[str] = []
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def _read(self):
-        for line in self.proc.stdout:
-            self.lines.append(line.rstrip("\n"))
-
-    def pids(self) -> dict[str, int]:
-        out = {}
-        for line in self.lines:
-            if line.startswith("[launch] started "):
-                name, pid = line.split()[2], int(line.split("(pid ")[1].split(")")[0])
-                out[name] = pid
-        return out
-
-    def wait_for(self, predicate, timeout_s: float) -> bool:
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            time.sleep(0.05)
-        return predicate()
-
-    def kill(self):
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.wait()
+        super().__init__([sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", "2",
+                          "--domain-id", str(domain_id), *extra])
 
 
 @pytest.fixture
@@ -66,7 +36,7 @@ def launch(ros_context):
 
     yield start
     for lp in started:
-        lp.kill()
+        lp.stop()
 
 
 def _graph_names(context, timeout_s):
@@ -85,18 +55,6 @@ def _graph_names(context, timeout_s):
         executor.remove_node(node)
         executor.shutdown()
         node.destroy_node()
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    try:  # a zombie that its parent has not reaped yet counts as gone
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().split()[2] != "Z"
-    except FileNotFoundError:
-        return False
 
 
 def test_executables_are_found_through_the_ament_index():
@@ -121,7 +79,7 @@ def test_all_nodes_discover_each_other_and_sigint_stops_them_cleanly(launch, ros
     lp = launch(*ENDLESS)
     seen = _graph_names(ros_context, timeout_s=10.0)
     assert EXPECTED <= seen, f"missing from the graph: {EXPECTED - seen}"
-    assert lp.wait_for(lambda: any("discovered all 4 peers" in l for l in lp.lines), 10.0), lp.lines
+    assert lp.until(lambda: any("discovered all 4 peers" in l for l in lp.lines), 10.0), lp.lines
     assert all(any(l.startswith(f"[{n}] ") for l in lp.lines) for n in EXPECTED), \
         "every node's output is prefixed with its name"
     pids = lp.pids()
@@ -130,20 +88,20 @@ def test_all_nodes_discover_each_other_and_sigint_stops_them_cleanly(launch, ros
     lp.proc.send_signal(signal.SIGINT)
     assert lp.proc.wait(timeout=10) == 0, "\n".join(lp.lines[-20:])
     assert time.monotonic() - t0 < 5.0
-    assert not any(_alive(p) for p in pids.values())
+    assert not any(alive(p) for p in pids.values())
     assert not any("Traceback" in l for l in lp.lines), "\n".join(lp.lines)
 
 
 def test_sigkill_of_one_node_stops_the_rest_and_names_it(launch, ros_context):
     lp = launch(*ENDLESS)
-    assert lp.wait_for(lambda: len(lp.pids()) == len(EXPECTED), 10.0)
+    assert lp.until(lambda: len(lp.pids()) == len(EXPECTED), 10.0)
     assert EXPECTED <= _graph_names(ros_context, timeout_s=10.0)
     pids = lp.pids()
     os.kill(pids["planner"], signal.SIGKILL)
     code = lp.proc.wait(timeout=15)
     assert code != 0
     assert any("node planner crashed (signal SIGKILL)" in l for l in lp.lines), "\n".join(lp.lines)
-    assert not any(_alive(p) for p in pids.values())
+    assert not any(alive(p) for p in pids.values())
 
 
 def test_world_finishing_ends_the_launch_with_status_zero(launch):

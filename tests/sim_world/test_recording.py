@@ -219,13 +219,23 @@ def test_recorder_process_closes_an_indexed_file_on_signal(ros_context, spin_unt
     assert "recorded 300 messages on 1 topics" in output
 
 
+def _nodes_on_one_executor(context, *node_names):
+    executor = SingleThreadedExecutor(context=context)
+    nodes = [rclpy.create_node(name, context=context) for name in node_names]
+    for n in nodes:
+        executor.add_node(n)
+    return executor, nodes
+
+
+def _destroy(executor, nodes):
+    for n in nodes:
+        executor.remove_node(n)
+        n.destroy_node()
+
+
 def test_graph_recorder_counts_equal_published_and_latched_map_is_caught(ros_context, spin_until, tmp_path):
     path = tmp_path / "graph.mcap"
-    pub_node = rclpy.create_node("talker", context=ros_context)
-    rec_node = rclpy.create_node("recorder_test", context=ros_context)
-    executor = SingleThreadedExecutor(context=ros_context)
-    for n in (pub_node, rec_node):
-        executor.add_node(n)
+    executor, (pub_node, rec_node) = _nodes_on_one_executor(ros_context, "talker", "recorder_test")
     map_pub = pub_node.create_publisher(msgs.GridMap, names.WORLD_MAP, qos.MAP)
     map_pub.publish(msgs.GridMap(episode=1, version=4, size=8))  # before the recorder exists
     status_pub = pub_node.create_publisher(msgs.UavStatus, names.UAV_STATUS, qos.LOCKSTEP)
@@ -251,9 +261,7 @@ def test_graph_recorder_counts_equal_published_and_latched_map_is_caught(ros_con
     finally:
         recorder.stop()
         writer.close()
-        for n in (pub_node, rec_node):
-            executor.remove_node(n)
-            n.destroy_node()
+        _destroy(executor, (pub_node, rec_node))
     assert summarize(str(path)).counts() == published
     with open(path, "rb") as f:
         ticks = [m.log_time for _s, c, m in make_reader(f).iter_messages(topics=[names.UAV_STATUS])]
@@ -265,11 +273,7 @@ def test_graph_recorder_counts_equal_published_and_latched_map_is_caught(ros_con
 def test_shared_endpoints_record_each_message_once_and_take_over_a_discovered_topic(ros_context, spin_until, tmp_path):
     """A node that records the topics it publishes or takes itself (the world node)."""
     path = tmp_path / "shared.mcap"
-    node = rclpy.create_node("shares_its_endpoints", context=ros_context)
-    other = rclpy.create_node("agent_like", context=ros_context)
-    executor = SingleThreadedExecutor(context=ros_context)
-    for n in (node, other):
-        executor.add_node(n)
+    executor, (node, other) = _nodes_on_one_executor(ros_context, "shares_its_endpoints", "agent_like")
     status_pub = other.create_publisher(msgs.UavStatus, names.UAV_STATUS, qos.LOCKSTEP)
     tick_pub = node.create_publisher(msgs.WorldTick, names.WORLD_TICK, qos.LOCKSTEP)
     writer = McapBagWriter(str(path))
@@ -301,9 +305,7 @@ def test_shared_endpoints_record_each_message_once_and_take_over_a_discovered_to
     finally:
         recorder.stop()
         writer.close()
-        for n in (node, other):
-            executor.remove_node(n)
-            n.destroy_node()
+        _destroy(executor, (node, other))
     assert summarize(str(path)).counts() == {names.UAV_STATUS: 6, names.WORLD_TICK: 5}
     seqs = [m.seq for t, _ty, m, _lt in iter_messages(str(path), [names.UAV_STATUS])]
     assert seqs == list(range(6))

@@ -15,6 +15,7 @@ import time
 
 import pytest
 
+from launched import Launched
 from sim_world.recording.bagio import has_summary, iter_raw_messages, scan_records
 from sim_world.recording.replay import iter_messages
 from sim_world.recording.summary import summarize
@@ -24,76 +25,19 @@ ASSIGNED = re.compile(r"^\[orchestrator\] .*: t (\d+): (task\d+) -> (uav_\d+)$")
 DROPPED = re.compile(r"tick (\d+): (uav_\d+) dropped: silent past the heartbeat deadline \(([\d.]+) ticks\)")
 
 
-class Proc:
-    """A subprocess whose output (stdout + stderr) is collected line by line."""
-
-    def __init__(self, cmd, env=None):
-        self.proc = subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True)
-        self.lines: list[str] = []
-        self._reader = threading.Thread(target=self._read, daemon=True)
-        self._reader.start()
-
-    def _read(self):
-        for line in self.proc.stdout:
-            self.lines.append(line.rstrip("\n"))
-
-    def text(self) -> str:
-        return "\n".join(self.lines)
-
-    def pids(self) -> dict[str, int]:
-        out = {}
-        for line in list(self.lines):
-            if line.startswith("[launch] started "):
-                out[line.split()[2]] = int(line.split("(pid ")[1].split(")")[0])
-        return out
-
-    def find(self, pattern) -> list:
-        rx = re.compile(pattern)
-        return [m for m in (rx.search(line) for line in list(self.lines)) if m]
-
+class Proc(Launched):
     def wait_for(self, pattern, timeout_s: float):
         """The first match of `pattern` in the output, waiting up to timeout_s (None: none;
         at once when the process ended without printing it)."""
-        deadline = time.monotonic() + timeout_s
-        while True:
-            ended = not self._reader.is_alive()
-            found = self.find(pattern)
-            if found or ended or time.monotonic() >= deadline:
-                return found[0] if found else None
-            time.sleep(0.02)
+        self.until(lambda: self.find(pattern), timeout_s)
+        found = self.find(pattern)
+        return found[0] if found else None
 
     def wait(self, timeout_s: float) -> int:
         try:
             return self.proc.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:
             pytest.fail(f"still running after {timeout_s} s:\n" + "\n".join(self.lines[-40:]))
-
-    def kill(self):
-        """Stop it and every node it started before the next test uses the domain: a node
-        still exiting would otherwise take part in that test's system."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)   # the launcher stops its nodes, then exits
-            try:
-                self.proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()   # the launcher's nodes get SIGTERM (PR_SET_PDEATHSIG)
-                self.proc.wait(timeout=10)
-        deadline = time.monotonic() + 10.0
-        for pid in self.pids().values():
-            while _alive(pid) and time.monotonic() < deadline:
-                time.sleep(0.05)
-            if _alive(pid):
-                os.kill(pid, signal.SIGKILL)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except (ProcessLookupError, FileNotFoundError):
-        return False
 
 
 @pytest.fixture
@@ -113,7 +57,7 @@ def start():
 
     yield run
     for p in reversed(started):
-        p.kill()
+        p.stop()
 
 
 def launcher(*args: str) -> list[str]:
