@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, TextIO
 
-DEFAULT_STOP_TIMEOUT_S = 5.0
+DEFAULT_STOP_TIMEOUT_S = 10.0   # 13 processes tearing down DDS at once on 2 loaded cores
 
 
 @dataclass
@@ -181,6 +181,9 @@ class Launcher:
                     proc.wait(timeout=max(0.0, deadline - time.monotonic()))
                 except subprocess.TimeoutExpired:
                     self.log(f"{name} did not stop in time: {escalate.name}")
+                    if escalate == signal.SIGTERM:   # first its Python stacks, to show where
+                        proc.send_signal(signal.SIGUSR1)
+                        time.sleep(0.2)
                     proc.send_signal(escalate)
                     status = 1
             deadline = time.monotonic() + 2.0
