@@ -104,3 +104,18 @@ def test_full_is_proposed_and_bad_names_refused():
 
 def test_doubles_shared():
     assert set(DOUBLES) == {"ppo8", "dqn8"}
+
+
+def test_a_uav_that_arrives_on_its_dropout_tick_reports_nothing():
+    """Silent from its dropout tick on, as the agent node is (one AgentEpisode rule): the
+    orchestrator learns of the arrival never, drops the UAV and re-dispatches its task."""
+    fixed = corridor(starts=((0, 0), (0, 2)), goal=(5, 0), size=8)
+    spec = sample_episode(fixed, 0, 0)
+    first = run_specs([spec], "proposed", POLICY)[0]
+    holder, arrival = next((e["uav"], e["t"]) for e in first.events if e["kind"] == "delivered")
+    spec.dropout_tick[:] = NEVER
+    spec.dropout_tick[int(holder.split("_")[1])] = arrival
+    res = run_specs([spec], "proposed", POLICY)[0]
+    kinds = [(e["kind"], e["uav"]) for e in res.events]
+    assert ("delivered", holder) not in kinds and ("dropout_detected", holder) in kinds
+    assert [e["kind"] for e in res.events].count("redispatch") == 1

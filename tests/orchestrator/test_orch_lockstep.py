@@ -18,7 +18,7 @@ from edge_orchestrator.core.messages import Participant
 from edge_orchestrator.core.orchestrator import Orchestrator
 from edge_orchestrator.core.registry import OwnerKind, UavProfile as CoreProfile
 from edge_orchestrator.core.task_pool import TERMINAL_STATES, TaskState
-from edge_orchestrator.lockstep_mode import lockstep_config
+from edge_orchestrator.core.lockstep import lockstep_config
 from edge_orchestrator.node import OrchestratorNode
 from sim_world.conversions import grid_map_to_msg, task_msg, tick_msg
 from sim_world.core.actions import moves

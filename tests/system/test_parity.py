@@ -11,13 +11,15 @@ from edge_orchestrator.conversions import metrics_from_msg
 from sim_world.core.scenario_io import resolve_scenarios, save_scenario
 from sim_world.recording.replay import iter_messages
 from uav_crowd_common import names
-from uav_crowd_eval.methods import ALIASES, METHODS
+from uav_crowd_eval.methods import ALIASES, MAIN_METHODS, METHODS
 from uav_crowd_eval.runner import run_batch
 
 N_UAVS = 3
 EPISODES = 3
-# every method once; odd ones under stress (unreliable participants and dropout), each its own seed
-CASES = [(m, k, k % 2 == 1) for k, m in enumerate(sorted(set(METHODS) - set(ALIASES)))]
+# every method under stress (unreliable participants and dropout), each its own seed; the
+# paper's three methods also at nominal settings
+CASES = ([(m, k, True) for k, m in enumerate(sorted(set(METHODS) - set(ALIASES)))]
+         + [(m, 20 + k, False) for k, m in enumerate(MAIN_METHODS)])
 
 
 def stressed_scenario(tmp_path):
@@ -44,7 +46,8 @@ def launch_system(tmp_path, domain_id, method, seed, scenario=None):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method,seed,stressed", CASES, ids=[c[0] for c in CASES])
+@pytest.mark.parametrize("method,seed,stressed", CASES,
+                         ids=[f"{m}-{'stressed' if st else 'nominal'}" for m, _, st in CASES])
 def test_multi_node_run_equals_in_process_runner(tmp_path, method, seed, stressed):
     from conftest import TEST_DOMAIN_ID
 

@@ -9,9 +9,11 @@ Signing (both sides import this module, so there is one definition):
                 Not signed: stamp (transport time), a status's rep (an echo of the
                 orchestrator's own value), seq and signature themselves.
     signature = edge_orchestrator.core.credentials.sign_message(key, uav_id, seq, payload)
-A UAV agent fills seq and signature with `sign_status(msg, participant)` /
-`sign_outcome(msg, participant)`, where `participant` is a core `Participant` built from
-the `Credential` the operator issued it (its counter keeps seq strictly increasing).
+The bodies themselves are defined once, in edge_orchestrator.core.messages (status_body,
+outcome_body): the agent core signs them (the in-process runner hands the envelope over as it
+is), `status_msg` / `outcome_msg` carry them over ROS and the receiver recomputes them from the
+message fields. `sign_status(msg, participant)` / `sign_outcome(msg, participant)` sign a
+message built by hand (tests, tools).
 """
 from __future__ import annotations
 
@@ -21,6 +23,7 @@ from uav_crowd_msgs.msg import (AssignmentArray, Cell, EpisodeMetrics as Episode
                                 PaymentArray, PaymentRecord, Task as TaskMsg, TaskArray,
                                 TaskAssignment, TaskOutcome, UavStatus)
 
+from edge_orchestrator.core import messages
 from edge_orchestrator.core.messages import Participant, SignedEnvelope, encode_payload
 from edge_orchestrator.core.metrics import EpisodeMetrics
 from edge_orchestrator.core.registry import OwnerKind, UavProfile
@@ -37,21 +40,34 @@ TASK_STATE_CODES = {
 
 # ---- signed reports ------------------------------------------------------------------
 def status_body(msg: UavStatus) -> dict:
-    body = {"kind": "status", "uav_id": msg.uav_id, "episode": int(msg.episode),
-            "tick": int(msg.tick), "cell": [int(msg.cell.x), int(msg.cell.y)],
-            "energy": float(msg.energy), "payload": float(msg.payload_kg),
-            "available": int(msg.state) == UavStatus.STATE_IDLE, "state": int(msg.state)}
-    if msg.task_id:
-        body["task_id"] = msg.task_id
+    body = messages.status_body(uav_id=msg.uav_id, episode=msg.episode, tick=msg.tick,
+                                cell=(msg.cell.x, msg.cell.y), energy=msg.energy,
+                                payload=msg.payload_kg, available=False, task_id=msg.task_id)
+    body["available"], body["state"] = int(msg.state) == UavStatus.STATE_IDLE, int(msg.state)
     return body
 
 
 def outcome_body(msg: TaskOutcome) -> dict:
-    return {"kind": "outcome", "uav_id": msg.uav_id, "episode": int(msg.episode),
-            "tick": int(msg.tick), "task_id": msg.task_id, "success": bool(msg.success),
-            "collision": bool(msg.collision), "dropout": bool(msg.dropout),
-            "steps": int(msg.steps), "energy_used": float(msg.energy_used),
-            "distance": float(msg.distance)}
+    return messages.outcome_body(uav_id=msg.uav_id, episode=msg.episode, tick=msg.tick,
+                                 task_id=msg.task_id, success=msg.success, collision=msg.collision,
+                                 dropout=msg.dropout, steps=msg.steps, energy_used=msg.energy_used,
+                                 distance=msg.distance)
+
+
+def status_msg(env: SignedEnvelope, body: dict, rep: float, stamp) -> UavStatus:
+    """The UavStatus of a signed status body (messages.status_body); rep travels unsigned."""
+    return UavStatus(stamp=stamp, uav_id=body["uav_id"], episode=body["episode"], tick=body["tick"],
+                     cell=Cell(x=body["cell"][0], y=body["cell"][1]), energy=body["energy"],
+                     payload_kg=body["payload"], state=body["state"], rep=float(rep),
+                     task_id=body.get("task_id", ""), seq=env.seq, signature=env.signature)
+
+
+def outcome_msg(env: SignedEnvelope, body: dict, stamp) -> TaskOutcome:
+    """The TaskOutcome of a signed outcome body (messages.outcome_body)."""
+    return TaskOutcome(stamp=stamp, seq=env.seq, signature=env.signature,
+                       **{k: body[k] for k in ("uav_id", "episode", "tick", "task_id", "success",
+                                               "collision", "dropout", "steps", "energy_used",
+                                               "distance")})
 
 
 def status_payload(msg: UavStatus) -> bytes:

@@ -1,8 +1,9 @@
 """The orchestrator node in lockstep mode (docs/lockstep.md): the ROS side of core.lockstep.
 
-Per episode k a fresh facade Orchestrator(config, authority, rng_for(seed, k, "orchestrator"))
-starts on the first /world/map naming k (config from the map and the node's parameters,
-exactly as uav_crowd_eval MethodConfig.orchestrator_config builds it); messages naming k that
+Per episode k a fresh facade (core.lockstep.open_episode, as the in-process runner opens it)
+starts on the first /world/map naming k (core.lockstep.lockstep_config from the map and the
+node's parameters, ledger_path included: every episode appends to one hash-chained reliability
+record L, which the facade verifies when it opens it); messages naming k that
 come before its map are held, and the services wait for it (up to tick_timeout_s). Statuses,
 outcomes and WorldTicks are buffered per tick; once WorldTick t and every expected message of
 t are in, or tick_timeout_s (wall clock) passed since WorldTick t came, tick t is applied in
@@ -19,23 +20,10 @@ from rclpy.task import Future
 from uav_crowd_msgs.msg import Cell, GridMap as GridMapMsg, TaskAssignment, WorldTick
 
 from edge_orchestrator import conversions as conv
-from edge_orchestrator.core.dispatch import DispatchParams
-from edge_orchestrator.core.incentives import IncentiveParams
-from edge_orchestrator.core.lockstep import LockstepEpisode, TickUav
-from edge_orchestrator.core.orchestrator import Orchestrator, OrchestratorConfig
-from uav_crowd_common.seeding import rng_for
+from edge_orchestrator.core.lockstep import LockstepEpisode, lockstep_config, open_episode, tick_uav
 from uav_crowd_common import names, qos
 
 _EARLY_LIMIT = 10_000   # messages held for an episode whose map has not come yet
-
-
-def lockstep_config(grid_size: int, t_max: int, action_set: int, mode: str, gating: bool,
-                    redispatch_failed: bool) -> OrchestratorConfig:
-    """The facade config of uav_crowd_eval MethodConfig.orchestrator_config (parity)."""
-    return OrchestratorConfig(
-        grid_size=grid_size, mode=mode, t_max=t_max,
-        dispatch=DispatchParams(gating=gating, action_set=action_set),
-        incentives=IncentiveParams(d_max=2.0 * grid_size), redispatch_failed=redispatch_failed)
 
 
 class LockstepMixin:
@@ -68,9 +56,10 @@ class LockstepMixin:
                 self._count("abandoned", f"episode {self.episode} left at tick {self.ep.tick}")
             p = self.params
             cfg = lockstep_config(int(msg.size), int(msg.t_max), int(msg.action_set),
-                                  self._core_mode, p["gating"], p["redispatch_failed"])
-            self.orch = Orchestrator(cfg, self.authority, rng_for(p["seed"], k, "orchestrator"))
-            self.ep, self.episode = LockstepEpisode(self.orch, k), k
+                                  self._core_mode, p["gating"], p["redispatch_failed"],
+                                  p["ledger_path"])
+            self.ep, self.episode = open_episode(cfg, self.authority, p["seed"], k), k
+            self.orch = self.ep.orch
             self._tick_seen = {}
             self.get_logger().info(f"episode {k}: G {msg.size}, t_max {msg.t_max}, "
                                    f"A{msg.action_set}")
@@ -132,8 +121,7 @@ class LockstepMixin:
             return
         if k != self.episode or self.ep is None:
             return self._count("stale", f"world tick {k}/{msg.tick} (now episode {self.episode})")
-        uavs = [TickUav(u.uav_id, bool(u.in_contact), bool(u.reached or u.crashed or u.out_of_energy))
-                for u in msg.uavs]
+        uavs = [tick_uav(u.uav_id, u) for u in msg.uavs]
         with self._lock:
             if not self.ep.offer_tick(int(msg.tick), uavs, int(msg.uav_steps),
                                       int(msg.collision_events)):
@@ -184,8 +172,7 @@ class LockstepMixin:
             force = False
             ok, res = self._guard("tick", self.ep.apply)
             if not ok:   # a bug: skip the tick rather than stall the episode
-                self.ep._world.pop(self.ep.tick, None)
-                self.ep.tick += 1
+                self.ep.skip()
                 continue
             self._publish_tick(res)
             self._tick_seen.pop(res.tick, None)

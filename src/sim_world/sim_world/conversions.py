@@ -56,19 +56,22 @@ def task_msg(task):
     """A scenario Task as the SubmitTask request carries it (ids as docs/lockstep.md names them)."""
     from uav_crowd_msgs.msg import Task as TaskMsg
 
-    return TaskMsg(task_id=f"task{task.task_id}", goal=cell_msg(task.goal), region_radius=0.0,
-                   urgency=float(task.urgency), payload_required_kg=float(task.payload),
-                   deadline_tick=int(task.deadline), value=float(task.value))
+    from sim_world.core.lockstep import submission
+
+    s = submission(task)
+    return TaskMsg(task_id=s["task_id"], goal=cell_msg(s["goal"]), region_radius=s["region_radius"],
+                   urgency=s["urgency"], payload_required_kg=s["payload_req"],
+                   deadline_tick=s["deadline_tick"], value=s["value"])
 
 
 def tick_msg(stepper, episode: int, stamp):
     """WorldTick of a lockstep.WorldStepper at its current tick."""
     from uav_crowd_msgs.msg import UavObservation, WorldTick
 
-    from uav_crowd_common.names import NODE_AGENT_PREFIX
+    from uav_crowd_common.names import agent_name
 
     steps, collisions = stepper.totals()
-    uavs = [UavObservation(uav_id=f"{NODE_AGENT_PREFIX}{i}", cell=cell_msg(v.cell), energy=v.energy,
+    uavs = [UavObservation(uav_id=agent_name(i), cell=cell_msg(v.cell), energy=v.energy,
                            in_contact=v.in_contact, alive=v.alive, active=v.active, reached=v.reached,
                            delivery_failed=v.delivery_failed, collided=v.collided, crashed=v.crashed,
                            out_of_energy=v.out_of_energy, dropped=v.dropped)

@@ -53,7 +53,7 @@ class WorldNode(Node):
         self.exit_code = 0
         self.scenarios = resolve_scenarios(self.scenario_path or None, n_uavs=self.n_uavs)
         self._expected_peers = [names.NODE_ORCHESTRATOR] + [names.NODE_PLANNER] * self.wait_for_planner + [
-            f"{names.NODE_AGENT_PREFIX}{i}" for i in range(self.n_uavs)]
+            names.agent_name(i) for i in range(self.n_uavs)]
         self.recorder = self._make_recorder() if self.record else None
         self.pub_clock = self.create_publisher(Clock, names.CLOCK, 10, event_callbacks=qos.QUIET_PUB)
         self.pub_map = self.create_publisher(GridMapMsg, names.WORLD_MAP, qos.MAP)
@@ -108,7 +108,7 @@ class WorldNode(Node):
             missing = [i for i in self._awaited() if i not in self._answers]
             self.get_logger().warning(
                 f"episode {self.episode} tick {self.stepper.tick}: no answer from "
-                f"{[f'{names.NODE_AGENT_PREFIX}{i}' for i in missing] or 'none'}"
+                f"{[names.agent_name(i) for i in missing] or 'none'}"
                 f"{'' if self._assignments is not None else ' and no dispatch from the orchestrator'}")
             self._step()
         elif self._phase == "metrics" and (len(self.metrics) > self._episodes_done
@@ -190,7 +190,7 @@ class WorldNode(Node):
         st = self.stepper
         if self._phase != "tick" or msg.episode != self.episode or msg.tick != st.tick:
             return
-        i = _uav_index(msg.uav_id, st.n_uavs)
+        i = names.agent_index(msg.uav_id, st.n_uavs)
         if i is None or not st.in_contact(i):
             return
         if not 0 <= msg.action < st.world.action_set:
@@ -221,7 +221,7 @@ class WorldNode(Node):
         self.stepper.step(self._answers)
         for i in sorted(before - set(self._awaited())):
             self.get_logger().warning(
-                f"episode {self.episode} tick {self.stepper.tick}: {names.NODE_AGENT_PREFIX}{i} silent "
+                f"episode {self.episode} tick {self.stepper.tick}: {names.agent_name(i)} silent "
                 f"for {self.give_up_after} ticks: not waited for until it answers (its answers count as lost)")
         self.global_tick += 1
         self._begin_tick()
@@ -295,14 +295,6 @@ def _time_msg(seconds: float):
 
     sec = int(seconds)
     return Time(sec=sec, nanosec=int(round((seconds - sec) * 1e9)))
-
-
-def _uav_index(uav_id: str, n: int):
-    prefix = names.NODE_AGENT_PREFIX
-    if not uav_id.startswith(prefix) or not uav_id[len(prefix):].isdigit():
-        return None
-    i = int(uav_id[len(prefix):])
-    return i if i < n else None
 
 
 def main(args=None) -> None:

@@ -1,9 +1,9 @@
-"""ROS messages <-> the agent's lockstep state (docs/lockstep.md), no node state here.
+"""ROS messages <-> the agent core (uav_agent.core.agent_core), no node state here.
 
-The agent reports what the in-process runner reports (uav_crowd_eval.runner): status
-fields as `_Episode.report_statuses` / `_Episode.outcome` fill them, and its observation
-from `observe_one` with the others in the air as the runner's BatchWorld has them after
-this tick's assignments and withdrawals.
+The signed status and outcome messages are edge_orchestrator.conversions' (one signing
+definition); this module converts the rest: WorldTick entries to the core's UavView, the
+AssignmentArray entries, the action, registration and route requests and replies, and the
+observation from observe_one with the UAVs in the air as agent_core.in_air has them.
 """
 from __future__ import annotations
 
@@ -11,11 +11,12 @@ from typing import Iterable, Optional
 
 import numpy as np
 
-from uav_crowd_msgs.msg import Cell, TaskOutcome, UavAction, UavProfile as UavProfileMsg, UavStatus
+from uav_crowd_msgs.msg import Cell, UavAction, UavProfile as UavProfileMsg
 from uav_crowd_msgs.srv import PlanRoute, RegisterUav
 
+from sim_world.core.lockstep import UavView
 from sim_world.core.observation import observe_one
-from uav_agent.core.mission import StepFlags
+from uav_agent.core.agent_core import in_air
 
 OWNER_CODES = {"individual": UavProfileMsg.OWNER_INDIVIDUAL, "enterprise": UavProfileMsg.OWNER_ENTERPRISE,
                "public": UavProfileMsg.OWNER_PUBLIC}
@@ -32,36 +33,25 @@ def cell_of(msg: Cell) -> tuple[int, int]:
     return int(msg.x), int(msg.y)
 
 
-def flags_of(view) -> StepFlags:
-    """StepFlags of one UavObservation entry of a WorldTick (the step that ended at the tick)."""
-    return StepFlags(reached=bool(view.reached), delivery_failed=bool(view.delivery_failed),
-                     collided=bool(view.collided), crashed=bool(view.crashed),
-                     out_of_energy=bool(view.out_of_energy))
+def view_of(entry) -> UavView:
+    """The core's UavView of one UavObservation entry of a WorldTick."""
+    return UavView(cell_of(entry.cell), float(entry.energy), bool(entry.in_contact), bool(entry.alive),
+                   bool(entry.active), bool(entry.reached), bool(entry.delivery_failed),
+                   bool(entry.collided), bool(entry.crashed), bool(entry.out_of_energy), bool(entry.dropped))
 
 
-def uav_index(uav_id: str, prefix: str) -> Optional[int]:
-    """i of "<prefix><i>", else None."""
-    tail = uav_id[len(prefix):] if uav_id.startswith(prefix) else ""
-    return int(tail) if tail.isdigit() else None
-
-
-def others_in_air(views, me: int, withdrawn: Iterable[int] = (), assigned: Iterable[int] = ()) -> list:
-    """Cells of the other UAVs in the air after this tick's dispatch, as the runner's world has
-    them: WorldTick `active`, minus UAVs whose task was withdrawn, plus newly assigned ones
-    that are alive (the runner deactivates, then activates, in that order)."""
-    air = {j for j, v in enumerate(views) if v.active}
-    air -= set(withdrawn)
-    air |= {j for j in assigned if 0 <= j < len(views) and views[j].alive}
-    air.discard(me)
-    return [cell_of(views[j].cell) for j in sorted(air)]
+def assignments_of(entries) -> list:
+    """(uav_id, task_id, goal) of each TaskAssignment (assignments or withdrawals)."""
+    return [(e.uav_id, e.task_id, cell_of(e.goal)) for e in entries]
 
 
 def observation(blocked: np.ndarray, views, me: int, goal, field: np.ndarray,
                 withdrawn: Iterable[int] = (), assigned: Iterable[int] = ()) -> np.ndarray:
     """This UAV's o_t (OBS_DIM,) float32: the runner's build_observations row (rep None -> 1.0)."""
+    air = in_air([v.active for v in views], [v.alive for v in views], withdrawn, assigned)
+    others = [cell_of(views[j].cell) for j, up in enumerate(air) if up and j != me]
     v = views[me]
-    return observe_one(blocked, cell_of(v.cell), goal, float(v.energy), None,
-                       others_in_air(views, me, withdrawn, assigned), field)
+    return observe_one(blocked, cell_of(v.cell), goal, float(v.energy), None, others, field)
 
 
 def profile_msg(uav_id: str, profile) -> UavProfileMsg:
@@ -75,32 +65,12 @@ def register_request(episode: int, uav_id: str, profile, token: str) -> Register
     return RegisterUav.Request(episode=int(episode), profile=profile_msg(uav_id, profile), credential=token)
 
 
-def status_msg(uav_id: str, episode: int, tick: int, cell, energy: float, payload: float,
-               task_id: Optional[str], available: bool, rep: float, stamp) -> UavStatus:
-    """An unsigned status. `available` travels as state IDLE (signed as available = true,
-    as the runner reports a UAV that is not grounded, flying or not); STOPPED otherwise."""
-    return UavStatus(stamp=stamp, uav_id=uav_id, episode=int(episode), tick=int(tick), cell=cell_msg(cell),
-                     energy=float(min(max(energy, 0.0), 1.0)), payload_kg=float(payload),
-                     state=UavStatus.STATE_IDLE if available else UavStatus.STATE_STOPPED,
-                     rep=float(rep), task_id=task_id or "")
-
-
-def outcome_msg(uav_id: str, episode: int, tick: int, outcome, steps: int, energy_used: float,
-                distance: float, stamp) -> TaskOutcome:
-    """An unsigned outcome of a uav_agent.core.mission.Outcome (never a dropout: a dropped
-    UAV is silent)."""
-    return TaskOutcome(stamp=stamp, episode=int(episode), tick=int(tick), uav_id=uav_id,
-                       task_id=outcome.task_id, success=bool(outcome.success),
-                       collision=bool(outcome.collision), dropout=False, steps=int(steps),
-                       energy_used=float(min(max(energy_used, 0.0), 1.0)), distance=float(max(distance, 0.0)))
-
-
-def action_msg(uav_id: str, episode: int, tick: int, action: int, flying: bool, new_target: bool,
-               target, used_planner: bool, stamp) -> UavAction:
-    return UavAction(stamp=stamp, episode=int(episode), tick=int(tick), uav_id=uav_id, action=int(action),
-                     flying=bool(flying), new_target=bool(new_target),
-                     target=cell_msg(target if target is not None else (0, 0)), target_radius=0.0,
-                     used_planner=bool(used_planner))
+def action_msg(uav_id: str, episode: int, tick: int, intent, stamp) -> UavAction:
+    """The UavAction of the core's Intent."""
+    return UavAction(stamp=stamp, episode=int(episode), tick=int(tick), uav_id=uav_id,
+                     action=int(intent.action), flying=bool(intent.flying),
+                     new_target=bool(intent.new_target), target=cell_msg(intent.target),
+                     target_radius=float(intent.target_radius), used_planner=bool(intent.used_planner))
 
 
 def plan_request(map_version: int, start, goal, planner: str, budget_s: float, seed: int
@@ -110,8 +80,8 @@ def plan_request(map_version: int, start, goal, planner: str, budget_s: float, s
                              algorithm=PLANNER_CODES[planner], time_budget_s=float(budget_s), seed=int(seed))
 
 
-def route_of(res: PlanRoute.Response, goal) -> tuple[list, bool]:
-    """(route, planned): the waypoints of a successful plan, else [goal] as the runner does."""
+def route_of(res: PlanRoute.Response) -> Optional[list]:
+    """The waypoints of a successful plan, else None (the core flies to the task goal)."""
     if res.success and len(res.waypoints) > 0:
-        return [cell_of(c) for c in res.waypoints], True
-    return [(int(goal[0]), int(goal[1]))], False
+        return [cell_of(c) for c in res.waypoints]
+    return None

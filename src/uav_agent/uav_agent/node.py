@@ -1,18 +1,18 @@
 """A UAV agent node: one UAV of the lockstep system (docs/lockstep.md), flying its tasks
 with a PPO or DQN policy along the planner's route.
 
-Per episode k (on /world/map naming k) it derives the episode itself (sample_episode: its
-profile, dropout tick, the task payloads, its planner seed stream) and registers; ticks that
-come before the answer wait in a queue. Per WorldTick t: silent for good from its dropout
-tick on; else the step's outcome (status with the task, then the outcome), the tick status,
-and on AssignmentArray t: withdrawals, its new task (a planner route for guided methods),
-its observation (observe_one), the policy's action -> UavAction t. Every wait is a future
-or a one-shot timer on the steady clock (sim time only moves with the world), never a
-blocking call in a callback; the counters in `stats` say what went wrong how often.
+The node is transport around uav_agent.core.agent_core.AgentEpisode, the agent core the
+in-process runner drives too: it turns /world/map, /world/tick, /orchestrator/assignments, the
+registration answer, route replies and timeouts into the core's events, and the core's signed
+reports, route requests and intents into messages. What only a node has lives here: messages
+that come early (a tick before its map or its registration answer, assignments before their
+tick), one-shot timers on the steady clock (sim time only moves with the world; never a blocking
+call in a callback), and futures of the service calls. The counters in `stats` say what went
+wrong how often.
 """
 from __future__ import annotations
 
-import math
+import collections
 import sys
 from typing import Optional
 
@@ -23,22 +23,20 @@ from rclpy.node import Node
 from uav_crowd_msgs.msg import AssignmentArray, GridMap as GridMapMsg, TaskOutcome, UavAction, UavStatus, WorldTick
 from uav_crowd_msgs.srv import PlanRoute, RegisterUav
 
-from edge_orchestrator.conversions import sign_outcome, sign_status
+from edge_orchestrator import conversions as orch_conv
 from edge_orchestrator.core.credentials import CredentialAuthority, load_secret
 from edge_orchestrator.core.messages import Participant
 from sim_world.conversions import grid_map_from_msg
+from sim_world.core.distance import distance_field
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import resolve_scenarios
 from uav_agent import conversions as conv
-from uav_agent.core.agent_state import EpisodeState, TickState
+from uav_agent.core.agent_core import STATS, AgentEpisode
 from uav_agent.core.policy import SHIPPED, load_policy
 from uav_crowd_common import names, qos
 from uav_crowd_common.oneshots import OneShots
 from uav_crowd_common.params import declare
 from uav_crowd_common.runtime import run_nodes
-
-STATS = ("registrations", "registration_failures", "ticks_answered", "outcomes", "plans",
-         "planner_fallbacks", "assignment_timeouts", "late_assignments", "abandoned_ticks", "map_mismatches")
 
 
 class AgentNode(Node):
@@ -58,7 +56,7 @@ class AgentNode(Node):
         self.tick_timeout_s = p("tick_timeout_s", 2.0, "wall-clock wait for a tick's assignments", low=0.001, high=60.0)
         self.first_tick_timeout_s = p("first_tick_timeout_s", 10.0, "the wait for registration and tick 0's assignments", low=0.001, high=600.0)
         self.add_post_set_parameters_callback(self._on_params_set)   # the two timeouts may change
-        self.uav_id = f"{names.NODE_AGENT_PREFIX}{self.uav_index}"
+        self.uav_id = names.agent_name(self.uav_index)
         if self.uav_id != self.get_name():
             raise ValueError(f"uav_index: {self.uav_index} names {self.uav_id!r}, but the node is {self.get_name()!r}")
         if self.uav_index >= self.n_uavs:
@@ -71,14 +69,17 @@ class AgentNode(Node):
                 raise ValueError(f"policy: {self.policy_name} flies A{self.policy.action_set}, "
                                  f"the scenario's action set is A{action_set}")
         self.participant = Participant(CredentialAuthority(load_secret()).issue(self.uav_id, 0.0))
-        self.stats = dict.fromkeys(STATS, 0)
+        self.stats = collections.Counter(dict.fromkeys(STATS, 0))
         self.last_obs: Optional[np.ndarray] = None
-        self.ep: Optional[EpisodeState] = None
-        self.tick: Optional[TickState] = None
-        self._early: list = []   # WorldTicks of an episode whose map has not come yet
+        self.ep: Optional[AgentEpisode] = None
+        self._map_version = 0
+        self._fields: dict = {}    # BFS distance fields of this episode's map, by goal
+        self._early: list = []     # WorldTicks of an episode whose map has not come yet
+        self._queue: list = []     # WorldTicks that came before the registration answer
+        self._early_assignments: dict = {}   # tick -> AssignmentArray that came before its tick
+        self._tick_msg = None      # the WorldTick being answered
         self._oneshots = OneShots(self, Clock(clock_type=ClockType.STEADY_TIME))
-        self._plan_seq = 0
-        self._plan_pending = None  # (token, future, task_id)
+        self._plan_future = None   # (token, future) of the route request in flight
         self.pub_status = self.create_publisher(UavStatus, names.UAV_STATUS, qos.status(self.heartbeat_deadline_s),
                                                  event_callbacks=qos.QUIET_PUB)
         self.pub_outcome = self.create_publisher(TaskOutcome, names.UAV_OUTCOME, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
@@ -97,12 +98,25 @@ class AgentNode(Node):
             if prm.name in ("planner_timeout_s", "tick_timeout_s", "first_tick_timeout_s"):
                 setattr(self, prm.name, float(prm.value))
 
-    # ------------------------------------------------------------ timers (steady clock)
     def _after(self, key: str, seconds: float, callback) -> None:
         self._oneshots.after(key, seconds, callback)
 
-    def _cancel(self, key: str) -> None:
-        self._oneshots.cancel(key)
+    def _cancel(self, *keys: str) -> None:
+        for key in keys:
+            self._oneshots.cancel(key)
+
+    def _drain(self) -> None:
+        """Log what the core noted, and drop a route request the core no longer waits for."""
+        ep = self.ep
+        for line in ep.warnings:
+            self.get_logger().warning(line)
+        ep.warnings.clear()
+        if self._plan_future is not None and (ep.pending is None or ep.pending.token != self._plan_future[0]):
+            _, future = self._plan_future
+            self._plan_future = None
+            self._cancel("plan", "plan_ready")
+            if future is not None and not future.done():
+                self.plan_client.remove_pending_request(future)
 
     # ------------------------------------------------------------ episodes
     def _on_map(self, msg: GridMapMsg) -> None:
@@ -111,12 +125,16 @@ class AgentNode(Node):
             return
         spec = sample_episode(self.scenarios[k % len(self.scenarios)], self.seed, k)
         self._check_map(msg, spec)
-        self._abandon_tick()
-        self._cancel_plan()
-        self._cancel("register")
-        self._cancel("register_poll")
-        self.ep = EpisodeState(spec, self.uav_index, self.lookahead, msg.version)
-        self.ep.queue = [m for m in self._early if int(m.episode) == k]
+        if self.ep is not None:
+            self.ep.abandon_tick()
+            self.ep.pending = None
+            self._drain()
+        self._cancel("assignments", "register", "register_poll")
+        planner = None if self.planner == "none" else self.planner
+        self.ep = AgentEpisode(spec, self.uav_index, self.participant, self.lookahead, planner, self.stats)
+        self._map_version, self._fields = int(msg.version), {}
+        self._tick_msg, self._early_assignments = None, {}
+        self._queue = [m for m in self._early if int(m.episode) == k]
         self._early = [m for m in self._early if int(m.episode) > k]
         self._register()
 
@@ -146,23 +164,18 @@ class AgentNode(Node):
         self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None, future))
         future.add_done_callback(lambda f: self._registered(ep, f))
 
-    def _registered(self, ep: EpisodeState, future, stale=None) -> None:
+    def _registered(self, ep: AgentEpisode, future, stale=None) -> None:
         if ep is not self.ep or ep.registered:
             return
-        self._cancel("register")
-        self._cancel("register_poll")
-        ep.registered = True
+        self._cancel("register", "register_poll")
         res = future.result() if future is not None and future.done() else None
-        if res is not None and res.accepted:
-            self.stats["registrations"] += 1
-            ep.rep = float(res.rep)
-        else:
-            self.stats["registration_failures"] += 1
-            why = res.message if res is not None else f"no answer within {self.first_tick_timeout_s} s"
-            self.get_logger().error(f"episode {ep.k}: registration of {self.uav_id} failed: {why}")
-            if stale is not None:
-                self.register_client.remove_pending_request(stale)
-        queued, ep.queue = ep.queue, []
+        accepted = res is not None and res.accepted
+        why = res.message if res is not None else f"no answer within {self.first_tick_timeout_s} s"
+        ep.registered_with(float(res.rep) if accepted else None, why)
+        if not accepted and stale is not None:
+            self.register_client.remove_pending_request(stale)
+        self._drain()
+        queued, self._queue = self._queue, []
         for msg in queued:
             self._on_tick(msg)
 
@@ -175,234 +188,130 @@ class AgentNode(Node):
         if int(msg.episode) < ep.k or ep.silent or ep.done:
             return
         if not ep.registered:
-            ep.queue.append(msg)
+            self._queue.append(msg)
             return
         t = int(msg.tick)
-        if self.tick is not None:
-            if t <= self.tick.t:
-                return
-            self._abandon_tick()
-        if t >= ep.dropout:
-            ep.silent = True
-            self._cancel_plan()
-            self.get_logger().info(f"episode {ep.k} tick {t}: dropout, {self.uav_id} goes silent")
+        if ep.tick is not None and t <= ep.tick.t:
             return
+        self._cancel("assignments")
         if self.uav_index >= len(msg.uavs):
             self.get_logger().error(f"tick {t}: WorldTick holds {len(msg.uavs)} UAVs, not {self.uav_id}")
             return
-        me = msg.uavs[self.uav_index]
-        cell, energy = conv.cell_of(me.cell), float(me.energy)
-        if ep.task_start is not None and ep.flew:
-            ep.task_start[1] += 1
-            ep.task_start[2] += math.dist(cell, ep.last_cell)
-        ep.last_cell = cell
-        held = ep.mission.task_id
-        outcome = ep.mission.after_step(conv.flags_of(me))
-        if outcome is not None:
-            self.stats["outcomes"] += 1
-            self._status(t, cell, energy, self._payload(held), held)
-            e0, n, d = ep.task_start or (energy, 0, 0.0)
-            out = conv.outcome_msg(self.uav_id, ep.k, t, outcome, n, e0 - energy, d, self._stamp())
-            self.pub_outcome.publish(sign_outcome(out, self.participant))
-            ep.task_start = None
-        self._status(t, cell, energy, self._payload(ep.mission.task_id), ep.mission.task_id)
-        self.tick = TickState(msg)
-        early = ep.assignments.pop(t, None)
-        ep.assignments = {k: v for k, v in ep.assignments.items() if k > t}
+        reports = ep.on_tick(t, conv.view_of(msg.uavs[self.uav_index]))
+        self._drain()
+        if ep.silent:
+            self.get_logger().info(f"episode {ep.k} tick {t}: dropout, {self.uav_id} goes silent")
+            return
+        stamp = self._stamp()
+        for r in reports:
+            if r.kind == "outcome":
+                self.pub_outcome.publish(orch_conv.outcome_msg(r.envelope, r.body, stamp))
+            else:
+                self.pub_status.publish(orch_conv.status_msg(r.envelope, r.body, ep.rep, stamp))
+        self._tick_msg = msg
+        early = self._early_assignments.pop(t, None)
+        self._early_assignments = {k: v for k, v in self._early_assignments.items() if k > t}
         if early is not None:
-            self._apply_assignments(early)
+            self._book(early, late=False)
         else:
             self._after("assignments", self.first_tick_timeout_s if t == 0 else self.tick_timeout_s,
                         self._assignments_timed_out)
-
-    def _payload(self, task_id) -> float:
-        task = self.ep.tasks.get(task_id) if task_id else None
-        return float(task.payload) if task is not None else 0.0
-
-    def _status(self, t: int, cell, energy: float, payload: float, task_id) -> None:
-        ep = self.ep
-        msg = conv.status_msg(self.uav_id, ep.k, t, cell, energy, payload, task_id,
-                              not ep.mission.grounded, ep.rep, self._stamp())
-        self.pub_status.publish(sign_status(msg, self.participant))
 
     def _stamp(self):
         return self.get_clock().now().to_msg()
 
     def _on_assignments(self, msg: AssignmentArray) -> None:
-        ep, tick = self.ep, self.tick
+        ep = self.ep
         if ep is None or int(msg.episode) != ep.k or ep.silent or ep.done:
             return
-        t = int(msg.tick)
+        t, tick = int(msg.tick), ep.tick
         if tick is None or t > tick.t:
-            ep.assignments[t] = msg   # before its WorldTick
+            self._early_assignments[t] = msg   # before its WorldTick
         elif t == tick.t and not tick.booked:
-            if tick.answered:
-                self._late(msg)
-            else:
-                self._cancel("assignments")
-                self._apply_assignments(msg)
+            self._cancel("assignments")
+            self._book(msg, late=tick.answered)
 
     def _assignments_timed_out(self) -> None:
-        if self.tick is None or self.tick.booked or self.tick.answered:
-            return
-        self.stats["assignment_timeouts"] += 1
-        waited = self.first_tick_timeout_s if self.tick.t == 0 else self.tick_timeout_s
-        self.get_logger().warning(f"episode {self.ep.k} tick {self.tick.t}: no assignments within "
-                                  f"{waited} s; acting on the current mission")
-        self._act()
-
-    def _late(self, msg: AssignmentArray) -> None:
-        """Assignments for a tick already answered: booked, no route (the tick is gone); the
-        next action tells the world the new target."""
-        self.stats["late_assignments"] += 1
-        self.tick.booked = True
-        if msg.episode_done:
-            self.ep.done = True
-            return
-        self._book(msg, plan=False)
-
-    def _apply_assignments(self, msg: AssignmentArray) -> None:
-        self.tick.booked = True
-        if msg.episode_done:
-            self.ep.done = True
-            self.tick.answered = True
-            self._cancel_plan()
-            return
-        self._book(msg, plan=True)
-        if self.tick.plan_token is None:
+        ep = self.ep
+        waited = self.first_tick_timeout_s if ep.tick is not None and ep.tick.t == 0 else self.tick_timeout_s
+        go = ep.assignments_timed_out(waited)
+        self._drain()
+        if go:
             self._act()
 
-    def _book(self, msg: AssignmentArray, plan: bool) -> None:
-        """Withdrawals, then the new assignment (the runner's order)."""
-        ep, tick, prefix = self.ep, self.tick, names.NODE_AGENT_PREFIX
-        for w in msg.withdrawals:
-            j = conv.uav_index(w.uav_id, prefix)
-            if j is not None:
-                tick.withdrawn.add(j)
-            if w.uav_id == self.uav_id and ep.mission.task_id == w.task_id:
-                ep.mission.withdraw()
-                ep.task_start, ep.used_planner, ep.new_target = None, False, False
-                self._cancel_plan()
-        for a in msg.assignments:
-            j = conv.uav_index(a.uav_id, prefix)
-            if j is not None:
-                tick.assigned.add(j)
-            if a.uav_id != self.uav_id:
-                continue
-            task = ep.tasks.get(a.task_id)
-            goal = task.goal if task is not None else conv.cell_of(a.goal)
-            ep.mission.assign(a.task_id, goal, None)
-            self._cancel_plan()
-            ep.new_target, ep.used_planner = True, False
-            me = tick.msg.uavs[self.uav_index]
-            ep.task_start, ep.flew = [float(me.energy), 0, 0.0], False
-            if self.planner != "none":
-                seed = int(ep.plan_rng.integers(0, 2**31 - 1))   # one draw per plan, as the runner
-                if plan:
-                    self._plan(conv.cell_of(me.cell), goal, seed, a.task_id)
-                else:
-                    self._fallback(f"assignment of {a.task_id} came after the tick")
+    def _book(self, msg: AssignmentArray, late: bool) -> None:
+        ep = self.ep
+        request = ep.on_assignments(conv.assignments_of(msg.assignments), conv.assignments_of(msg.withdrawals),
+                                    bool(msg.episode_done), late=late)
+        self._drain()
+        if request is not None:
+            self._plan(request)
+        elif not late and not ep.tick.answered:
+            self._act()
 
     # ------------------------------------------------------------ planner
-    def _plan(self, start, goal, seed: int, task_id: str) -> None:
+    def _plan(self, request) -> None:
         """Ask for a route; the action waits for it up to planner_timeout_s, the wait for the
         service to be matched (an agent may be up before its client has found the planner)
         included."""
-        self._plan_seq += 1
-        token = self._plan_seq
-        req = conv.plan_request(self.ep.map_version, start, goal, self.planner, self.planner_budget_s, seed)
-        self._plan_pending = (token, None, task_id)
-        self.tick.plan_token = token
-        self._after("plan", self.planner_timeout_s, lambda: self._plan_timed_out(token))
-        self._send_plan(token, req)
+        req = conv.plan_request(self._map_version, request.start, request.goal, self.planner,
+                                self.planner_budget_s, request.seed)
+        self._plan_future = (request.token, None)
+        self._after("plan", self.planner_timeout_s, lambda: self._plan_timed_out(request.token))
+        self._send_plan(request.token, req)
 
     def _send_plan(self, token: int, req) -> None:
-        if self._plan_pending is None or self._plan_pending[0] != token:
+        if self._plan_future is None or self._plan_future[0] != token:
             return
         if not self.plan_client.service_is_ready():
             self._after("plan_ready", 0.01, lambda: self._send_plan(token, req))
             return
         future = self.plan_client.call_async(req)
-        self._plan_pending = (token, future, self._plan_pending[2])
+        self._plan_future = (token, future)
         self.stats["plans"] += 1
         future.add_done_callback(lambda f: self._planned(token, f))
 
     def _planned(self, token: int, future) -> None:
-        if self._plan_pending is None or self._plan_pending[0] != token:
-            return  # too late: the UAV already flies on the policy alone
-        _, _, task_id = self._plan_pending
-        self._plan_pending = None
+        if self._plan_future is None or self._plan_future[0] != token:
+            return
+        self._plan_future = None
         self._cancel("plan")
-        mission = self.ep.mission
         res = None if future.cancelled() else future.result()
-        if mission.task_id == task_id:
-            if res is None:
-                route, ok = [mission.goal], False
-            else:
-                route, ok = conv.route_of(res, mission.goal)
-            if not ok:
-                why = res.message if res is not None else "request cancelled"
-                self.get_logger().warning(f"{task_id}: no route ({why}); flying to the task goal")
-            mission.assign(task_id, mission.goal, route)   # same task, no step yet: only the route
-            self.ep.used_planner = ok
-        self._resume(token)
+        route = conv.route_of(res) if res is not None else None
+        go = self.ep.on_route(token, route, res.message if res is not None else "request cancelled")
+        self._drain()
+        if go:
+            self._act()
 
     def _plan_timed_out(self, token: int) -> None:
-        if self._plan_pending is None or self._plan_pending[0] != token:
+        if self._plan_future is None or self._plan_future[0] != token:
             return
-        asked = self._plan_pending[1] is not None
-        self._cancel_plan()
-        self._fallback(f"no route within {self.planner_timeout_s} s" if asked else
-                       f"{names.SRV_PLAN_ROUTE} is not available within {self.planner_timeout_s} s")
-        self._resume(token)
-
-    def _fallback(self, why: str) -> None:
-        self.stats["planner_fallbacks"] += 1
-        self.get_logger().warning(f"{self.uav_id} {self.ep.mission.task_id}: {why}; flying on the policy alone")
-
-    def _cancel_plan(self) -> None:
-        pending, self._plan_pending = self._plan_pending, None
-        self._cancel("plan")
-        self._cancel("plan_ready")
-        if pending is not None and pending[1] is not None and not pending[1].done():
-            self.plan_client.remove_pending_request(pending[1])
-
-    def _resume(self, token: int) -> None:
-        if self.tick is not None and self.tick.plan_token == token:
-            self.tick.plan_token = None
+        asked = self._plan_future[1] is not None
+        go = self.ep.route_failed(token, f"no route within {self.planner_timeout_s} s" if asked else
+                                  f"{names.SRV_PLAN_ROUTE} is not available within {self.planner_timeout_s} s")
+        self._drain()
+        if go:
             self._act()
 
     # ------------------------------------------------------------ acting
-    def _abandon_tick(self) -> None:
-        """A newer tick (or episode) came while this one was unanswered: the world went on."""
-        self._cancel("assignments")
-        tick, self.tick = self.tick, None
-        if tick is not None and not tick.answered:
-            self.stats["abandoned_ticks"] += 1
-            if tick.plan_token is not None:
-                self._cancel_plan()
-                self._fallback("the world moved on before the route came")
+    def _field(self, goal):
+        if goal not in self._fields:
+            self._fields[goal] = distance_field(~self.ep.spec.grid.blocked(), goal, self.ep.spec.config.action_set)
+        return self._fields[goal]
 
     def _act(self) -> None:
         """Observation, the policy's action, UavAction of this tick."""
-        ep, tick = self.ep, self.tick
-        tick.answered = True
-        mission = ep.mission
+        ep, msg = self.ep, self._tick_msg
+        goal = ep.steer()
         action = 0
-        if mission.flying:
-            me = tick.msg.uavs[self.uav_index]
-            goal = mission.local_goal(conv.cell_of(me.cell))
-            obs = conv.observation(ep.blocked, tick.msg.uavs, self.uav_index, goal, ep.field(goal),
+        if goal is not None:
+            tick = ep.tick
+            obs = conv.observation(ep.spec.grid.blocked(), msg.uavs, self.uav_index, goal, self._field(goal),
                                    tick.withdrawn, tick.assigned)
             self.last_obs = obs
             action = int(np.asarray(self.policy.act(obs[None]))[0])
-        new = ep.new_target and mission.flying
-        msg = conv.action_msg(self.uav_id, ep.k, tick.t, action, mission.flying, new, mission.goal,
-                              mission.flying and ep.used_planner, self._stamp())
-        self.pub_action.publish(msg)
-        ep.new_target = ep.new_target and not new
-        ep.flew = mission.flying
-        self.stats["ticks_answered"] += 1
+        intent = ep.act(action)
+        self.pub_action.publish(conv.action_msg(self.uav_id, ep.k, ep.tick.t, intent, self._stamp()))
 
     def close(self) -> None:
         """On shutdown: what went wrong how often (the counters of `stats`)."""

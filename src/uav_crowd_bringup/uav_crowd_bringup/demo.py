@@ -12,7 +12,7 @@ import sys
 import time
 
 from uav_crowd_bringup.launcher import Launcher, launch_environment
-from uav_crowd_bringup.system import add_system_arguments, system_environment, system_specs
+from uav_crowd_bringup.system import add_system_arguments, ledger_path, system_environment, system_specs
 
 
 def main(argv=None) -> int:
@@ -35,6 +35,11 @@ def main(argv=None) -> int:
     print(summarize(args.record).format())
     print(f"demo: {args.episodes} episodes of '{args.method}' with {args.uavs} UAVs; "
           f"recording in {args.record}")
+    ledger = ledger_path(args)
+    if ledger:
+        from edge_orchestrator.core.ledger import verify
+
+        print(f"demo: reliability ledger {ledger}: {verify(ledger) if pathlib.Path(ledger).exists() else 'none written'}")
     return 0
 
 

@@ -25,6 +25,20 @@ def add_system_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="base seed of every random draw")
     parser.add_argument("--scenario", default="", help="scenario file or folder (default: embedded)")
     parser.add_argument("--record", default="", help="MCAP file the world records every topic to")
+    parser.add_argument("--ledger", default=None, metavar="PATH|none",
+                        help="the orchestrator's hash-chained reliability ledger (JSON lines; an "
+                             "existing one is verified and appended to); default: beside the "
+                             "recording (RECORD.ledger.jsonl), none without a recording")
+
+
+def ledger_path(args: argparse.Namespace) -> str:
+    """Where the orchestrator writes its ledger ('' : none)."""
+    if args.ledger is not None:
+        return "" if args.ledger.lower() == "none" else args.ledger
+    if args.record:
+        record = args.record[:-5] if args.record.endswith(".mcap") else args.record
+        return record + ".ledger.jsonl"
+    return ""
 
 
 def _parse_value(text: str):
@@ -78,14 +92,15 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
     if "orchestrator" in wanted:
         specs.append(spec("edge_orchestrator", "orchestrator", names.NODE_ORCHESTRATOR,
                           "edge_orchestrator.node:OrchestratorNode",
-                          extra={"seed": args.seed, "method": args.method, **m["orchestrator"]}))
+                          extra={"seed": args.seed, "method": args.method, **m["orchestrator"],
+                                 "ledger_path": ledger_path(args)}))
     if "planner" in wanted:
         specs.append(spec("planner_node", "planner", names.NODE_PLANNER,
                           "planner_node.node:PlannerNode",
                           extra={"max_time_budget_s": max(2.0, m["agent"]["planner_budget_s"])}))
     if "agents" in wanted:
         for i in range(args.uavs):
-            specs.append(spec("uav_agent", "agent", f"{names.NODE_AGENT_PREFIX}{i}",
+            specs.append(spec("uav_agent", "agent", names.agent_name(i),
                               "uav_agent.node:AgentNode",
                               extra={**episode, "uav_index": i, **m["agent"]}))
     return specs

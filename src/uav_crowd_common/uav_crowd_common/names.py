@@ -22,3 +22,21 @@ NODE_WORLD = "world"
 NODE_ORCHESTRATOR = "orchestrator"
 NODE_PLANNER = "planner"
 NODE_AGENT_PREFIX = "uav_"
+
+
+def agent_name(index: int) -> str:
+    """UAV i's node name and participant id: uav_<i>."""
+    return f"{NODE_AGENT_PREFIX}{int(index)}"
+
+
+def agent_index(uav_id: str, n_uavs: int | None = None) -> int | None:
+    """i of "uav_<i>" (below n_uavs when given), else None."""
+    tail = uav_id[len(NODE_AGENT_PREFIX):] if uav_id.startswith(NODE_AGENT_PREFIX) else ""
+    if not tail.isdigit() or (n_uavs is not None and int(tail) >= n_uavs):
+        return None
+    return int(tail)
+
+
+def task_name(index: int) -> str:
+    """Task j's id: task<j>."""
+    return f"task{int(index)}"

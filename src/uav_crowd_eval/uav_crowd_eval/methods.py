@@ -16,8 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Optional
 
-from edge_orchestrator.core.dispatch import DispatchParams
-from edge_orchestrator.core.incentives import IncentiveParams
+from edge_orchestrator.core.lockstep import lockstep_config
 from edge_orchestrator.core.orchestrator import MODES, OrchestratorConfig
 
 PLANNERS = ("GA", "ACO", "GA_ACO", "ASTAR")
@@ -59,13 +58,11 @@ class MethodConfig:
         return self.mode == "crowd"
 
     def orchestrator_config(self, scenario_config) -> OrchestratorConfig:
-        """The facade's config for this method on a scenario (the orchestrator node must build
-        the same one for parity): the facade's defaults, gating and the world's action set."""
-        g = scenario_config.grid_size
-        return OrchestratorConfig(
-            grid_size=g, mode=self.mode, t_max=scenario_config.t_max,
-            dispatch=DispatchParams(gating=self.gating, action_set=scenario_config.action_set),
-            incentives=IncentiveParams(d_max=2.0 * g), redispatch_failed=self.redispatch_failed)
+        """The facade's config for this method on a scenario (lockstep_config, as the
+        orchestrator node builds it from its parameters and the map)."""
+        c = scenario_config
+        return lockstep_config(c.grid_size, c.t_max, c.action_set, self.mode, self.gating,
+                               self.redispatch_failed)
 
 
 _PROPOSED = MethodConfig("proposed", "Proposed (Crowdsourced)", "crowd", "ppo8", "GA_ACO", True,

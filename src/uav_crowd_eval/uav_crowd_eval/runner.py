@@ -1,49 +1,37 @@
-"""The in-process episode runner: world, orchestrator facade, planner and policy composed.
+"""The in-process episode runner: the lockstep cores of every role, driven by function calls.
 
-Episode protocol (the lockstep protocol the multi-node system follows, one tick t at a time):
-  0. sample_episode(scenario, seed, episode_index) draws map, UAV pool, tasks and stressors.
-     A fresh Orchestrator (seeded by rng_for(seed, ep, "orchestrator")) registers UAV i as
-     "uav_{i}" with a credential and its profile, and takes task j as "task{j}" at time 0.
-  1. every UAV still in contact (t < its dropout tick) sends a signed status (cell,
-     normalized energy, payload carried, held task); a dropped UAV goes silent for good.
-  2. check_deadlines(t): a UAV unheard for longer than the heartbeat deadline is dropped and
-     its task re-queued once (the facade's re-dispatch after dropout; methods with
-     redispatch_failed also re-queue a failed delivery once, OrchestratorConfig).
-  3. dispatch_round(t): new assignments. A guided method asks the planner for a route from
-     the UAV's cell to the task goal (seed: rng_for(seed, ep, "planner", i), one draw per plan).
-  4. the policy acts on every flying UAV's observation (observation.py, rep entry 1.0) toward
-     its local goal (the route cell `lookahead` past the furthest route cell reached, or the
-     task goal), world.step.
-  5. outcomes at t+1, by each UAV still in contact at t+1, in index order: a status, then
-     its outcome: arrival at the task goal -> success, or a failed delivery (unreliable UAV);
-     terminal crash or empty battery -> failure. collision = any collision event on the task.
-     The UAV is idle again.
-  6. the episode ends when every task is completed, failed or expired, or at t_max; every UAV
-     in contact sends a last status, then end_episode(t_end, UAV-steps flown, collision events
-     of the world) gives the metrics (edge_orchestrator.core.metrics).
-Navigation is vectorized: the episodes of one batch share a BatchWorld, one observation
-build and one policy act() on the rows of every flying UAV; dispatch and planning run per
-episode. A batch gives the same per-episode results as single episodes (tested).
+It plays the protocol of docs/lockstep.md tick by tick with the same cores the nodes wrap, so
+each rule of a tick exists once and the two drivers agree by construction:
+  world         sim_world.core.lockstep.WorldStepper, one row of a shared BatchWorld
+  orchestrator  edge_orchestrator.core.lockstep.LockstepEpisode (open_episode: a fresh facade
+                per episode, its config from MethodConfig.orchestrator_config)
+  agents        uav_agent.core.agent_core.AgentEpisode, one per UAV
+  planner       planner_node.core.plan.plan_route, answered at once (the node's service)
+Per tick t: WorldStepper.views() -> each agent's on_tick (its signed reports) -> the episode's
+offer/offer_tick/apply (the orchestrator's canonical order) -> each agent's on_assignments (and
+its route) -> steer/act -> WorldStepper.apply; then one BatchWorld.step for the whole batch.
+Only what pays is batched: one observation build and one policy act() over every flying UAV
+of every episode. A batch gives the same per-episode results as single episodes (tested).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from types import SimpleNamespace
 
 import numpy as np
 
-from edge_orchestrator.core.credentials import make_throwaway_secret
+from edge_orchestrator.core.credentials import CredentialAuthority, make_throwaway_secret
+from edge_orchestrator.core.lockstep import open_episode, tick_uav
 from edge_orchestrator.core.messages import Participant
 from edge_orchestrator.core.metrics import EpisodeMetrics
-from edge_orchestrator.core.orchestrator import Orchestrator
 from edge_orchestrator.core.registry import OwnerKind, UavProfile
-from edge_orchestrator.core.task_pool import TERMINAL_STATES
 from sim_world.core.batch import BatchWorld
 from sim_world.core.distance import distance_fields
+from sim_world.core.lockstep import WorldStepper, submission
 from sim_world.core.observation import OBS_DIM, build_observations
-from sim_world.core.scenario import rng_for, sample_episode
+from sim_world.core.scenario import sample_episode
 
-from uav_agent.core.mission import StepFlags, UavMission
+from uav_agent.core.agent_core import AgentEpisode, dispatch_indices, in_air
+from uav_crowd_common.names import agent_name
 
 from .methods import MethodConfig, get_method
 
@@ -77,121 +65,119 @@ def resolve_policy(name_or_policy):
 
 
 class _Episode:
-    """One episode's orchestrator, participants and per-UAV task/route state."""
+    """Episode b of a batch: its world row, its orchestrator episode and its agents."""
 
-    def __init__(self, spec, method: MethodConfig, b: int):
+    def __init__(self, spec, method: MethodConfig, world: BatchWorld, b: int):
         self.spec, self.method, self.b = spec, method, b
-        cfg = spec.config
         self.n = spec.n_uavs
-        self.orch = Orchestrator(method.orchestrator_config(cfg), make_throwaway_secret(),
-                                 rng_for(spec.seed, spec.episode_index, "orchestrator"))
-        self.ids = [f"uav_{i}" for i in range(self.n)]
-        self.index = {u: i for i, u in enumerate(self.ids)}
-        self.parts = []
-        for uid, u in zip(self.ids, spec.uavs):
-            cred = self.orch.issue_credential(uid, 0.0)
-            prof = UavProfile(OwnerKind(u.owner_kind), u.payload_capacity, u.energy_capacity, u.rep_prior)
-            self.orch.register(uid, prof, cred.token, 0.0)
-            self.parts.append(Participant(cred))
-        self.tasks = {}
-        for t in spec.tasks:
-            tid = f"task{t.task_id}"
-            self.orch.submit_task(tid, t.goal, t.urgency, t.payload, t.deadline, t.value, 0.0)
-            self.tasks[tid] = t
-        self.missions = [UavMission(method.lookahead) for _ in range(self.n)]
-        self.plan_rng = [rng_for(spec.seed, spec.episode_index, "planner", i) for i in range(self.n)]
+        self.stepper = WorldStepper(spec, world, b)
+        authority = CredentialAuthority(make_throwaway_secret())
+        self.lockstep = open_episode(method.orchestrator_config(spec.config), authority,
+                                     spec.seed, spec.episode_index)
+        orch = self.orch = self.lockstep.orch
+        self.agents = [AgentEpisode(spec, i, Participant(authority.issue(agent_name(i), 0.0)),
+                                    method.lookahead, method.planner) for i in range(self.n)]
+        for a in self.agents:   # the agents' registration before tick 0
+            u = a.profile
+            orch.register(a.uav_id, UavProfile(OwnerKind(u.owner_kind), u.payload_capacity,
+                                               u.energy_capacity, u.rep_prior),
+                          a.participant.credential.token, 0.0)
+            a.registered_with(orch.registry.uavs[a.uav_id].status.rep)
+        for task in spec.tasks:  # the world's submissions, in order
+            sub = submission(task)
+            orch.submit_task(sub["task_id"], sub["goal"], sub["urgency"], sub["payload_req"],
+                             sub["deadline_tick"], sub["value"], 0.0,
+                             region_radius=sub["region_radius"])
+        self.ids = [a.uav_id for a in self.agents]
         self.traj = [[tuple(int(v) for v in c)] for c in spec.starts]
         self.events: list = []
-        self.done, self.t_end = False, cfg.t_max
+        self.views: list = []
+        self.air: list = []
+        self.done, self.t_end, self.report = False, spec.config.t_max, None
 
     def log(self, t, kind, uav=None, task=None, **detail):
         self.events.append({"t": int(t), "kind": kind, "uav": uav, "task": task, **detail})
 
-    def in_contact(self, i, t) -> bool:
-        return t < int(self.spec.dropout_tick[i])
-
-    def report_statuses(self, world, t):
-        pos, energy = world.positions[self.b], world.energy[self.b]
-        for i in range(self.n):
-            if self.in_contact(i, t):
-                self._status(i, (int(pos[i, 0]), int(pos[i, 1])), float(energy[i]), t)
-
-    def _status(self, i, cell, energy, t, task_id=None):
-        """UAV i's signed status; task_id: the task it reports on (default: the one it holds)."""
-        m = self.missions[i]
-        tid = task_id or m.task_id
-        load = self.tasks[tid].payload if tid else 0.0
-        env = self.parts[i].status(cell, energy, float(load), task_id=tid, available=not m.grounded)
-        self.orch.report_status(env, float(t))
-
-    def before_step(self, world, t):
-        """Steps 1-3 of the protocol at tick t."""
-        self.report_statuses(world, t)
-        for uid in self.orch.check_deadlines(float(t)):
+    def dispatch(self, t: int) -> None:
+        """Tick t up to the agents' actions: reports, the orchestrator's tick, assignments, routes."""
+        ep = self.lockstep
+        self.views = views = self.stepper.views()
+        for i, a in enumerate(self.agents):
+            if a.silent:
+                continue
+            for r in a.on_tick(t, views[i]):
+                ep.offer(t, a.uav_id, r.kind, r.envelope.seq, r.envelope)
+                if r.kind == "outcome":
+                    kind = "delivered" if r.body["success"] else self._failure(views[i])
+                    self.log(t, kind, a.uav_id, r.body["task_id"])
+        ep.offer_tick(t, [tick_uav(u, v) for u, v in zip(self.ids, views)], *self.stepper.totals())
+        res = ep.apply()
+        for uid in res.dropped:
             self.log(t, "dropout_detected", uid, None)
-        assigns = self.orch.dispatch_round(float(t))
-        for i, m in enumerate(self.missions):  # tasks the orchestrator took back (deadline, dropout)
-            tid = m.task_id
-            if tid is not None and self.orch.registry.uavs[self.ids[i]].task_id != tid:
-                self.log(t, "task_withdrawn", self.ids[i], tid, state=self.orch.pool.tasks[tid].state.value)
-                m.withdraw()
-                world.deactivate([self.b], [i])
-        for a in assigns:
-            i = self.index[a.uav_id]
-            goal = self.tasks[a.task_id].goal
-            world.set_targets(np.array([goal]), 0.0, env_ids=[self.b], uav_ids=[i])
-            world.activate([self.b], [i])
-            self.log(t, "redispatch" if a.reassignment else "assign", a.uav_id, a.task_id)
-            self.missions[i].assign(a.task_id, goal)
-            if self.method.planner:
-                self.missions[i].route = self.plan(world, i, goal, t)
+        if res.done:   # the world node stops stepping this episode; here its row stands still
+            self.done, self.t_end, self.report = True, t, res.report
+            self.stepper.world.deactivate([self.b] * self.n, list(range(self.n)))
+            self.log(t, "end")
+            return
+        pool = self.orch.pool.tasks
+        for uid, tid in res.withdrawals:
+            self.log(t, "task_withdrawn", uid, tid, state=pool[tid].state.value)
+        assigns = [(x.uav_id, x.task_id, pool[x.task_id].goal) for x in res.assignments]
+        for x in res.assignments:
+            self.log(t, "redispatch" if x.reassignment else "assign", x.uav_id, x.task_id)
+        withdrawn, assigned = dispatch_indices(assigns, res.withdrawals)
+        self.air = in_air([v.active for v in views], [v.alive for v in views], withdrawn, assigned)
+        for a in self.agents:
+            if a.silent:
+                continue
+            req = a.on_assignments(assigns, res.withdrawals, False)
+            if req is not None:
+                route, why = self.plan(a, req, t)
+                a.on_route(req.token, route, why)
 
-    def plan(self, world, i, goal, t):
+    @staticmethod
+    def _failure(view) -> str:
+        if view.reached:
+            return "delivery_failed"
+        return "crashed" if view.crashed else "out_of_energy"
+
+    def plan(self, agent, req, t):
+        """The planner service's answer to an agent's RouteRequest: (route or None, message)."""
         from planner_node.core.plan import plan_route
-        start = tuple(int(v) for v in world.positions[self.b, i])
-        seed = int(self.plan_rng[i].integers(0, 2**31 - 1))
-        res = plan_route(self.spec.grid, start, goal, self.method.planner,
-                         action_set=world.action_set, time_budget_s=self.method.planner_budget_s, seed=seed)
-        self.log(t, "plan", self.ids[i], self.missions[i].task_id, success=bool(res.success),
+        res = plan_route(self.spec.grid, req.start, req.goal, self.method.planner,
+                         action_set=self.stepper.world.action_set,
+                         time_budget_s=self.method.planner_budget_s, seed=req.seed)
+        self.log(t, "plan", agent.uav_id, req.task_id, success=bool(res.success),
                  length=len(res.path), note=res.message)
-        return [tuple(int(v) for v in c) for c in res.path] if res.success and res.path else [tuple(goal)]
+        ok = res.success and res.path
+        return ([tuple(int(v) for v in c) for c in res.path] if ok else None), res.message
 
-    def after_step(self, world, info, t1):
-        """Step 5-6 of the protocol: outcomes of the step that ended at tick t1."""
+    def steer(self, goals: np.ndarray, present: np.ndarray, flying: np.ndarray) -> None:
+        """Each flying agent's local goal, and who is in the air, into the batch's arrays."""
         b = self.b
-        pos = world.positions[b]
-        for i, m in enumerate(self.missions):
+        present[b, :self.n] = self.air
+        for i, a in enumerate(self.agents):
+            goal = None if a.silent else a.steer()
+            if goal is not None:
+                goals[b, i], flying[b, i] = goal, True
+
+    def answer(self, actions: np.ndarray) -> np.ndarray:
+        """The agents' intents from the policy's actions -> this row's world actions."""
+        intents = {i: a.act(int(actions[i])) for i, a in enumerate(self.agents) if not a.silent}
+        return self.stepper.apply(intents)
+
+    def advanced(self, info) -> None:
+        self.stepper.advanced(info)
+        b, t1 = self.b, self.stepper.tick
+        pos = self.stepper.world.positions_of(b)
+        for i in range(self.n):
             if info.acted[b, i]:
                 self.traj[i].append((int(pos[i, 0]), int(pos[i, 1])))
             if info.dropped[b, i]:
-                self.log(t1 - 1, "dropout", self.ids[i], m.task_id)
-            outcome = m.after_step(StepFlags(
-                reached=bool(info.reached[b, i]), delivery_failed=bool(info.delivery_failed[b, i]),
-                collided=bool(info.collided[b, i]), crashed=bool(info.crashed[b, i]),
-                out_of_energy=bool(info.out_of_energy[b, i])))
-            if outcome is not None:
-                self.outcome(i, t1, outcome, world)
-        if all(t.state in TERMINAL_STATES for t in self.orch.pool.tasks.values()):
-            self.finish(world, t1)
+                self.log(t1 - 1, "dropout", agent_name(i), self.agents[i].mission.task_id)
 
-    def outcome(self, i, t1, outcome, world):
-        cell = tuple(int(v) for v in world.positions[self.b, i])
-        # status first, so e_i of Eq. (2) counts the last move's energy
-        self._status(i, cell, float(world.energy[self.b, i]), t1, task_id=outcome.task_id)
-        s = self.orch.report_outcome(self.parts[i].outcome(outcome.task_id, outcome.success,
-                                                           outcome.collision), float(t1))
-        self.log(t1, outcome.kind, self.ids[i], outcome.task_id, payment=s.payment, rep=s.rep)
-        world.deactivate([self.b], [i])
-
-    def finish(self, world, t_end):
-        self.done, self.t_end = True, int(t_end)
-        world.deactivate([self.b] * self.n, list(range(self.n)))
-
-    def result(self, world) -> EpisodeResult:
-        self.report_statuses(world, self.t_end)
-        rep = self.orch.end_episode(float(self.t_end), int(world.steps[self.b].sum()),
-                                    int(world.collisions[self.b].sum()))
-        self.log(self.t_end, "end")
+    def result(self) -> EpisodeResult:
+        rep = self.report
         return EpisodeResult(rep.metrics, [np.array(tr, dtype=np.int64) for tr in self.traj], self.events,
                              self.method.name, int(self.spec.seed), int(self.spec.episode_index),
                              dict(rep.payments), self.t_end)
@@ -223,37 +209,30 @@ def run_specs(specs, method, policy=None) -> list:
     world = BatchWorld(specs)
     if int(policy.action_set) != world.action_set:
         raise ValueError(f"policy: action set {policy.action_set} != the scenario's {world.action_set}")
-    world.set_enabled(np.zeros((world.B, world.N), dtype=bool))
-    eps = [_Episode(s, method, b) for b, s in enumerate(specs)]
+    eps = [_Episode(s, method, world, b) for b, s in enumerate(specs)]
     cache = _FieldCache(world)
-    for t in range(world.T):
+    for t in range(world.T + 1):   # an episode ends at the latest at its tick t_max
+        for e in eps:
+            if not e.done:
+                e.dispatch(t)
         live = [e for e in eps if not e.done]
         if not live:
             break
-        for e in live:
-            if t >= e.spec.config.t_max:
-                e.finish(world, e.spec.config.t_max)
-            else:
-                e.before_step(world, t)
-        pos = world.positions
         goals = world.targets.copy()
+        present = np.zeros((world.B, world.N), dtype=bool)
+        flying = np.zeros((world.B, world.N), dtype=bool)
         for e in live:
-            for i, m in enumerate(e.missions):
-                if m.route is not None and m.flying:
-                    goals[e.b, i] = m.local_goal(pos[e.b, i])
-        view = SimpleNamespace(B=world.B, N=world.N, G=world.G, positions=pos, targets=goals,
-                               energy=world.energy, alive=world.alive, enabled=world.enabled,
-                               arrived=world.arrived, blocked=~cache.passable)
-        obs = build_observations(view, cache.fields(goals))
-        active = world.active
+            e.steer(goals, present, flying)
         actions = np.zeros((world.B, world.N), dtype=np.int64)
-        if active.any():  # the policy sees only UAVs that fly this tick
-            actions[active] = np.asarray(policy.act(obs[active].reshape(-1, OBS_DIM)), dtype=np.int64)
+        if flying.any():   # the policy sees only the UAVs that fly this tick
+            obs = build_observations(world.observed(goals, present), cache.fields(goals))
+            actions[flying] = np.asarray(policy.act(obs[flying].reshape(-1, OBS_DIM)), dtype=np.int64)
+        for e in live:
+            actions[e.b] = e.answer(actions[e.b])
         info = world.step(actions)
         for e in live:
-            if not e.done:
-                e.after_step(world, info, t + 1)
-    return [e.result(world) for e in eps]
+            e.advanced(info)
+    return [e.result() for e in eps]
 
 
 def run_batch(scenario, seed: int, episode_indices, method, policy=None) -> list:

@@ -9,29 +9,56 @@ of the episode or check_deadlines + dispatch_round. Time `now` is the tick numbe
 from __future__ import annotations
 
 import collections
+import functools
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import NamedTuple, Optional
 
-from .orchestrator import EpisodeReport, Orchestrator
+from uav_crowd_common.names import agent_index
+from uav_crowd_common.seeding import rng_for
+
+from .dispatch import DispatchParams
+from .incentives import IncentiveParams
+from .orchestrator import EpisodeReport, Orchestrator, OrchestratorConfig
 from .task_pool import TERMINAL_STATES
 from .validation import Rejected
 
-AGENT_PREFIX = "uav_"   # uav_crowd_common.names.NODE_AGENT_PREFIX (kept rclpy-free here)
 
-
+@functools.lru_cache(maxsize=4096)
 def uav_order(uav_id: str) -> tuple:
     """Index order: uav_<i> by i, anything else after them by name."""
-    tail = uav_id[len(AGENT_PREFIX):] if uav_id.startswith(AGENT_PREFIX) else ""
-    return (0, int(tail), "") if tail.isdigit() else (1, 0, uav_id)
+    i = agent_index(uav_id)
+    return (0, i, "") if i is not None else (1, 0, uav_id)
 
 
-@dataclass(frozen=True)
-class TickUav:
+def lockstep_config(grid_size: int, t_max: int, action_set: int, mode: str, gating: bool,
+                    redispatch_failed: bool, ledger_path: Optional[str] = None) -> OrchestratorConfig:
+    """THE facade config of a lockstep episode: the facade's defaults, the world's grid, horizon
+    and action set, and the method's choices (uav_crowd_eval MethodConfig and the node's
+    parameters both come here)."""
+    return OrchestratorConfig(
+        grid_size=grid_size, mode=mode, t_max=t_max,
+        dispatch=DispatchParams(gating=gating, action_set=action_set),
+        incentives=IncentiveParams(d_max=2.0 * grid_size), redispatch_failed=redispatch_failed,
+        ledger_path=ledger_path or None)
+
+
+def open_episode(config: OrchestratorConfig, authority, seed: int, episode: int) -> "LockstepEpisode":
+    """Episode k's fresh facade, seeded rng_for(seed, k, "orchestrator") (docs/lockstep.md)."""
+    orch = Orchestrator(config, authority, rng_for(seed, episode, "orchestrator"))
+    return LockstepEpisode(orch, episode)
+
+
+class TickUav(NamedTuple):
     """What the orchestrator needs of one UAV's WorldTick entry."""
 
     uav_id: str
     in_contact: bool
     ended: bool   # the step that ended at this tick reached the target, crashed or emptied it
+
+
+def tick_uav(uav_id: str, view) -> TickUav:
+    """A UAV's entry of WorldTick (the message's or the world core's UavView; same fields)."""
+    return TickUav(uav_id, bool(view.in_contact), bool(view.reached or view.crashed or view.out_of_energy))
 
 
 @dataclass
@@ -85,6 +112,12 @@ class LockstepEpisode:
 
     def has_world_tick(self) -> bool:
         return self.tick in self._world
+
+    def skip(self) -> None:
+        """Drop the pending tick unapplied (the node's last resort when applying it failed)."""
+        self._world.pop(self.tick, None)
+        self._msgs.pop(self.tick, None)
+        self.tick += 1
 
     def missing(self) -> dict:
         """uav_id -> (statuses, outcomes) still owed for the pending tick ({} once all are in)."""

@@ -15,6 +15,8 @@ from .credentials import Credential, sign_message
 from .validation import BAD_TYPE, OVERSIZED, MAX_PAYLOAD_BYTES, Rejected, check_bytes
 
 KINDS = ("status", "heartbeat", "outcome")
+# UavStatus.state codes a lockstep agent reports (uav_crowd_msgs; equality is tested)
+STATE_IDLE, STATE_STOPPED = 0, 3
 
 
 @dataclass(frozen=True)
@@ -27,6 +29,28 @@ class SignedEnvelope:
 
 def encode_payload(body: dict) -> bytes:
     return json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=True).encode()
+
+
+def status_body(*, uav_id: str, episode: int, tick: int, cell, energy: float, payload: float,
+                available: bool, task_id: Optional[str] = None) -> dict:
+    """The signed body of a lockstep status (what /uav/status carries; the runner signs the same)."""
+    body = {"kind": "status", "uav_id": uav_id, "episode": int(episode), "tick": int(tick),
+            "cell": [int(cell[0]), int(cell[1])], "energy": float(energy),
+            "payload": float(payload), "available": bool(available),
+            "state": STATE_IDLE if available else STATE_STOPPED}
+    if task_id:
+        body["task_id"] = task_id
+    return body
+
+
+def outcome_body(*, uav_id: str, episode: int, tick: int, task_id: str, success: bool,
+                 collision: bool, dropout: bool, steps: int, energy_used: float,
+                 distance: float) -> dict:
+    """The signed body of an outcome (what /uav/outcome carries)."""
+    return {"kind": "outcome", "uav_id": uav_id, "episode": int(episode), "tick": int(tick),
+            "task_id": task_id, "success": bool(success), "collision": bool(collision),
+            "dropout": bool(dropout), "steps": int(steps), "energy_used": float(energy_used),
+            "distance": float(distance)}
 
 
 def decode_payload(payload: bytes) -> dict:

@@ -21,6 +21,7 @@ Rules (docs/simulator.md has the full text):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -212,6 +213,19 @@ class BatchWorld:
         """(B, N, 2) int32 cells (x, y)."""
         local = self._gpos - self._boff
         return np.stack((local // self.P - 1, local % self.P - 1), axis=-1)
+
+    def positions_of(self, b: int) -> np.ndarray:
+        """(N, 2) cells of env b alone (a lockstep driver reads one row per episode)."""
+        local = self._gpos[b] - b * self.PP
+        return np.stack((local // self.P - 1, local % self.P - 1), axis=-1)
+
+    def observed(self, targets: np.ndarray, present: np.ndarray):
+        """What the observation builder reads of this world, with each UAV's local goal as its
+        target and `present` (B, N) as the UAVs in the air (the agents' view of this tick)."""
+        return SimpleNamespace(B=self.B, N=self.N, G=self.G, positions=self.positions,
+                               targets=targets, energy=self.energy, alive=present,
+                               enabled=np.ones_like(present), arrived=np.zeros_like(present),
+                               blocked=self.blocked)
 
     @property
     def active(self) -> np.ndarray:

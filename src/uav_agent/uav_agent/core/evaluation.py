@@ -14,8 +14,6 @@ a few cells ahead when guidance is on):
 """
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 
 from sim_world.core.batch import BatchWorld
@@ -23,6 +21,7 @@ from sim_world.core.config import ScenarioConfig
 from sim_world.core.distance import distance_field
 from sim_world.core.observation import build_observations
 from sim_world.core.scenario import FixedMap, sample_episode
+from uav_agent.core.mission import UavMission
 
 VAL_SEED = 1_000_001
 EVAL_SEED = 1_000_003
@@ -35,42 +34,35 @@ def held_out_specs(config: ScenarioConfig, n: int, seed: int = EVAL_SEED, start:
 
 
 class _Guide:
-    """Local goal = the planner path cell `lookahead` cells past the furthest path cell reached."""
+    """Each UAV flies its planner route as a mission does (UavMission.local_goal)."""
 
     def __init__(self, specs, world, algorithm, time_budget_s, lookahead, seed):
         from planner_node.core.plan import plan_route  # the planner core, no ROS
-        self.lookahead, self.paths, self.prog, self._fields = lookahead, [], [], {}
-        self.blocked = world.blocked
+        self.missions, self._fields = [], {}
+        self.blocked, self.action_set = world.blocked, world.action_set
         for b, s in enumerate(specs):
             row = []
             for n in range(s.n_uavs):
-                res = plan_route(s.grid, tuple(int(v) for v in s.starts[n]), tuple(world.targets[b, n]),
+                goal = tuple(int(v) for v in world.targets[b, n])
+                res = plan_route(s.grid, tuple(int(v) for v in s.starts[n]), goal,
                                  algorithm=algorithm, action_set=world.action_set,
                                  time_budget_s=time_budget_s, seed=seed)
-                row.append([tuple(c) for c in res.path] if res.success and res.path
-                           else [tuple(int(v) for v in world.targets[b, n])])
-            self.paths.append(row)
-            self.prog.append([0] * s.n_uavs)
-        self.action_set = world.action_set
+                mission = UavMission(lookahead)
+                mission.assign("guided", goal, [tuple(c) for c in res.path] if res.success and res.path
+                               else [goal])
+                row.append(mission)
+            self.missions.append(row)
 
     def goals_and_fields(self, world):
         pos = world.positions
         goals = np.zeros((world.B, world.N, 2), np.int32)
         fields = np.zeros((world.B, world.N, world.G, world.G), np.int32)
-        for b in range(world.B):
-            for n in range(world.N):
-                path, p = self.paths[b][n], self.prog[b][n]
-                here = (int(pos[b, n, 0]), int(pos[b, n, 1]))
-                for j in range(len(path) - 1, p, -1):
-                    if path[j] == here:
-                        p = j
-                        break
-                self.prog[b][n] = p
-                g = path[min(p + self.lookahead, len(path) - 1)]
-                key = (b, g)
-                if key not in self._fields:
-                    self._fields[key] = distance_field(~self.blocked[b], g, self.action_set)
-                goals[b, n], fields[b, n] = g, self._fields[key]
+        for b, row in enumerate(self.missions):
+            for n, mission in enumerate(row):
+                g = mission.local_goal((int(pos[b, n, 0]), int(pos[b, n, 1])))
+                if (b, g) not in self._fields:
+                    self._fields[(b, g)] = distance_field(~self.blocked[b], g, self.action_set)
+                goals[b, n], fields[b, n] = g, self._fields[(b, g)]
         return goals, fields
 
 
@@ -92,10 +84,8 @@ def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
             obs = build_observations(world, full)
         else:
             goals, fields = guide.goals_and_fields(world)
-            view = SimpleNamespace(B=world.B, N=world.N, G=world.G, positions=world.positions,
-                                   targets=goals, energy=world.energy, alive=world.alive,
-                                   enabled=world.enabled, arrived=world.arrived, blocked=world.blocked)
-            obs = build_observations(view, fields)
+            obs = build_observations(world.observed(goals, world.alive & world.enabled & ~world.arrived),
+                                     fields)
         a = policy.act(obs.reshape(-1, obs.shape[-1])).reshape(world.B, world.N)
         world.step(a)
     success = world.arrived.reshape(-1).astype(np.float64)

@@ -1,0 +1,280 @@
+"""One UAV agent's side of a lockstep episode (docs/lockstep.md, per tick steps 2 and 4). No rclpy.
+
+The agent node and the in-process runner both drive one AgentEpisode per UAV and episode,
+with the same events in the same order; each rule of the agent's tick lives here once:
+  registered(rep)              the registration answer (None: refused, or none came)
+  on_tick(t, me)               its WorldTick t entry -> the signed reports to send: a finished
+                               task's status and outcome, then the tick status
+  on_assignments(t, ...)       AssignmentArray t -> a RouteRequest when the action must wait
+                               for a route, else None (act now)
+  on_route(token, route, why)  the planner's answer (None: no route, fly to the task goal)
+  route_failed(token, why)     no answer in time: the policy alone (counted)
+  steer()                      the local goal the policy steers to this tick (None: not flying)
+  act(action)                  the policy's action -> the Intent the world applies
+The drivers only move these events (ROS topics, services and timers; or function calls).
+"""
+from __future__ import annotations
+
+import collections
+import math
+from dataclasses import dataclass
+from typing import Iterable, NamedTuple, Optional, Sequence
+
+from edge_orchestrator.core.messages import Participant, SignedEnvelope, outcome_body, status_body
+from sim_world.core.lockstep import Intent, UavView
+from uav_agent.core.mission import StepFlags, UavMission
+from uav_crowd_common.names import agent_index, agent_name, task_name
+from uav_crowd_common.seeding import rng_for
+
+Cell = tuple[int, int]
+STATS = ("registrations", "registration_failures", "ticks_answered", "outcomes", "plans",
+         "planner_fallbacks", "assignment_timeouts", "late_assignments", "abandoned_ticks",
+         "map_mismatches")
+
+
+class Report(NamedTuple):
+    """A signed report to send: kind "status" | "outcome", its body and envelope."""
+
+    kind: str
+    body: dict
+    envelope: SignedEnvelope
+
+
+@dataclass(frozen=True)
+class RouteRequest:
+    token: int
+    start: Cell
+    goal: Cell
+    seed: int
+    task_id: str
+
+
+def dispatch_indices(assignments, withdrawals) -> tuple[set, set]:
+    """(withdrawn, assigned) UAV indices of one AssignmentArray's (uav_id, task_id, ...) entries."""
+    idx = (agent_index(entry[0]) for entry in withdrawals)
+    withdrawn = {j for j in idx if j is not None}
+    assigned = {j for j in (agent_index(entry[0]) for entry in assignments) if j is not None}
+    return withdrawn, assigned
+
+
+def in_air(active: Sequence[bool], alive: Sequence[bool], withdrawn: Iterable[int],
+           assigned: Iterable[int]) -> list[bool]:
+    """Which UAVs are in the air when the agents act: WorldTick `active`, minus the UAVs whose
+    task was withdrawn, plus the newly assigned ones that are alive (withdraw, then assign)."""
+    air = [bool(a) for a in active]
+    for j in withdrawn:
+        if 0 <= j < len(air):
+            air[j] = False
+    for j in assigned:
+        if 0 <= j < len(air) and alive[j]:
+            air[j] = True
+    return air
+
+
+def flags_of(view) -> StepFlags:
+    """StepFlags of one UAV's WorldTick entry (the step that ended at the tick)."""
+    return StepFlags(reached=bool(view.reached), delivery_failed=bool(view.delivery_failed),
+                     collided=bool(view.collided), crashed=bool(view.crashed),
+                     out_of_energy=bool(view.out_of_energy))
+
+
+class _Tick:
+    """The tick being answered."""
+
+    def __init__(self, t: int, me: UavView):
+        self.t, self.me = int(t), me
+        self.withdrawn: set = set()
+        self.assigned: set = set()
+        self.booked = False       # its AssignmentArray applied
+        self.answered = False     # its action sent (or given up on)
+        self.plan_token = None    # the route request its action waits for
+
+
+class AgentEpisode:
+    """UAV `index` in episode spec; planner: None (fly to the task goal) or an algorithm name."""
+
+    def __init__(self, spec, index: int, participant: Participant, lookahead: int = 3,
+                 planner: Optional[str] = None, stats: Optional[collections.Counter] = None):
+        self.spec, self.index, self.k = spec, int(index), int(spec.episode_index)
+        self.uav_id = agent_name(index)
+        self.participant = participant
+        self.planner = planner
+        self.profile = spec.uavs[index]
+        self.dropout = int(spec.dropout_tick[index])
+        self.tasks = {task_name(t.task_id): t for t in spec.tasks}
+        self.mission = UavMission(lookahead)
+        self.plan_rng = rng_for(spec.seed, spec.episode_index, "planner", index)
+        self.stats = stats if stats is not None else collections.Counter()
+        self.warnings: list[str] = []   # for the driver to log
+        self.rep = float(self.profile.rep_prior)
+        self.registered = False         # answered (or given up on): ticks may be answered
+        self.silent = self.done = False
+        self.tick: Optional[_Tick] = None
+        self.pending: Optional[RouteRequest] = None
+        self._tokens = 0
+        self._task_start = None         # (energy at the start, steps flown, cells flown)
+        self._last_cell: Optional[Cell] = None
+        self._flew = False              # the last action flew: a step on the task was taken
+        self._new_target = False        # a task taken whose target the world has not been told
+        self._used_planner = False      # the current task follows a planner route
+
+    # ---- registration -----------------------------------------------------------------
+    def registered_with(self, rep: Optional[float], why: str = "") -> None:
+        self.registered = True
+        if rep is not None:
+            self.stats["registrations"] += 1
+            self.rep = float(rep)
+        else:
+            self.stats["registration_failures"] += 1
+            self.warnings.append(f"episode {self.k}: registration of {self.uav_id} failed: {why}")
+
+    # ---- WorldTick t ----------------------------------------------------------------------
+    def on_tick(self, t: int, me: UavView) -> list[Report]:
+        """The reports this UAV sends at tick t ([] from its dropout tick on: silent for good)."""
+        if self.tick is not None:
+            self.abandon_tick()
+        if t >= self.dropout:
+            self.silent, self.pending = True, None
+            return []
+        cell, energy = (int(me.cell[0]), int(me.cell[1])), float(me.energy)
+        if self._task_start is not None and self._flew:
+            e0, n, d = self._task_start
+            self._task_start = (e0, n + 1, d + math.dist(cell, self._last_cell))
+        self._last_cell = cell
+        held = self.mission.task_id
+        outcome = self.mission.after_step(flags_of(me))
+        out = []
+        if outcome is not None:
+            self.stats["outcomes"] += 1
+            out.append(self._status(t, cell, energy, held))
+            e0, n, d = self._task_start or (energy, 0, 0.0)
+            body = outcome_body(uav_id=self.uav_id, episode=self.k, tick=t, task_id=outcome.task_id,
+                                success=outcome.success, collision=outcome.collision, dropout=False,
+                                steps=n, energy_used=min(max(e0 - energy, 0.0), 1.0),
+                                distance=max(d, 0.0))
+            out.append(Report("outcome", body, self.participant.sign(body)))
+            self._task_start = None
+        out.append(self._status(t, cell, energy, self.mission.task_id))
+        self.tick = _Tick(t, me)
+        return out
+
+    def _status(self, t: int, cell: Cell, energy: float, task_id: Optional[str]) -> Report:
+        task = self.tasks.get(task_id) if task_id else None
+        body = status_body(uav_id=self.uav_id, episode=self.k, tick=t, cell=cell,
+                           energy=min(max(energy, 0.0), 1.0),
+                           payload=float(task.payload) if task is not None else 0.0,
+                           available=not self.mission.grounded, task_id=task_id)
+        return Report("status", body, self.participant.sign(body))
+
+    def abandon_tick(self) -> None:
+        """A newer tick (or episode) came while this one was unanswered: the world went on."""
+        tick, self.tick = self.tick, None
+        if tick is not None and not tick.answered:
+            self.stats["abandoned_ticks"] += 1
+            if tick.plan_token is not None:
+                self.pending = None
+                self._fallback("the world moved on before the route came")
+
+    # ---- AssignmentArray t ------------------------------------------------------------------
+    def on_assignments(self, assignments, withdrawals, done: bool,
+                       late: bool = False) -> Optional[RouteRequest]:
+        """Withdrawals, then the new assignments ((uav_id, task_id, goal) each). late: the tick
+        was already answered (no route: the tick is gone; the next action tells the world)."""
+        tick = self.tick
+        tick.booked = True
+        if late:
+            self.stats["late_assignments"] += 1
+        if done:
+            self.done, self.pending = True, None
+            tick.answered = True
+            return None
+        tick.withdrawn, tick.assigned = dispatch_indices(assignments, withdrawals)
+        for uav_id, task_id, *_ in withdrawals:
+            if uav_id == self.uav_id and self.mission.task_id == task_id:
+                self.mission.withdraw()
+                self._task_start, self._used_planner, self._new_target = None, False, False
+                self.pending = None
+        request = None
+        for uav_id, task_id, goal in assignments:
+            if uav_id != self.uav_id:
+                continue
+            task = self.tasks.get(task_id)
+            goal = task.goal if task is not None else (int(goal[0]), int(goal[1]))
+            self.mission.assign(task_id, goal, None)
+            self._new_target, self._used_planner, self.pending = True, False, None
+            self._task_start, self._flew = (float(tick.me.energy), 0, 0.0), False
+            if self.planner is not None:
+                seed = int(self.plan_rng.integers(0, 2**31 - 1))   # one draw per plan
+                if late:
+                    self._fallback(f"assignment of {task_id} came after the tick")
+                else:
+                    self._tokens += 1
+                    start = (int(tick.me.cell[0]), int(tick.me.cell[1]))
+                    request = RouteRequest(self._tokens, start, self.mission.goal, seed, task_id)
+        self.pending = request
+        if request is not None:
+            tick.plan_token = request.token
+        return request
+
+    def assignments_timed_out(self, waited_s: float) -> bool:
+        """No AssignmentArray in time: True when the tick is to be answered on the current mission."""
+        tick = self.tick
+        if tick is None or tick.booked or tick.answered:
+            return False
+        self.stats["assignment_timeouts"] += 1
+        self.warnings.append(f"episode {self.k} tick {tick.t}: no assignments within {waited_s} s; "
+                             "acting on the current mission")
+        return True
+
+    # ---- routes ---------------------------------------------------------------------------
+    def on_route(self, token: int, route: Optional[list], why: str = "") -> bool:
+        """The planner's answer; True when the tick's action may now be taken."""
+        if self.pending is None or self.pending.token != token:
+            return False   # too late: the UAV already flies on the policy alone
+        task_id, self.pending = self.pending.task_id, None
+        mission = self.mission
+        if mission.task_id == task_id:
+            ok = bool(route)
+            if not ok:
+                self.warnings.append(f"{task_id}: no route ({why}); flying to the task goal")
+            mission.assign(task_id, mission.goal, route if ok else [mission.goal])
+            self._used_planner = ok
+        return self._resume(token)
+
+    def route_failed(self, token: int, why: str) -> bool:
+        """No answer in time; True when the tick's action may now be taken."""
+        if self.pending is None or self.pending.token != token:
+            return False
+        self.pending = None
+        self._fallback(why)
+        return self._resume(token)
+
+    def _fallback(self, why: str) -> None:
+        self.stats["planner_fallbacks"] += 1
+        self.warnings.append(f"{self.uav_id} {self.mission.task_id}: {why}; flying on the policy alone")
+
+    def _resume(self, token: int) -> bool:
+        if self.tick is not None and self.tick.plan_token == token:
+            self.tick.plan_token = None
+            return not self.tick.answered
+        return False
+
+    # ---- acting ---------------------------------------------------------------------------
+    def steer(self) -> Optional[Cell]:
+        """The local goal of this tick's action (once per tick), None when not flying."""
+        if not self.mission.flying:
+            return None
+        return self.mission.local_goal(self.tick.me.cell)
+
+    def act(self, action: int) -> Intent:
+        """This tick's answer: the policy's action (0 when not flying) and the mission."""
+        tick, mission = self.tick, self.mission
+        tick.answered = True
+        flying = mission.flying
+        new = self._new_target and flying
+        intent = Intent(int(action) if flying else 0, flying, new, mission.goal or (0, 0), 0.0,
+                        flying and self._used_planner)
+        self._new_target = self._new_target and not new
+        self._flew = flying
+        self.stats["ticks_answered"] += 1
+        return intent
