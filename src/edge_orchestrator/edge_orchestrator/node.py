@@ -35,11 +35,10 @@ from edge_orchestrator.core.dropout import DropoutParams
 from edge_orchestrator.core.orchestrator import Orchestrator, OrchestratorConfig
 from edge_orchestrator.core.validation import Rejected
 from edge_orchestrator.lockstep_mode import LockstepMixin
+from edge_orchestrator.params import CORE_MODE, ORCHESTRATOR
 from uav_crowd_common import names, qos
-from uav_crowd_common.params import declare
+from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
-
-CORE_MODE = {"proposed": "crowd", "crowd": "crowd", "centralized": "centralized"}
 
 
 class OrchestratorNode(LockstepMixin, Node):
@@ -108,52 +107,7 @@ class OrchestratorNode(LockstepMixin, Node):
 
     # ---- set-up --------------------------------------------------------------------------
     def _declare_parameters(self) -> dict:
-        d = {}
-        d["lockstep"] = declare(self, "lockstep", True, "follow the world's ticks "
-                                "(docs/lockstep.md); false: dispatch and deadline timers",
-                                read_only=True)
-        d["mode"] = declare(self, "mode", "proposed", "crowd (alias proposed: Algorithms 1+3) "
-                            "or the centralized nearest-feasible baseline", choices=tuple(CORE_MODE),
-                            read_only=True)
-        d["method"] = declare(self, "method", "proposed", "method name in the episode metrics",
-                              read_only=True)
-        d["redispatch_failed"] = declare(self, "redispatch_failed", False, "re-dispatch a task "
-                                         "once after a failed delivery (the proposed method)",
-                                         read_only=True)
-        d["tick_timeout_s"] = declare(self, "tick_timeout_s", 2.0, "lockstep: wall-clock wait "
-                                      "for a tick's messages before applying it without them (s)",
-                                      low=0.001, high=600.0, read_only=True)
-        d["first_tick_timeout_s"] = declare(self, "first_tick_timeout_s", 10.0, "lockstep: the "
-                                            "same wait for an episode's tick 0, while the agents "
-                                            "register (s)", low=0.001, high=600.0, read_only=True)
-        d["gating"] = declare(self, "gating", True, "reliability gating of dispatch (ablation: off)",
-                              read_only=True)
-        d["heartbeat_deadline_s"] = declare(self, "heartbeat_deadline_s", 1.0,
-                                            "silence after which a UAV is dropped (s)",
-                                            low=0.01, high=600.0, read_only=True)
-        d["dispatch_period_s"] = declare(self, "dispatch_period_s", 0.5, "time between dispatch "
-                                         "rounds (s)", low=0.001, high=600.0, read_only=True)
-        d["tick_period_s"] = declare(self, "tick_period_s", 1.0, "clock seconds per world step "
-                                     "(the core's time unit)", low=1e-3, high=60.0, read_only=True)
-        d["episode_length_s"] = declare(self, "episode_length_s", 0.0, "end an episode every so "
-                                        "many s (0: only on end_episode(), the world drives it)",
-                                        low=0.0, high=1e6, read_only=True)
-        d["seed"] = declare(self, "seed", 0, "run seed: dispatch sampling (Eq. 12); lockstep: "
-                            "rng_for(seed, episode, 'orchestrator')",
-                            low=0, high=2**31 - 1, read_only=True)
-        d["ledger_path"] = declare(self, "ledger_path", "", "reliability record L file "
-                                   "('' : none)", read_only=True)
-        d["grid_size"] = declare(self, "grid_size", 16, "grid side G (cells)", low=1, high=4096,
-                                 read_only=True)
-        d["t_max"] = declare(self, "t_max", 200, "episode horizon (steps)", low=1, high=10**7,
-                             read_only=True)
-        d["secret_file"] = declare(self, "secret_file", "", "operator secret file ('' : the "
-                                   "UAV_CROWD_SECRET_FILE / UAV_CROWD_SECRET env vars)",
-                                   read_only=True)
-        d["allow_throwaway_secret"] = declare(self, "allow_throwaway_secret", True, "with no "
-                                              "secret given, make a throwaway one (demo)",
-                                              read_only=True)
-        return d
+        return declare_all(self, ORCHESTRATOR)
 
     def _load_secret(self, p) -> bytes:
         try:

@@ -21,7 +21,8 @@ from planner_node.conversions import (ALGORITHM_NAMES, fill_response, request_ar
 from planner_node.core.plan import plan_route
 from sim_world.conversions import grid_map_from_msg
 from uav_crowd_common import names, qos
-from uav_crowd_common.params import declare
+from planner_node.params import PLANNER
+from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
 
 
@@ -30,8 +31,7 @@ class PlannerNode(Node):
 
     def __init__(self, node_name: str = names.NODE_PLANNER, **kwargs):
         super().__init__(node_name, **kwargs)
-        declare(self, "max_time_budget_s", 2.0, "upper bound on any request's time budget (s)",
-                low=0.001, high=60.0)
+        declare_all(self, PLANNER)
         self._lock = threading.Lock()
         self._map = None
         self._action_set = 8

@@ -23,9 +23,10 @@ from sim_world.conversions import grid_map_to_msg, task_msg, tick_msg
 from sim_world.core.lockstep import Intent, WorldStepper
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import resolve_scenarios
+from sim_world.params import WORLD
 from uav_crowd_common import names, qos
 from uav_crowd_common.graph import missing_endpoints, missing_peers
-from uav_crowd_common.params import declare
+from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
 
 
@@ -35,21 +36,21 @@ SETTLE_S = 0.5  # after the world sees every endpoint, time for the peers to mat
 class WorldNode(Node):
     def __init__(self, node_name: str = names.NODE_WORLD, **kwargs):
         super().__init__(node_name, **kwargs)
-        p = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
-        self.scenario_path = p("scenario", "", "scenario file or folder; empty: the embedded paper default", read_only=True)
-        self.seed = p("seed", 0, "base seed of every random draw", low=0, high=2**31 - 1, read_only=True)
-        self.episodes = p("episodes", 1, "episodes to run before the node finishes", low=0, high=1_000_000, read_only=True)
-        self.first_episode = p("first_episode", 0, "index of the first episode", low=0, high=2**31 - 1, read_only=True)
-        self.n_uavs = p("n_uavs", 5, "UAV agents taking part (overrides the scenario's n_uavs)", low=0, high=200, read_only=True)
-        self.method = p("method", "proposed", "method name written into the metrics", read_only=True)
-        self.tick_timeout_s = p("tick_timeout_s", 2.0, "wall-clock wait for a tick's answers before they count as lost", low=0.001, high=60.0)
-        self.first_tick_timeout_s = p("first_tick_timeout_s", 10.0, "the same wait for an episode's tick 0, while the agents register", low=0.001, high=600.0)
-        self.give_up_after = p("give_up_after_ticks", 3, "stop waiting for an agent that missed this many ticks in a row (a crash) until it answers again; 0: always wait", low=0, high=1_000_000)
-        self.tick_period_s = p("tick_period_s", 0.1, "simulated seconds per tick (/clock)", low=1e-6, high=3600.0, read_only=True)
-        self.discovery_timeout_s = p("discovery_timeout_s", 20.0, "time allowed for every peer to appear in the graph", low=0.1, high=600.0)
-        self.exit_after_discovery = p("exit_after_discovery", False, "finish once every peer is discovered (a graph check)")
-        self.wait_for_planner = p("wait_for_planner", True, "discovery waits for the planner too; false: start without it (agents fly on the policy alone)", read_only=True)
-        self.record = p("record", "", "MCAP file to record every topic to; empty: no recording", read_only=True)
+        v = declare_all(self, WORLD)
+        self.scenario_path = v["scenario"]
+        self.seed = v["seed"]
+        self.episodes = v["episodes"]
+        self.first_episode = v["first_episode"]
+        self.n_uavs = v["n_uavs"]
+        self.method = v["method"]
+        self.tick_timeout_s = v["tick_timeout_s"]
+        self.first_tick_timeout_s = v["first_tick_timeout_s"]
+        self.give_up_after = v["give_up_after_ticks"]
+        self.tick_period_s = v["tick_period_s"]
+        self.discovery_timeout_s = v["discovery_timeout_s"]
+        self.exit_after_discovery = v["exit_after_discovery"]
+        self.wait_for_planner = v["wait_for_planner"]
+        self.record = v["record"]
         self.exit_code = 0
         self.scenarios = resolve_scenarios(self.scenario_path or None, n_uavs=self.n_uavs)
         self._expected_peers = [names.NODE_ORCHESTRATOR] + [names.NODE_PLANNER] * self.wait_for_planner + [

@@ -31,10 +31,11 @@ from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import resolve_scenarios
 from uav_agent import conversions as conv
 from uav_agent.core.agent_state import EpisodeState, TickState
-from uav_agent.core.policy import SHIPPED, load_policy
+from uav_agent.core.policy import load_policy
+from uav_agent.params import AGENT
 from uav_crowd_common import names, qos
 from uav_crowd_common.oneshots import OneShots
-from uav_crowd_common.params import declare
+from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
 
 STATS = ("registrations", "registration_failures", "ticks_answered", "outcomes", "plans",
@@ -44,19 +45,19 @@ STATS = ("registrations", "registration_failures", "ticks_answered", "outcomes",
 class AgentNode(Node):
     def __init__(self, node_name: str = "uav_0", **kwargs):
         super().__init__(node_name, **kwargs)
-        p = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
-        self.uav_index = p("uav_index", 0, "index i of this UAV in the scenario (node and uav_id: uav_<i>)", low=0, high=199, read_only=True)
-        self.scenario_path = p("scenario", "", "scenario file or folder (as the world's); empty: the paper default", read_only=True)
-        self.seed = p("seed", 0, "base seed of every random draw (as the world's)", low=0, high=2**31 - 1, read_only=True)
-        self.n_uavs = p("n_uavs", 5, "UAVs of the scenario (as the world's)", low=1, high=200, read_only=True)
-        self.policy_name = p("policy", "ppo8", "navigation policy checkpoint", choices=SHIPPED, read_only=True)
-        self.planner = p("planner", "GA_ACO", "route planner the policy follows; none: fly to the task goal", choices=conv.PLANNERS, read_only=True)
-        self.lookahead = p("lookahead", 3, "local goal = the route cell this many cells past the furthest reached", low=1, high=1000, read_only=True)
-        self.planner_budget_s = p("planner_budget_s", 5.0, "time budget of each route request", low=0.001, high=3600.0, read_only=True)
-        self.planner_timeout_s = p("planner_timeout_s", 1.0, "wall-clock wait for a route before flying on the policy alone", low=0.01, high=30.0)
-        self.heartbeat_deadline_s = p("heartbeat_deadline_s", 1.0, "status QoS deadline/lease; <= the orchestrator's", low=0.01, high=3600.0, read_only=True)
-        self.tick_timeout_s = p("tick_timeout_s", 2.0, "wall-clock wait for a tick's assignments", low=0.001, high=60.0)
-        self.first_tick_timeout_s = p("first_tick_timeout_s", 10.0, "the wait for registration and tick 0's assignments", low=0.001, high=600.0)
+        v = declare_all(self, AGENT)
+        self.uav_index = v["uav_index"]
+        self.scenario_path = v["scenario"]
+        self.seed = v["seed"]
+        self.n_uavs = v["n_uavs"]
+        self.policy_name = v["policy"]
+        self.planner = v["planner"]
+        self.lookahead = v["lookahead"]
+        self.planner_budget_s = v["planner_budget_s"]
+        self.planner_timeout_s = v["planner_timeout_s"]
+        self.heartbeat_deadline_s = v["heartbeat_deadline_s"]
+        self.tick_timeout_s = v["tick_timeout_s"]
+        self.first_tick_timeout_s = v["first_tick_timeout_s"]
         self.add_post_set_parameters_callback(self._on_params_set)   # the two timeouts may change
         self.uav_id = f"{names.NODE_AGENT_PREFIX}{self.uav_index}"
         if self.uav_id != self.get_name():

@@ -11,7 +11,11 @@ from typing import Callable, Sequence
 
 import rclpy
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+
+from uav_crowd_common.cli import USER_ERRORS, debug_wanted, report
+from uav_crowd_common.params import NodeParams
 
 
 def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
@@ -22,7 +26,23 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
     in its own thread (a node's `executor_threads` attribute, if any, sizes its own), so a
     wake-up walks one node's entities instead of every node's (the in-process system).
     A node may end the run itself by calling `rclpy.shutdown()` on its context
-    (the world node does so after its last episode)."""
+    (the world node does so after its last episode).
+
+    `-h`/`--help` (before any --ros-args) prints each node's parameter table, the
+    NodeParams its module declares from, and returns 0 before rclpy starts. A user's
+    mistake (a bad parameter, params file or input file) is one line and exit code 2;
+    `--debug` shows its traceback."""
+    argv = list(sys.argv if args is None else args)
+    own = argv[:argv.index("--ros-args")] if "--ros-args" in argv else argv
+    if "-h" in own[1:] or "--help" in own[1:]:
+        print("\n\n".join(t.help_text() for t in _tables_of(factories)))
+        return 0
+    debug = debug_wanted(own)
+    argv = [a for i, a in enumerate(argv) if not (a == "--debug" and i < len(own))]
+    prog = os.path.basename(argv[0]) if argv else "node"
+    missing = _missing_params_files(argv)
+    if missing:   # said before rcl, which would log its parse error and a traceback
+        return report(prog, FileNotFoundError(2, "no such parameters file", missing))
     # rclpy's own handlers turn SIGINT and SIGTERM into a context shutdown that wakes the
     # executor from inside its C wait (a Python-level handler would only run after it).
     # `kill -USR1 <pid>` prints every thread's Python stack: where a stuck node is stuck.
@@ -31,10 +51,10 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
     except (AttributeError, ValueError, OSError):   # no real stderr (embedded, captured)
         pass
     context = rclpy.get_default_context()
-    rclpy.init(args=args, context=context)
     nodes = []
     code = 0
     try:
+        rclpy.init(args=argv, context=context)
         for make in factories:
             nodes.append(make())
         if executor_per_node:
@@ -46,9 +66,10 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
             _spin(executor, nodes)
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
-    except (InvalidParameterValueException, ParameterException, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        code = 2
+    except (InvalidParameterValueException, ParameterException, RCLError, *USER_ERRORS) as err:
+        if debug:
+            raise
+        code = report(prog, err)
     except Exception:
         # A signal may shut the context down while a callback is inside an rcl call, which
         # then fails with "context is invalid": that is the shutdown, not a bug.
@@ -62,6 +83,25 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
             node.destroy_node()
         rclpy.try_shutdown()
     return getattr(nodes[0], "exit_code", code) if nodes and code == 0 else code
+
+
+def _missing_params_files(argv: list[str]) -> str:
+    """The first `--params-file FILE` of `argv` that is not a file ('' if none)."""
+    for flag, value in zip(argv, argv[1:]):
+        if flag == "--params-file" and not os.path.isfile(value):
+            return value
+    return ""
+
+
+def _tables_of(factories) -> list[NodeParams]:
+    """The parameter tables the factories' modules declare from (imported there)."""
+    tables: list[NodeParams] = []
+    for make in factories:
+        module = sys.modules.get(getattr(make, "__module__", ""))
+        for value in vars(module).values() if module else ():
+            if isinstance(value, NodeParams) and value not in tables:
+                tables.append(value)
+    return tables
 
 
 def _spin_each(nodes) -> None:

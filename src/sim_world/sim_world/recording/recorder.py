@@ -13,7 +13,7 @@ from typing import Callable, Dict, Iterable, Mapping, Optional, Sequence
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from uav_crowd_common.params import declare
+from uav_crowd_common.params import NodeParams, Param, declare_all
 from uav_crowd_common.qos import QUIET_SUB
 from uav_crowd_common.runtime import run_nodes
 
@@ -22,6 +22,15 @@ from .writer import COMPRESSIONS, McapBagWriter
 DEFAULT_EXCLUDE = ("/rosout", "/parameter_events")
 # rmw value when the middleware does not fill a sequence number.
 _SEQ_UNSUPPORTED = 0xFFFFFFFFFFFFFFFF
+
+RECORDER = NodeParams("sim_world", "recorder", "Records every topic (or `topics`) to one MCAP "
+                      "file until SIGINT/SIGTERM.", (
+    Param("output", "", "MCAP file to write (must not exist yet); empty: recording_<time>.mcap here", read_only=True),
+    Param("topics", "", "comma-separated topics to record; empty: all", read_only=True),
+    Param("exclude", ",".join(DEFAULT_EXCLUDE), "comma-separated regexes of topics not recorded", read_only=True),
+    Param("compression", "zstd", "chunk compression", choices=tuple(COMPRESSIONS), read_only=True),
+    Param("chunk_size_kib", 256, "uncompressed KiB per chunk", low=1, high=65536, read_only=True),
+))
 
 
 def import_message_type(type_name: str):
@@ -227,12 +236,9 @@ class RecorderNode(Node):
 
     def __init__(self, node_name: str = "recorder", **kwargs):
         super().__init__(node_name, **kwargs)
-        output = declare(self, "output", "", "MCAP file to write; empty: recording_<time>.mcap here", read_only=True)
-        topics = declare(self, "topics", "", "comma-separated topics to record; empty: all", read_only=True)
-        exclude = declare(self, "exclude", ",".join(DEFAULT_EXCLUDE), "comma-separated regexes of topics not recorded", read_only=True)
-        compression = declare(self, "compression", "zstd", "chunk compression", read_only=True,
-                              choices=tuple(COMPRESSIONS))
-        chunk_kib = declare(self, "chunk_size_kib", 256, "uncompressed KiB per chunk", low=1, high=65536, read_only=True)
+        v = declare_all(self, RECORDER)
+        output, topics, exclude = v["output"], v["topics"], v["exclude"]
+        compression, chunk_kib = v["compression"], v["chunk_size_kib"]
         self.output = output or time.strftime("recording_%Y%m%d_%H%M%S.mcap")
         os.makedirs(os.path.dirname(os.path.abspath(self.output)), exist_ok=True)
         self.writer = McapBagWriter(self.output, compression=compression, chunk_size=chunk_kib * 1024)

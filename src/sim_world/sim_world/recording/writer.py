@@ -26,7 +26,11 @@ class _DirectFile:
     """Write-through file: every write reaches the kernel at once (survives SIGKILL)."""
 
     def __init__(self, path: str):
-        self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        try:   # O_EXCL: a recording is never silently replaced
+            self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        except FileExistsError:
+            raise FileExistsError(f"recording {path} exists: not replaced (remove it, or the "
+                                  "launcher's --force does)") from None
         self._pos = 0
 
     def write(self, data) -> int:

@@ -1,0 +1,29 @@
+"""The orchestrator node's ROS parameters (the node declares from this table; --help and
+docs/parameters.md print it)."""
+from __future__ import annotations
+
+from uav_crowd_common.params import NodeParams, Param
+
+CORE_MODE = {"proposed": "crowd", "crowd": "crowd", "centralized": "centralized"}
+
+ORCHESTRATOR = NodeParams("edge_orchestrator", "orchestrator", "The edge orchestrator: task "
+                          "pool, registry and reliability, dispatch (eqs. 11-14), payments "
+                          "(eqs. 2-5), the reliability ledger.", (
+    Param("lockstep", True, "follow the world's ticks (docs/lockstep.md); false: dispatch and deadline timers", read_only=True),
+    Param("mode", "proposed", "crowd (alias proposed: Algorithms 1+3) or the centralized nearest-feasible baseline", choices=tuple(CORE_MODE), read_only=True),
+    Param("method", "proposed", "method name in the episode metrics", read_only=True),
+    Param("redispatch_failed", False, "re-dispatch a task once after a failed delivery (the proposed method)", read_only=True),
+    Param("tick_timeout_s", 2.0, "lockstep: wall-clock wait for a tick's messages before applying it without them (s)", low=0.001, high=600.0, read_only=True),
+    Param("first_tick_timeout_s", 10.0, "lockstep: the same wait for an episode's tick 0, while the agents register (s)", low=0.001, high=600.0, read_only=True),
+    Param("gating", True, "reliability gating of dispatch (ablation: off)", read_only=True),
+    Param("heartbeat_deadline_s", 1.0, "silence after which a UAV is dropped (s)", low=0.01, high=600.0, read_only=True),
+    Param("dispatch_period_s", 0.5, "time between dispatch rounds (s)", low=0.001, high=600.0, read_only=True),
+    Param("tick_period_s", 1.0, "clock seconds per world step (the core's time unit)", low=1e-3, high=60.0, read_only=True),
+    Param("episode_length_s", 0.0, "end an episode every so many s (0: only on end_episode(), the world drives it)", low=0.0, high=1e6, read_only=True),
+    Param("seed", 0, "run seed: dispatch sampling (Eq. 12); lockstep: rng_for(seed, episode, 'orchestrator')", low=0, high=2**31 - 1, read_only=True),
+    Param("ledger_path", "", "reliability record L file ('': none)", read_only=True),
+    Param("grid_size", 16, "grid side G (cells)", low=1, high=4096, read_only=True),
+    Param("t_max", 200, "episode horizon (steps)", low=1, high=10**7, read_only=True),
+    Param("secret_file", "", "operator secret file ('': the UAV_CROWD_SECRET_FILE / UAV_CROWD_SECRET env vars)", read_only=True),
+    Param("allow_throwaway_secret", True, "with no secret given, make a throwaway one (demo)", read_only=True),
+))

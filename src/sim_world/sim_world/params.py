@@ -1,0 +1,24 @@
+"""The world node's ROS parameters (the node declares from this table; --help and
+docs/parameters.md print it)."""
+from __future__ import annotations
+
+from uav_crowd_common.params import NodeParams, Param
+
+WORLD = NodeParams("sim_world", "world_node", "Owns simulated time, the map and the episodes: "
+                   "publishes /clock, the map and each tick, records to MCAP, prints the metrics "
+                   "table after the last episode.", (
+    Param("scenario", "", "scenario file or folder; empty: the embedded paper default", read_only=True),
+    Param("seed", 0, "base seed of every random draw", low=0, high=2**31 - 1, read_only=True),
+    Param("episodes", 1, "episodes to run before the node finishes; 0: a discovery check only", low=0, high=1_000_000, read_only=True),
+    Param("first_episode", 0, "index of the first episode", low=0, high=2**31 - 1, read_only=True),
+    Param("n_uavs", 5, "UAV agents taking part (overrides the scenario's n_uavs)", low=1, high=200, read_only=True),
+    Param("method", "proposed", "method name written into the metrics", read_only=True),
+    Param("tick_timeout_s", 2.0, "wall-clock wait for a tick's answers before they count as lost", low=0.001, high=60.0),
+    Param("first_tick_timeout_s", 10.0, "the same wait for an episode's tick 0, while the agents register", low=0.001, high=600.0),
+    Param("give_up_after_ticks", 3, "stop waiting for an agent that missed this many ticks in a row (a crash) until it answers again; 0: always wait", low=0, high=1_000_000),
+    Param("tick_period_s", 0.1, "simulated seconds per tick (/clock)", low=1e-6, high=3600.0, read_only=True),
+    Param("discovery_timeout_s", 20.0, "time allowed for every peer (orchestrator, planner, each agent) to appear in the graph; raise it when the peers start elsewhere, later", low=0.1, high=600.0),
+    Param("exit_after_discovery", False, "finish once every peer is discovered (a graph check)"),
+    Param("wait_for_planner", True, "discovery waits for the planner too; false: start without it (agents fly on the policy alone)", read_only=True),
+    Param("record", "", "MCAP file to record every topic to (must not exist yet); empty: no recording", read_only=True),
+))

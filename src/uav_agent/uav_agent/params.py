@@ -1,0 +1,23 @@
+"""The agent node's ROS parameters (the node declares from this table; --help and
+docs/parameters.md print it)."""
+from __future__ import annotations
+
+from uav_agent.conversions import PLANNERS
+from uav_agent.core.policy import SHIPPED
+from uav_crowd_common.params import NodeParams, Param
+
+AGENT = NodeParams("uav_agent", "agent", "One UAV of the lockstep system (node and uav_id "
+                   "uav_<i>), flying its tasks with a PPO or DQN policy along the planner's route.", (
+    Param("uav_index", 0, "index i of this UAV in the scenario (node and uav_id: uav_<i>)", low=0, high=199, read_only=True),
+    Param("scenario", "", "scenario file or folder (as the world's); empty: the paper default", read_only=True),
+    Param("seed", 0, "base seed of every random draw (as the world's)", low=0, high=2**31 - 1, read_only=True),
+    Param("n_uavs", 5, "UAVs of the scenario (as the world's)", low=1, high=200, read_only=True),
+    Param("policy", "ppo8", "navigation policy checkpoint", choices=SHIPPED, read_only=True),
+    Param("planner", "GA_ACO", "route planner the policy follows; none: fly to the task goal", choices=PLANNERS, read_only=True),
+    Param("lookahead", 3, "local goal = the route cell this many cells past the furthest reached", low=1, high=1000, read_only=True),
+    Param("planner_budget_s", 5.0, "time budget of each route request", low=0.001, high=3600.0, read_only=True),
+    Param("planner_timeout_s", 1.0, "wall-clock wait for a route before flying on the policy alone", low=0.01, high=30.0),
+    Param("heartbeat_deadline_s", 1.0, "status QoS deadline/lease; <= the orchestrator's", low=0.01, high=3600.0, read_only=True),
+    Param("tick_timeout_s", 2.0, "wall-clock wait for a tick's assignments", low=0.001, high=60.0),
+    Param("first_tick_timeout_s", 10.0, "the wait for registration and tick 0's assignments", low=0.001, high=600.0),
+))
