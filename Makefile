@@ -3,7 +3,7 @@
 SHELL := /bin/bash
 ENV := source tools/env.sh &&
 
-.PHONY: bootstrap demo test paper paper-quick benchmarks clean
+.PHONY: bootstrap demo test paper paper-quick benchmarks clean docs
 
 bootstrap:
 	@tools/bootstrap.sh
@@ -22,3 +22,6 @@ paper: bootstrap
 
 paper-quick: bootstrap
 	@$(ENV) python -m uav_crowd_eval.cli --quick $(ARGS)
+
+docs: bootstrap
+	@$(ENV) python -m uav_crowd_bringup.catalog > docs/parameters.md

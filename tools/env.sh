@@ -1,5 +1,7 @@
-# Source this to use the built workspace: `. tools/env.sh` (bash). Sets up the venv, the colcon
-# install space, and the project's network defaults (loopback discovery) unless already set.
+# Source this to use the built workspace: `. tools/env.sh [DOMAIN_ID]` (bash). Sets up the venv,
+# the colcon install space, and the project's network defaults unless already set: loopback
+# discovery and a ROS_DOMAIN_ID of this user's (the launcher uses it, so every shell that sourced
+# this joins a launch). `. tools/env.sh 42` joins a launch that printed ROS_DOMAIN_ID=42.
 _uc_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 # shellcheck disable=SC1091
 . "$_uc_root/.venv/bin/activate"
@@ -13,4 +15,8 @@ if [ -f "$_uc_root/install/setup.bash" ]; then
 fi
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+case "${1:-}" in
+  ''|*[!0-9]*) export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $(id -u) % 200 + 1 ))}" ;;  # 1..200, not 0
+  *) export ROS_DOMAIN_ID="$1" ;;
+esac
 unset _uc_root _d

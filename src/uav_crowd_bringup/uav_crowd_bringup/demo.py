@@ -11,8 +11,8 @@ import pathlib
 import sys
 import time
 
-from uav_crowd_bringup.launcher import Launcher, launch_environment
-from uav_crowd_bringup.system import add_system_arguments, system_environment, system_specs
+from uav_crowd_bringup.launcher import Launcher, prepare
+from uav_crowd_bringup.system import add_system_arguments
 
 
 def main(argv=None) -> int:
@@ -24,9 +24,10 @@ def main(argv=None) -> int:
     if not args.record:
         stamp = time.strftime("%Y%m%d-%H%M%S")
         args.record = str(pathlib.Path("recordings") / f"demo-{stamp}.mcap")
-    pathlib.Path(args.record).parent.mkdir(parents=True, exist_ok=True)
-    specs = system_specs(args)
-    status = Launcher(specs, system_environment(launch_environment(args.domain_id))).run()
+    prepared = prepare(args, "demo")
+    if isinstance(prepared, int):
+        return prepared
+    status = Launcher(*prepared).run()
     if status != 0:
         print(f"demo: failed (exit status {status})")
         return status

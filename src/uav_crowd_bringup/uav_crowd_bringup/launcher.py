@@ -36,6 +36,7 @@ class NodeSpec:
     remappings: dict = field(default_factory=dict)
     required: bool = False  # the launch ends (cleanly) when this node exits with 0
     node_class: Optional[str] = None  # "module:Class" for the in-process mode
+    derived: dict = field(default_factory=dict)  # the part of `parameters` set from launcher options
 
 
 def find_executable(package: str, executable: str) -> Path:
@@ -87,6 +88,14 @@ def launch_environment(domain_id: Optional[int] = None, base: Optional[dict] = N
     return env
 
 
+def join_line(env: dict) -> str:
+    """Where this launch's nodes talk and how another shell joins them (printed first)."""
+    domain, reach = env.get("ROS_DOMAIN_ID"), env.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
+    return (f"ROS_DOMAIN_ID={domain} ROS_AUTOMATIC_DISCOVERY_RANGE={reach}; to join from another "
+            f"shell: source tools/env.sh {domain}  (or: export ROS_DOMAIN_ID={domain} "
+            f"ROS_AUTOMATIC_DISCOVERY_RANGE={reach})")
+
+
 def _die_with_parent() -> None:
     """Children get SIGTERM if the launcher itself is killed, so nothing is left behind."""
     try:
@@ -126,8 +135,6 @@ class Launcher:
 
     def start(self) -> None:
         commands = [[str(find_executable(s.package, s.executable)), *ros_args(s)] for s in self.specs]
-        self.log(f"ROS_DOMAIN_ID={self.env.get('ROS_DOMAIN_ID')} "
-                 f"ROS_AUTOMATIC_DISCOVERY_RANGE={self.env.get('ROS_AUTOMATIC_DISCOVERY_RANGE')}")
         for spec, cmd in zip(self.specs, commands):
             proc = subprocess.Popen(cmd, env=self.env, stdin=subprocess.DEVNULL,
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -231,9 +238,11 @@ def run_in_process(specs: list[NodeSpec], domain_id: Optional[int] = None) -> in
 
 
 def main(argv: Optional[list[str]] = None) -> int:
-    from uav_crowd_bringup.system import add_system_arguments, system_environment, system_specs
+    from uav_crowd_bringup.system import add_system_arguments
 
-    parser = argparse.ArgumentParser(prog="launch", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="launch", description=__doc__.splitlines()[0],
+                                     epilog="Node parameters: docs/parameters.md or "
+                                     "`<executable> --help`; precedence and waits: docs/running.md.")
     parser.add_argument("--domain-id", type=int, default=None,
                         help="ROS_DOMAIN_ID for every node (default: $ROS_DOMAIN_ID or one of its own)")
     parser.add_argument("--in-process", action="store_true",
@@ -242,12 +251,38 @@ def main(argv: Optional[list[str]] = None) -> int:
                         help="seconds a node gets to stop before it is killed")
     add_system_arguments(parser)
     args = parser.parse_args(argv)
-    specs = system_specs(args)
+    prepared = prepare(args)
+    if isinstance(prepared, int):
+        return prepared
+    specs, env = prepared
     if args.in_process:
-        os.environ.update(system_environment(dict(os.environ)))
+        os.environ.update(env)
         return run_in_process(specs, args.domain_id)
-    env = system_environment(launch_environment(args.domain_id))
     return Launcher(specs, env, args.stop_timeout).run()
+
+
+def prepare(args, prog: str = "launch"):
+    """(specs, environment) of a checked launch, its announcement printed; or the exit code 2
+    after one line per problem, nothing started."""
+    from uav_crowd_bringup.checks import plan_launch, print_problems
+    from uav_crowd_bringup.system import system_environment
+
+    specs, problems = plan_launch(args)
+    if problems:
+        return print_problems(problems, prog)
+    env = launch_environment(args.domain_id)
+    print(f"[launch] {join_line(env)}", flush=True)
+    if args.episodes == 0:
+        print("[launch] --episodes 0: a discovery check only (the world ends once every peer "
+              "is seen)", flush=True)
+    if args.record:
+        if os.path.exists(args.record):   # plan_launch refused it unless --force
+            print(f"[launch] --force: replacing {args.record}", flush=True)
+            os.remove(args.record)
+        Path(args.record).parent.mkdir(parents=True, exist_ok=True)
+    if args.debug:
+        env["UAV_CROWD_DEBUG"] = "1"
+    return specs, system_environment(env)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,10 @@ def add_system_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--episodes", type=int, default=1, help="episodes the world runs")
     parser.add_argument("--seed", type=int, default=0, help="base seed of every random draw")
     parser.add_argument("--scenario", default="", help="scenario file or folder (default: embedded)")
-    parser.add_argument("--record", default="", help="MCAP file the world records every topic to")
+    parser.add_argument("--record", default="", help="MCAP file the world records every topic to "
+                        "(one that exists is kept: the launch is refused unless --force)")
+    parser.add_argument("--force", action="store_true", help="replace an existing --record file")
+    parser.add_argument("--debug", action="store_true", help="tracebacks instead of one-line errors")
 
 
 def _parse_value(text: str):
@@ -51,8 +54,7 @@ def _per_node(items: list[str], what: str) -> dict[str, dict]:
 
 
 def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
-    if args.uavs < 0 or args.uavs > 200:
-        raise SystemExit(f"--uavs must be in 0..200, got {args.uavs}")
+    """The nodes of a launch (checked by uav_crowd_bringup.checks.plan_launch)."""
     params = _per_node(args.param, "param")
     remaps = _per_node(args.remap, "remap")
     wanted = set(args.nodes.split(","))
@@ -63,7 +65,8 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
     def spec(package, exe, name, node_class, required=False, extra=None):
         merged = {**(extra or {}), **params.get("all", {}), **params.get(name, {})}
         return NodeSpec(package, exe, name, merged, args.params_file,
-                        {**remaps.get("all", {}), **remaps.get(name, {})}, required, node_class)
+                        {**remaps.get("all", {}), **remaps.get(name, {})}, required, node_class,
+                        dict(extra or {}))
 
     m = method_parameters(args.method)
     episode = {"seed": args.seed, "scenario": args.scenario, "n_uavs": args.uavs}

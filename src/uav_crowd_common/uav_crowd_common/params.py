@@ -67,12 +67,14 @@ class Param:
             return float(value)
         return value
 
-    def problem(self, value) -> Optional[str]:
-        """Why `value` would be refused (what rclpy refuses at start-up), or None."""
-        value = self.coerce(value)
+    def problem(self, value, strict: bool = False) -> Optional[str]:
+        """Why `value` would be refused (what rclpy refuses at start-up), or None.
+        `strict`: an int for a double is refused too (as rclpy does in a params file)."""
+        value = value if strict else self.coerce(value)
         if type(value) is not self.kind:
-            return (f"{self.name}={_show(value)}: must be a {self.type_name}, "
-                    f"got a {_TYPES.get(type(value), (0, type(value).__name__))[1]}")
+            hint = f" (write {float(value)!r})" if self.kind is float and type(value) is int else ""
+            got = _TYPES.get(type(value), (0, type(value).__name__))[1]
+            return f"{self.name}={_show(value)}: must be {_a(self.type_name)}, got {_a(got)}{hint}"
         if self.choices and value not in self.choices:
             return f"{self.name}={_show(value)}: must be {self.range_text()}"
         if self.low is not None and not self.low <= value <= self.high:
@@ -122,6 +124,10 @@ class NodeParams:
                          f"{p.range_text() or '-'} | {'yes' if p.read_only else 'no'} | "
                          f"{p.description} |")
         return "\n".join(lines)
+
+
+def _a(word: str) -> str:
+    return ("an " if word[0] in "aeiou" else "a ") + word
 
 
 def _show(value) -> str:
