@@ -20,5 +20,6 @@ setup(
     entry_points={"console_scripts": [
         "launch = uav_crowd_bringup.launcher:main",
         "demo = uav_crowd_bringup.demo:main",
+        "params = uav_crowd_bringup.params_cli:main",
     ]},
 )
