@@ -14,7 +14,11 @@ import argparse
 import dataclasses
 import json
 import pathlib
+import pickle
 import sys
+import zipfile
+
+from uav_crowd_common.cli import USER_ERRORS, add_debug, guarded
 
 from .core.evaluation import EVAL_SEED, MAX_TRAIN_SEED, evaluate_policy, specs_from_source
 from .core.policy import load_policy
@@ -49,9 +53,16 @@ def main(argv=None) -> int:
     p.add_argument("--guidance", default=None, help="planner algorithm for waypoints (GA_ACO, ASTAR, ...)")
     p.add_argument("--lookahead", type=int, default=3, help="waypoint cells ahead on the route")
     p.add_argument("--json", action="store_true", help="print only the JSON line")
+    add_debug(p)
     a = p.parse_args(argv)
     if a.seed <= MAX_TRAIN_SEED:
         p.error(f"--seed must be > {MAX_TRAIN_SEED} (lower seeds are training seeds)")
+    # a checkpoint that is not one fails in torch.load (unpickling, zip) or in load_state_dict
+    bad_checkpoint = (pickle.UnpicklingError, zipfile.BadZipFile, RuntimeError)
+    return guarded("evaluate", lambda: _run(a), a.debug, (*USER_ERRORS, *bad_checkpoint))
+
+
+def _run(a) -> int:
     policy = load_policy(a.policy)
     if a.scenario:
         res = evaluate_policy(policy, specs=_scenario_specs(a.scenario, policy, a.maps, a.seed),

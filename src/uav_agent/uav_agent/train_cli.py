@@ -13,6 +13,8 @@ import sys
 
 from tqdm import tqdm
 
+from uav_crowd_common.cli import add_debug, guarded
+
 from .core.evaluation import evaluate_policy
 from .core.policy import policy_from_network, save_checkpoint
 from .core.training import read_csv, train, training_source, write_csv
@@ -117,7 +119,15 @@ def main(argv=None) -> int:
     p.add_argument("--pool-size", type=int, default=1024, help="training maps drawn up front")
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (ppo 128, dqn 64)")
     p.add_argument("--quiet", action="store_true")
+    p.add_argument("--force", action="store_true", help="replace a checkpoint of the same name in --out")
+    add_debug(p)
     a = p.parse_args(argv)
+    if not 0 <= a.seed <= 999_999:
+        p.error(f"--seed: must be in 0..999999 (training seeds), got {a.seed}")
+    return guarded("train", lambda: _run(a), a.debug)
+
+
+def _run(a) -> int:
     if a.figures:
         for path in figures(a.out, a.steps, a.seed, a.reuse, a.quiet):
             print(path)
@@ -127,6 +137,9 @@ def main(argv=None) -> int:
         from sim_world.core.scenario_io import load_scenario
         scenario = load_scenario(a.scenario)
     n = COOPERATIVE_UAVS if a.cooperative else a.n_uavs
+    existing = pathlib.Path(a.out) / f"{a.name or run_name(a.algo, a.action_set, n)}.pt"
+    if existing.exists() and not a.force:
+        raise FileExistsError(17, "exists; kept (--name another, or --force replaces it)", str(existing))
     meta = train_one(a.algo, a.action_set, a.out, a.name, a.grid, a.density, n, scenario,
                      a.steps, a.seed, a.eval_maps, a.quiet, pool_size=a.pool_size,
                      **({"n_envs": a.n_envs} if a.n_envs else {}))

@@ -2,7 +2,8 @@
 
 Runs every method and stress level (experiments.plan_cells), then writes into --out:
 episodes/*.csv (one per scenario setting), table5..table8 and ablation as .md and .csv,
-fig8..fig12 PNGs, RESULTS.md and summary.json. --quick is the CI mode (< 1 minute).
+fig8..fig12 PNGs, RESULTS.md and summary.json. --quick is the CI mode (< 1 minute), into
+results-quick/ by default. A folder that already holds results is kept unless --force.
 """
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ import time
 from edge_orchestrator.core.incentives import IncentiveParams
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import SUFFIXES, default_scenario, load_scenario, load_scenarios
+
+from uav_crowd_common.cli import add_debug, guarded
 
 from . import figures
 from .experiments import CSV_COLUMNS, P_DROP_LEVELS, R_LEVELS, nominal_levels, plan_cells, run_cells, \
@@ -31,13 +34,16 @@ FULL = {"seeds": (0, 1, 2, 3, 4), "episodes": 60}
 def parse_args(argv=None):
     p = argparse.ArgumentParser(prog="paper", description=__doc__.split("\n")[0])
     p.add_argument("--quick", action="store_true", help="CI mode: 2 seeds x 4 episodes per row")
-    p.add_argument("--out", default="results", help="output folder (default: results/)")
+    p.add_argument("--out", default=None, help="output folder (default: results/; --quick: results-quick/)")
+    p.add_argument("--force", action="store_true", help="replace the results already in --out")
     p.add_argument("--scenario", default=None,
                    help="scenario file or folder (first file used; default: the paper's defaults)")
     p.add_argument("--seeds", default=None, help="comma-separated seeds (default: 0..4; quick 0,1)")
     p.add_argument("--episodes", type=int, default=None, help="episodes per seed per row (default 60; quick 4)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_debug(p)
     a = p.parse_args(argv)
+    a.out = a.out or ("results-quick" if a.quick else "results")
     preset = QUICK if a.quick else FULL
     try:
         a.seeds = tuple(int(s) for s in a.seeds.split(",")) if a.seeds else preset["seeds"]
@@ -120,7 +126,7 @@ def scenarios_of(arg) -> list:
     if path.is_dir():
         files = sorted(p for p in path.iterdir() if p.suffix in SUFFIXES)
         if not files:
-            raise SystemExit(f"--scenario: {path} holds no scenario files ({', '.join(SUFFIXES)})")
+            raise ValueError(f"--scenario: {path} holds no scenario files ({', '.join(SUFFIXES)})")
         return [(p.stem, load_scenario(p)) for p in files]
     return [(path.stem, load_scenarios(path)[0])]
 
@@ -129,9 +135,18 @@ def main(argv=None, policies=None) -> int:
     """Run the evaluation; policies: optional {name: Policy} replacing the shipped checkpoints.
     A folder of scenarios writes one result folder per file under --out."""
     args = parse_args(argv)
+    return guarded("paper", lambda: _run(args, policies), args.debug)
+
+
+def _run(args, policies) -> int:
     found = scenarios_of(args.scenario)
-    for name, scenario in found:
-        out = pathlib.Path(args.out) / name if len(found) > 1 else pathlib.Path(args.out)
+    outs = [pathlib.Path(args.out) / name if len(found) > 1 else pathlib.Path(args.out)
+            for name, _ in found]
+    for out in outs:
+        if (out / "RESULTS.md").exists() and not args.force:
+            raise FileExistsError(17, "holds results already; kept (--out another folder, or "
+                                  "--force replaces them)", str(out))
+    for (name, scenario), out in zip(found, outs):
         evaluate(scenario, out, args, policies)
     return 0
 

@@ -8,9 +8,12 @@ import time
 from typing import Dict, Iterable, Iterator, Optional, Tuple
 
 import rclpy
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
+
+from uav_crowd_common.cli import add_debug, debug_wanted, report
 
 from .bagio import has_summary, iter_raw_messages, scan_records
 from .recorder import import_message_type
@@ -106,7 +109,15 @@ def main(argv=None) -> None:
     parser.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S",
                         help="wait up to S seconds for a subscriber on every topic first")
     parser.add_argument("--delay", type=float, default=0.5, help="seconds to sleep first (discovery)")
+    add_debug(parser)
     args, ros_args = parser.parse_known_args(argv)
+    try:   # not an MCAP file: said before anything starts
+        with open(args.path, "rb") as f:
+            make_reader(f).get_header()
+    except (OSError, McapError) as err:
+        if args.debug or debug_wanted():
+            raise
+        sys.exit(report("bag_replay", err))
     rclpy.init(args=ros_args)
     node = rclpy.create_node("bag_replay")
     code = 0
@@ -120,9 +131,10 @@ def main(argv=None) -> None:
         print(f"replayed {n} messages on {len(replayer.publishers)} topics in {time.monotonic() - t:.3f} s "
               f"(rate {args.rate:g})", flush=True)
         time.sleep(0.2)  # let reliable writers hand the last samples over
-    except (ValueError, OSError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        code = 2
+    except (ValueError, OSError, McapError) as err:
+        if args.debug or debug_wanted():
+            raise
+        code = report("bag_replay", err)
     except KeyboardInterrupt:
         pass
     finally:

@@ -13,6 +13,8 @@ from typing import Dict, List, Optional
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
+from uav_crowd_common.cli import USER_ERRORS, add_debug, guarded
+
 from .bagio import has_summary, scan_records
 
 
@@ -99,13 +101,14 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(prog="bag_summary", description=__doc__.splitlines()[0])
     parser.add_argument("path", help="MCAP file")
     parser.add_argument("--json", action="store_true", help="print a JSON object instead of a table")
+    add_debug(parser)
     args = parser.parse_args(argv)
-    try:
+
+    def run() -> int:
         s = summarize(args.path)
-    except (OSError, ValueError, McapError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        sys.exit(2)
-    print(json.dumps(s.as_dict()) if args.json else s.format())
+        print(json.dumps(s.as_dict()) if args.json else s.format())
+        return 0
+    sys.exit(guarded("bag_summary", run, args.debug, (*USER_ERRORS, McapError)))
 
 
 if __name__ == "__main__":

@@ -96,7 +96,7 @@ def _resolve(name_or_path) -> pathlib.Path:
     if s in SHIPPED:
         return CHECKPOINT_DIR / f"{s}.pt"
     p = pathlib.Path(s)
-    if p.suffix == ".json":
+    if p.suffix in (".json", ".npz"):   # the files train writes beside NAME.pt
         p = p.with_suffix(".pt")
     elif p.suffix != ".pt":
         p = p.with_name(p.name + ".pt")
