@@ -20,7 +20,7 @@ clean:
 paper: bootstrap
 	@$(ENV) python -m uav_crowd_eval.cli $(ARGS)
 
-paper-quick: bootstrap
+paper-quick: bootstrap  # into results-quick/ (never results/)
 	@$(ENV) python -m uav_crowd_eval.cli --quick $(ARGS)
 
 docs: bootstrap

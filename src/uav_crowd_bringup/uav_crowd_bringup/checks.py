@@ -202,6 +202,12 @@ def _files(args, specs) -> list[str]:
                 out.append(f"--scenario {args.scenario}: {' '.join(str(err).split())}")
     if args.record and os.path.exists(args.record) and not getattr(args, "force", False):
         out.append(f"--record {args.record}: exists; kept (another name, or --force replaces it)")
+    groups = set(args.nodes.split(","))
+    if (("orchestrator" in groups) != ("agents" in groups)
+            and not (os.environ.get("UAV_CROWD_SECRET") or os.environ.get("UAV_CROWD_SECRET_FILE"))):
+        out.append("--nodes: the orchestrator and the agents run in different launches: set "
+                   "UAV_CROWD_SECRET or UAV_CROWD_SECRET_FILE, the same for both (a throwaway "
+                   "secret is one launch's only; docs/running.md)")
     secret = os.environ.get("UAV_CROWD_SECRET_FILE")
     if secret and not os.environ.get("UAV_CROWD_SECRET") and not os.path.isfile(secret):
         out.append(f"UAV_CROWD_SECRET_FILE={secret}: no such file")

@@ -275,6 +275,13 @@ def prepare(args, prog: str = "launch"):
     if args.episodes == 0:
         print("[launch] --episodes 0: a discovery check only (the world ends once every peer "
               "is seen)", flush=True)
+    elsewhere = [g for g in ("orchestrator", "agents") if g not in args.nodes.split(",")]
+    world = next((s for s in specs if s.package == "sim_world"), None)
+    if world and elsewhere:
+        wait = world.parameters.get("discovery_timeout_s", 20.0)
+        print(f"[launch] the world waits {wait:g} s (discovery_timeout_s) for the "
+              f"{', '.join(elsewhere)} started elsewhere; a longer wait: --param "
+              f"world:discovery_timeout_s=S (docs/running.md)", flush=True)
     if args.record:
         if os.path.exists(args.record):   # plan_launch refused it unless --force
             print(f"[launch] --force: replacing {args.record}", flush=True)
