@@ -41,9 +41,10 @@ def plan_launch(args: argparse.Namespace) -> tuple[list[NodeSpec], list[str]]:
     specs = system_specs(args)
     tables = node_tables()
     table_of = {s.name: tables[(s.package, s.executable)] for s in specs}
-    problems += _uav_range(args, tables)
-    problems += _typed_params(args, specs, table_of)
-    problems += _derived_values(specs, table_of)
+    uavs = _uav_range(args, tables)
+    problems += uavs + _typed_params(args, specs, table_of)
+    if not uavs:   # else every agent's uav_index would say the same again
+        problems += _derived_values(specs, table_of)
     if args.params_file:
         problems += _params_file(args.params_file, specs, table_of)
     problems += _files(args, specs)

@@ -20,7 +20,6 @@ from sim_world.core.scenario_io import SUFFIXES, default_scenario, load_scenario
 
 from uav_crowd_common.cli import add_debug, guarded
 
-from . import figures
 from .experiments import CSV_COLUMNS, P_DROP_LEVELS, R_LEVELS, nominal_levels, plan_cells, run_cells, \
     scenario_config, with_stress
 from .report import results_md
@@ -153,6 +152,8 @@ def _run(args, policies) -> int:
 
 def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     """Every artefact of one scenario into `out`."""
+    from . import figures   # matplotlib: not for --help (it writes its caches on import)
+
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     cells = plan_cells(scenario)
