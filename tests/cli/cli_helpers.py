@@ -36,8 +36,9 @@ def module(name: str) -> list[str]:
 
 
 def one_error_line(result, prog: str) -> str:
-    """The single line a user mistake gives (exit 2, no traceback); returns it."""
-    lines = [l for l in result.stderr.splitlines() if l.strip()]
+    """The single line a user mistake gives (exit 2, no traceback); returns it. Progress
+    lines ("waiting for ...") may come before it."""
+    lines = [l for l in result.stderr.splitlines() if l.strip() and not l.startswith("waiting for ")]
     assert result.returncode == 2, (result.returncode, result.stdout[-2000:], result.stderr[-2000:])
     assert "Traceback" not in result.stderr + result.stdout, result.stderr
     assert len(lines) == 1 and lines[0].startswith(f"{prog}: error: "), lines

@@ -51,10 +51,15 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
     except (AttributeError, ValueError, OSError):   # no real stderr (embedded, captured)
         pass
     context = rclpy.get_default_context()
+    try:
+        rclpy.init(args=argv, context=context)
+    except RCLError as err:   # bad --ros-args
+        if debug:
+            raise
+        return report(prog, err)
     nodes = []
     code = 0
     try:
-        rclpy.init(args=argv, context=context)
         for make in factories:
             nodes.append(make())
         if executor_per_node:
@@ -66,7 +71,7 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
             _spin(executor, nodes)
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
-    except (InvalidParameterValueException, ParameterException, RCLError, *USER_ERRORS) as err:
+    except (InvalidParameterValueException, ParameterException, *USER_ERRORS) as err:
         if debug:
             raise
         code = report(prog, err)
