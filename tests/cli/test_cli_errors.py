@@ -106,3 +106,9 @@ def test_launcher_refusal_from_the_command_line(tmp_path):
     result = run([*module("uav_crowd_bringup.launcher"), "--domain-id", "60", "--uavs", "0"], tmp_path)
     one_error_line(result, "launch")
     assert "[launch] started" not in result.stdout
+
+
+def test_demo_refusal_from_the_command_line(tmp_path):
+    result = run([*module("uav_crowd_bringup.demo"), "--domain-id", "60", "--uavs", "0"], tmp_path)
+    assert "n_uavs=0" in one_error_line(result, "demo")
+    assert list(tmp_path.iterdir()) == []   # no recordings/ folder made

@@ -10,20 +10,20 @@ from uav_crowd_bringup.checks import plan_launch
 from uav_crowd_bringup.system import add_system_arguments
 
 
-def refused(capsys, *argv) -> list[str]:
-    """The error lines of `launch ARGV`, which must exit 2 having started nothing."""
+@pytest.fixture
+def refused(capsys, monkeypatch):
+    """refused(*argv): the error lines of `launch ARGV`, which must exit 2 having started nothing."""
     started = []
-    original = launcher.Launcher.start
-    launcher.Launcher.start = lambda self: started.append(self)   # must never be reached
-    try:
+    monkeypatch.setattr(launcher.Launcher, "start", lambda self: started.append(self))
+
+    def run(*argv) -> list[str]:
         code = launcher.main(["--domain-id", "60", *argv])
-    finally:
-        launcher.Launcher.start = original
-    out, err = capsys.readouterr()
-    assert code == 2 and not started and "[launch] started" not in out, (code, out, err)
-    lines = err.splitlines()
-    assert lines and all(l.startswith("launch: error: ") for l in lines), lines
-    return lines
+        out, err = capsys.readouterr()
+        assert code == 2 and not started and "[launch] started" not in out, (code, out, err)
+        lines = err.splitlines()
+        assert lines and all(l.startswith("launch: error: ") for l in lines), lines
+        return lines
+    return run
 
 
 def _yaml(tmp_path, text: str) -> str:
@@ -51,45 +51,45 @@ CASES = {
 
 
 @pytest.mark.parametrize("name", CASES)
-def test_refused_with_one_line(name, capsys):
+def test_refused_with_one_line(name, refused):
     argv, expected = CASES[name]
-    lines = refused(capsys, *argv)
+    lines = refused(*argv)
     assert len(lines) == 1 and expected in lines[0], lines
 
 
-def test_every_problem_is_its_own_line(capsys):
-    lines = refused(capsys, "--param", "orchestr:gating=false", "--param", "world:tick_timeout_s=-5",
+def test_every_problem_is_its_own_line(refused):
+    lines = refused("--param", "orchestr:gating=false", "--param", "world:tick_timeout_s=-5",
                     "--scenario", "/nonexistent/s.yaml")
     assert len(lines) == 3, lines
 
 
-def test_params_file_conflicting_with_method_is_an_error(tmp_path, capsys):
+def test_params_file_conflicting_with_method_is_an_error(tmp_path, refused):
     path = _yaml(tmp_path, "orchestrator:\n  ros__parameters:\n    gating: false\n")
-    (line,) = refused(capsys, "--params-file", path, "--method", "proposed")
+    (line,) = refused("--params-file", path, "--method", "proposed")
     assert "gating=false conflicts with true set by --method" in line
 
 
-def test_params_file_problems(tmp_path, capsys):
+def test_params_file_problems(tmp_path, refused):
     path = _yaml(tmp_path, "/**:\n  ros__parameters:\n    tick_timeout_s: 5\n    bogus: 1\n"
                            "orchestrater:\n  ros__parameters: {gating: true}\n")
-    lines = refused(capsys, "--params-file", path)
+    lines = refused("--params-file", path)
     assert any("tick_timeout_s=5: must be a double, got an int (write 5.0)" in l for l in lines), lines
     assert any("no parameter 'bogus'" in l for l in lines), lines
     assert any("no node 'orchestrater'" in l for l in lines), lines
     assert len(lines) == 3, lines
 
 
-def test_existing_recording_is_kept_without_force(tmp_path, capsys):
+def test_existing_recording_is_kept_without_force(tmp_path, refused):
     bag = tmp_path / "run.mcap"
     bag.write_bytes(b"precious")
-    (line,) = refused(capsys, "--record", str(bag))
+    (line,) = refused("--record", str(bag))
     assert "exists; kept" in line and bag.read_bytes() == b"precious"
 
 
-def test_split_launch_without_a_shared_secret_is_refused(capsys, monkeypatch):
+def test_split_launch_without_a_shared_secret_is_refused(monkeypatch, refused):
     monkeypatch.delenv("UAV_CROWD_SECRET", raising=False)
     monkeypatch.delenv("UAV_CROWD_SECRET_FILE", raising=False)
-    (line,) = refused(capsys, "--nodes", "world,orchestrator,planner")
+    (line,) = refused("--nodes", "world,orchestrator,planner")
     assert "UAV_CROWD_SECRET" in line
 
 

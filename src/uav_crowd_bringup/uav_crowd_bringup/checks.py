@@ -17,6 +17,7 @@ import re
 from typing import Optional
 
 from uav_crowd_bringup.launcher import NodeSpec
+from uav_crowd_common.params import show_value
 
 NODE_GROUPS = ("world", "orchestrator", "planner", "agents")
 OWNED = {"seed": "--seed", "scenario": "--scenario", "n_uavs": "--uavs", "episodes": "--episodes",
@@ -181,7 +182,7 @@ def _params_file(path: str, specs, table_of) -> list[str]:
                 if why:
                     out.append(f"{where}: {why}")
                 elif key in spec.derived and key not in explicit[spec.name] and value != derived:
-                    out.append(f"{where}: {key}={_show(value)} conflicts with {_show(derived)} set "
+                    out.append(f"{where}: {key}={show_value(value)} conflicts with {show_value(derived)} set "
                                f"by {OWNED.get(key, '--method')} for {spec.name}: drop one "
                                f"(or use --param {spec.name}:{key}=...)")
                 else:
@@ -238,10 +239,6 @@ def _short(names: list[str]) -> list[str]:
     agents = [n for n in names if n.startswith("uav_")]
     rest = [n for n in names if not n.startswith("uav_")]
     return rest + ([f"{agents[0]}..{agents[-1]}"] if len(agents) > 1 else agents)
-
-
-def _show(value) -> str:
-    return ("true" if value else "false") if isinstance(value, bool) else str(value)
 
 
 def print_problems(problems: list[str], prog: str = "launch") -> Optional[int]:

@@ -46,7 +46,7 @@ class Param:
         if self.choices:
             return "one of: " + ", ".join(self.choices)
         if self.low is not None or self.high is not None:
-            return f"[{_show(self.low)}, {_show(self.high)}]"
+            return f"[{show_value(self.low)}, {show_value(self.high)}]"
         return ""
 
     def descriptor(self) -> ParameterDescriptor:
@@ -74,11 +74,11 @@ class Param:
         if type(value) is not self.kind:
             hint = f" (write {float(value)!r})" if self.kind is float and type(value) is int else ""
             got = _TYPES.get(type(value), (0, type(value).__name__))[1]
-            return f"{self.name}={_show(value)}: must be {_a(self.type_name)}, got {_a(got)}{hint}"
+            return f"{self.name}={show_value(value)}: must be {_a(self.type_name)}, got {_a(got)}{hint}"
         if self.choices and value not in self.choices:
-            return f"{self.name}={_show(value)}: must be {self.range_text()}"
+            return f"{self.name}={show_value(value)}: must be {self.range_text()}"
         if self.low is not None and not self.low <= value <= self.high:
-            return f"{self.name}={_show(value)}: must be in {self.range_text()}"
+            return f"{self.name}={show_value(value)}: must be in {self.range_text()}"
         return None
 
 
@@ -102,7 +102,7 @@ class NodeParams:
 
     def help_text(self) -> str:
         """What `<executable> --help` prints: usage, then the parameter table."""
-        rows = [(p.name, p.type_name, _show(p.default), p.range_text() or "-",
+        rows = [(p.name, p.type_name, show_value(p.default), p.range_text() or "-",
                  ("read-only; " if p.read_only else "") + p.description) for p in self.params]
         heads = ("name", "type", "default", "range", "what it does")
         widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(heads[:4])]
@@ -120,7 +120,7 @@ class NodeParams:
                  "| name | type | default | range | read-only | what it does |",
                  "|---|---|---|---|---|---|"]
         for p in self.params:
-            lines.append(f"| `{p.name}` | {p.type_name} | `{_show(p.default)}` | "
+            lines.append(f"| `{p.name}` | {p.type_name} | `{show_value(p.default)}` | "
                          f"{p.range_text() or '-'} | {'yes' if p.read_only else 'no'} | "
                          f"{p.description} |")
         return "\n".join(lines)
@@ -130,7 +130,8 @@ def _a(word: str) -> str:
     return ("an " if word[0] in "aeiou" else "a ") + word
 
 
-def _show(value) -> str:
+def show_value(value) -> str:
+    """A value as a user writes it (`-p NAME:=VALUE`, YAML)."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
