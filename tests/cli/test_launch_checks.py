@@ -43,6 +43,7 @@ CASES = {
     "key owned by an option": (["--param", "all:seed=3"], "seed is set by --seed"),
     "unknown remap node": (["--remap", "wrld:/a=/b"], "--remap wrld:/a=/b: no node 'wrld'"),
     "unknown --nodes": (["--nodes", "world,foo"], "--nodes: unknown foo"),
+    "not NODE:KEY=VALUE": (["--param", "gating=false"], "--param 'gating=false': expected NODE:KEY=VALUE"),
     "unknown method": (["--method", "nope"], "--method: method: must be one of"),
     "missing params file": (["--params-file", "/nonexistent/p.yaml"], "--params-file /nonexistent/p.yaml: no such file"),
     "missing scenario": (["--scenario", "/nonexistent/s.yaml"], "--scenario /nonexistent/s.yaml: no such file or folder"),

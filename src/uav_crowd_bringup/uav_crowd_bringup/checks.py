@@ -30,16 +30,15 @@ def plan_launch(args: argparse.Namespace) -> tuple[list[NodeSpec], list[str]]:
     """The launch's nodes, their parameters typed by the nodes' descriptors, and every
     problem found (empty: safe to start)."""
     from uav_crowd_bringup.catalog import node_tables
-    from uav_crowd_bringup.system import method_parameters, system_specs
+    from uav_crowd_bringup.system import system_specs
 
     problems = _option_problems(args)
     if problems:
         return [], problems
-    try:
-        method_parameters(args.method)
+    try:   # a bad --method or a --param/--remap that is not NODE:KEY=VALUE
+        specs = system_specs(args)
     except SystemExit as err:
         return [], [str(err)]
-    specs = system_specs(args)
     tables = node_tables()
     table_of = {s.name: tables[(s.package, s.executable)] for s in specs}
     uavs = _uav_range(args, tables)

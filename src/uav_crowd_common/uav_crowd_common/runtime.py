@@ -59,9 +59,11 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
         return report(prog, err)
     nodes = []
     code = 0
+    starting = True   # a file or a value of the user's fails here; later, only a bad value is theirs
     try:
         for make in factories:
             nodes.append(make())
+        starting = False
         if executor_per_node:
             _spin_each(nodes)
         else:
@@ -72,7 +74,8 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
     except (InvalidParameterValueException, ParameterException, *USER_ERRORS) as err:
-        if debug:
+        if debug or not (starting or isinstance(err, (ValueError, ParameterException,
+                                                       InvalidParameterValueException))):
             raise
         code = report(prog, err)
     except Exception:
