@@ -74,10 +74,12 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
     except (InvalidParameterValueException, ParameterException, *USER_ERRORS) as err:
-        if debug or not (starting or isinstance(err, (ValueError, ParameterException,
-                                                       InvalidParameterValueException))):
+        theirs = starting or isinstance(err, (ValueError, ParameterException,
+                                              InvalidParameterValueException))
+        if (debug and theirs) or (not theirs and context.ok()):   # see below: the shutdown
             raise
-        code = report(prog, err)
+        if theirs:
+            code = report(prog, err)
     except Exception:
         # A signal may shut the context down while a callback is inside an rcl call, which
         # then fails with "context is invalid": that is the shutdown, not a bug.
