@@ -13,7 +13,7 @@ ORCHESTRATOR = NodeParams("edge_orchestrator", "orchestrator", "The edge orchest
     Param("mode", "proposed", "crowd (alias proposed: Algorithms 1+3) or the centralized nearest-feasible baseline", choices=tuple(CORE_MODE), read_only=True),
     Param("method", "proposed", "method name in the episode metrics", read_only=True),
     Param("redispatch_failed", False, "re-dispatch a task once after a failed delivery (the proposed method)", read_only=True),
-    Param("tick_timeout_s", 2.0, "lockstep: wall-clock wait for a tick's messages before applying it without them (s)", low=0.001, high=600.0, read_only=True),
+    Param("tick_timeout_s", 2.0, "lockstep: wall-clock wait for a tick's messages before applying it without them (s)", low=0.001, high=60.0, read_only=True),
     Param("first_tick_timeout_s", 10.0, "lockstep: the same wait for an episode's tick 0, while the agents register (s)", low=0.001, high=600.0, read_only=True),
     Param("gating", True, "reliability gating of dispatch (ablation: off)", read_only=True),
     Param("heartbeat_deadline_s", 1.0, "silence after which a UAV is dropped (s)", low=0.01, high=600.0, read_only=True),

@@ -17,7 +17,7 @@ AGENT = NodeParams("uav_agent", "agent", "One UAV of the lockstep system (node a
     Param("lookahead", 3, "local goal = the route cell this many cells past the furthest reached", low=1, high=1000, read_only=True),
     Param("planner_budget_s", 5.0, "time budget of each route request", low=0.001, high=3600.0, read_only=True),
     Param("planner_timeout_s", 1.0, "wall-clock wait for a route before flying on the policy alone", low=0.01, high=30.0),
-    Param("heartbeat_deadline_s", 1.0, "status QoS deadline/lease; <= the orchestrator's", low=0.01, high=3600.0, read_only=True),
+    Param("heartbeat_deadline_s", 1.0, "status QoS deadline/lease; <= the orchestrator's", low=0.01, high=600.0, read_only=True),
     Param("tick_timeout_s", 2.0, "wall-clock wait for a tick's assignments", low=0.001, high=60.0),
     Param("first_tick_timeout_s", 10.0, "the wait for registration and tick 0's assignments", low=0.001, high=600.0),
 ))
