@@ -3,7 +3,7 @@
 SHELL := /bin/bash
 ENV := source tools/env.sh &&
 
-.PHONY: bootstrap demo test paper paper-quick benchmarks clean
+.PHONY: bootstrap demo test paper paper-quick benchmarks clean docs
 
 bootstrap:
 	@tools/bootstrap.sh
@@ -20,5 +20,8 @@ clean:
 paper: bootstrap
 	@$(ENV) python -m uav_crowd_eval.cli $(ARGS)
 
-paper-quick: bootstrap
+paper-quick: bootstrap  # into results-quick/ (never results/)
 	@$(ENV) python -m uav_crowd_eval.cli --quick $(ARGS)
+
+docs: bootstrap
+	@$(ENV) python -m uav_crowd_bringup.catalog > docs/parameters.md
