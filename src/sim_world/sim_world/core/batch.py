@@ -96,6 +96,7 @@ class BatchWorld:
         self._p_noise, self._p_fail = np.zeros((B, 1), np.float32), np.zeros((B, 1), np.float32)
         self._terminal = np.zeros((B, 1), bool)
         self.specs = [None] * B
+        self.map_epoch = np.zeros(B, np.int64)  # bumped per env on every reset: observers re-read its map
         self._pair_i, self._pair_j = (x.astype(np.intp) for x in np.triu_indices(N, 1))
         self._pair_inc = np.zeros((len(self._pair_i), N), np.float32)
         self._pair_inc[np.arange(len(self._pair_i)), self._pair_i] = 1
@@ -131,6 +132,7 @@ class BatchWorld:
             flags[1:-1, 1:-1] = inner
             cells[b] = flags
             self.specs[b] = s
+            self.map_epoch[b] += 1
             self._gpos[b] = b * self.PP + (s.starts[:, 0] + 1) * P + s.starts[:, 1] + 1
             cap = s.energy_capacity
             self.capacity[b], self._inv_cap[b], self.energy[b] = cap, 1.0 / cap, 1.0
@@ -221,6 +223,10 @@ class BatchWorld:
     def _grid_flags(self) -> np.ndarray:
         return self._cells.reshape(self.B, self.P, self.P)[:, 1:-1, 1:-1]
 
+    def cell_flags(self, env_ids) -> np.ndarray:
+        """(K, G, G) uint8 cell flags (OBSTACLE / HARD / PENALTY bits) of the listed envs."""
+        return self._grid_flags()[np.asarray(env_ids, dtype=np.int64)]
+
     @property
     def obstacles(self) -> np.ndarray:
         return (self._grid_flags() & OBSTACLE) != 0
@@ -229,6 +235,11 @@ class BatchWorld:
     def blocked(self) -> np.ndarray:
         """(B, G, G) bool: obstacles and hard restricted cells."""
         return (self._grid_flags() & (OBSTACLE | HARD)) != 0
+
+    @property
+    def penalty(self) -> np.ndarray:
+        """(B, G, G) bool: penalty restricted cells (enterable at a cost)."""
+        return (self._grid_flags() & PENALTY) != 0
 
     @property
     def energy_left(self) -> np.ndarray:

@@ -53,6 +53,12 @@ class GridMap:
             return self.obstacles | self.restricted
         return self.obstacles.copy()
 
+    def penalty(self) -> np.ndarray:
+        """(G, G) bool: restricted cells a UAV may enter at a cost (penalty mode only)."""
+        if self.restricted_mode == "penalty":
+            return self.restricted.copy()
+        return np.zeros_like(self.restricted)
+
     def to_dict(self) -> dict:
         """Plain-data form used by the scenario files (cell lists, not arrays)."""
         return {

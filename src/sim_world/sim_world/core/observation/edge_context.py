@@ -1,4 +1,4 @@
-"""THE observation vector o_t of Section 5.2 (training, evaluation and the agent node import it).
+"""Observation mode `edge_context`: o_t of Section 5.2 plus the edge's bounded map context.
 
 o_t = [x_t, y_t, x_g, y_g, dx, dy, local obstacle indicators, E_t, reliability/context], made
 exact here as a float32 vector of OBS_DIM = 32, each entry in [-1, 1]:
@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .actions import MOVE_NAMES, MOVES
-from .distance import UNREACHABLE
+from ..actions import MOVE_NAMES, MOVES
+from ..distance import UNREACHABLE
 
 OBS_DIM = 32
 _SLICES = {"blocked": slice(6, 14), "uav": slice(14, 22), "progress": slice(24, 32)}

@@ -1,0 +1,95 @@
+"""Observation modes of Section 5.2 (training, evaluation and the agent node import them).
+
+- `edge_context` (edge_context.py, OBS_DIM = 32): o_t with the A8 neighbourhood and the BFS
+  geodesic progress per move: the edge hands its map knowledge over (today's checkpoints).
+- `local` (local.py, 9 + 3 (2R+1)^2): o_t with an egocentric (2R+1)^2 window and nothing
+  from the map beyond it.
+
+An ObservationSpec names a mode (and R); a checkpoint records it (to_meta) and whoever loads
+one asks check_compatible before flying it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .edge_context import OBS_DIM, build_observations, obs_fields, observe_one
+from .local import (DEFAULT_RADIUS, LocalObserver, check_radius, local_fields, local_obs_dim,
+                    observe_local_one)
+
+MODES = ("edge_context", "local")
+
+__all__ = ["MODES", "OBS_DIM", "DEFAULT_RADIUS", "ObservationSpec", "LocalObserver", "build_observations",
+           "check_compatible", "fields_of", "local_fields", "local_obs_dim", "obs_fields", "observe",
+           "observe_local_one", "observe_one"]
+
+
+@dataclass(frozen=True)
+class ObservationSpec:
+    """What a policy reads: mode, window radius R (local only; None for edge_context) and,
+    when known, the action set it acts in (None: any)."""
+
+    mode: str = "edge_context"
+    radius: int | None = None
+    action_set: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"mode: observation mode must be one of {MODES}, got {self.mode!r}")
+        if self.mode == "local":
+            object.__setattr__(self, "radius", check_radius(DEFAULT_RADIUS if self.radius is None
+                                                            else self.radius))
+        else:
+            object.__setattr__(self, "radius", None)  # edge_context has no window
+        if self.action_set not in (None, 4, 8):
+            raise ValueError(f"action_set: must be 4, 8 or None, got {self.action_set!r}")
+
+    @property
+    def obs_dim(self) -> int:
+        return OBS_DIM if self.mode == "edge_context" else local_obs_dim(self.radius)
+
+    def describe(self) -> str:
+        a = "any" if self.action_set is None else f"A{self.action_set}"
+        r = "-" if self.radius is None else self.radius
+        return f"mode={self.mode}, radius={r}, obs_dim={self.obs_dim}, action_set={a}"
+
+    def to_meta(self) -> dict:
+        """The checkpoint JSON keys (obs_mode, obs_radius, obs_dim)."""
+        return {"obs_mode": self.mode, "obs_radius": self.radius, "obs_dim": self.obs_dim}
+
+    @classmethod
+    def from_meta(cls, meta: dict) -> "ObservationSpec":
+        """A checkpoint's spec from its JSON (no obs_mode: an edge_context checkpoint)."""
+        spec = cls(meta.get("obs_mode", "edge_context"), meta.get("obs_radius"), meta.get("action_set"))
+        if "obs_dim" in meta and int(meta["obs_dim"]) != spec.obs_dim:
+            raise ValueError(f"obs_dim: checkpoint records {meta['obs_dim']}, but {spec.describe()}")
+        return spec
+
+
+def check_compatible(checkpoint: ObservationSpec, wanted: ObservationSpec) -> None:
+    """Raise ValueError naming both specs when the checkpoint cannot fly where it is wanted
+    (mode, radius, obs_dim, or action set differ; an action set of None matches any)."""
+    diff = [name for name in ("mode", "radius", "obs_dim")
+            if getattr(checkpoint, name) != getattr(wanted, name)]
+    if None not in (checkpoint.action_set, wanted.action_set) and checkpoint.action_set != wanted.action_set:
+        diff.append("action_set")
+    if diff:
+        raise ValueError(f"observation: checkpoint ({checkpoint.describe()}) does not fit the wanted "
+                         f"({wanted.describe()}): {', '.join(diff)} differ")
+
+
+def fields_of(spec: ObservationSpec) -> list[str]:
+    return obs_fields() if spec.mode == "edge_context" else local_fields(spec.radius)
+
+
+def observe(world, spec: ObservationSpec, distance_fields=None, rep=None, observer=None):
+    """(B, N, spec.obs_dim) float32 observations of a BatchWorld in the spec's mode.
+
+    distance_fields: edge_context only (see build_observations). observer: a LocalObserver
+    of the spec's radius to reuse across steps (local only; a fresh one when None)."""
+    if spec.mode == "edge_context":
+        return build_observations(world, distance_fields, rep)
+    if observer is None:
+        observer = LocalObserver(spec.radius)
+    elif observer.radius != spec.radius:
+        raise ValueError(f"observer: radius {observer.radius} != the spec's {spec.radius}")
+    return observer(world, rep)
