@@ -7,6 +7,8 @@ acting head's weights, exported from NAME.pt when it is saved). Shipped names li
 uav_agent/data/checkpoints/. act() runs the MLP in numpy: a single row costs microseconds,
 far less than torch's per-call overhead; and load_policy reads NAME.npz when it is there,
 so a UAV agent process never imports torch (1.4 s and ~180 MB per process).
+The baselines (baselines.py) load by name too; every policy carries its ObservationSpec
+(`obs_spec`), so a caller can check_compatible it against the observation it will feed.
 """
 from __future__ import annotations
 
@@ -16,10 +18,14 @@ import pathlib
 
 import numpy as np
 
-from sim_world.core.observation import OBS_DIM
+from sim_world.core.observation import DEFAULT_RADIUS, ObservationSpec
+
+from .baselines import BASELINES, make_baseline
 
 CHECKPOINT_DIR = pathlib.Path(__file__).resolve().parent.parent / "data" / "checkpoints"
-SHIPPED = ("ppo4", "ppo8", "dqn4", "dqn8")
+SHIPPED = ("ppo4", "ppo8", "dqn4", "dqn8")  # checkpoints under CHECKPOINT_DIR
+BASELINE_NAMES = tuple(BASELINES)
+POLICY_NAMES = SHIPPED + BASELINE_NAMES  # every name load_policy takes
 
 
 class Policy:
@@ -33,6 +39,7 @@ class Policy:
         self.algo = meta["algo"]
         self.action_set = int(meta["action_set"])
         self.obs_dim = int(meta["obs_dim"])
+        self.obs_spec = ObservationSpec.from_meta(meta)
         self.name = meta.get("name", "")
 
     @property
@@ -101,14 +108,13 @@ def _resolve(name_or_path) -> pathlib.Path:
     elif p.suffix != ".pt":
         p = p.with_name(p.name + ".pt")
     if not p.exists():
-        raise ValueError(f"policy: {s!r} is neither a shipped name {SHIPPED} nor a checkpoint path")
+        raise ValueError(f"policy: {s!r} is neither a name {POLICY_NAMES} nor a checkpoint path")
     return p
 
 
 def _meta(pt: pathlib.Path) -> dict:
     meta = json.loads(pt.with_suffix(".json").read_text())
-    if int(meta["obs_dim"]) != OBS_DIM:
-        raise ValueError(f"obs_dim: checkpoint has {meta['obs_dim']}, observation.OBS_DIM is {OBS_DIM}")
+    ObservationSpec.from_meta(meta)  # a recorded obs_dim that its mode cannot have fails here
     return meta
 
 
@@ -140,10 +146,13 @@ def policy_from_network(net, meta: dict) -> Policy:
     return Policy(_head_layers(net, meta), meta["activation"], meta)
 
 
-def load_policy(name_or_path) -> Policy:
+def load_policy(name_or_path, *, action_set: int = 8, radius: int = DEFAULT_RADIUS, seed: int = 0):
     """A shipped name ("ppo4", "ppo8", "dqn4", "dqn8") or a path to NAME.pt / NAME.json:
     from NAME.npz when it was exported from this very NAME.pt (no torch), else from the
-    state_dict."""
+    state_dict. A baseline name ("greedy_direction", "greedy_geodesic", "random") builds
+    that baseline for action_set (radius: greedy_direction's window; seed: random's)."""
+    if str(name_or_path) in BASELINE_NAMES:
+        return make_baseline(str(name_or_path), action_set, radius, seed)
     pt = _resolve(name_or_path)
     npz = pt.with_suffix(".npz")
     layers = None
