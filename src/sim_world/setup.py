@@ -1,3 +1,4 @@
+import os
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -11,7 +12,8 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
-        ("share/" + PACKAGE + "/scenarios", glob("sim_world/data/scenarios/*")),
+        ("share/" + PACKAGE + "/scenarios", [p for p in glob("sim_world/data/scenarios/*") if os.path.isfile(p)]),
+        ("share/" + PACKAGE + "/scenarios/families", glob("sim_world/data/scenarios/families/*")),
     ],
     package_data={PACKAGE: ["data/*", "data/**/*"]},
     include_package_data=True,

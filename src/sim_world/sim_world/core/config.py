@@ -10,6 +10,8 @@ import math
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+from .map_families import FAMILIES
+
 OWNER_KINDS = ("individual", "enterprise", "public")
 START_MODES = ("depot", "random")
 COLLISION_MODES = ("bounce", "terminal")
@@ -116,6 +118,10 @@ class ScenarioConfig:
     t_max > 0 steps; action_set 4 or 8; collision_mode "bounce" (default) or "terminal".
     energy_budget > 0 move units (straight move 1, diagonal sqrt 2); each UAV's capacity is
         energy_budget times a factor drawn from its owner profile.
+    map_family: "uniform" (obstacle_density / obstacle_count cells at random, the paper's), or a
+        structured family of map_families.py that ignores density and count: "maze"
+        (corridor_width), "rooms" (room_size, door_width), "serpentine" (corridor_width),
+        "u_trap" (n_traps U walls of side trap_size).
     restricted_zones >= 0 square zones of side restricted_zone_size, restricted_mode
         "hard" (moves into them rejected) or "penalty" (allowed, flagged).
     unreliable_ratio r in [0, 1]: exactly round(r * n_uavs) UAVs are unreliable; such a UAV's
@@ -140,6 +146,12 @@ class ScenarioConfig:
     action_set: int = 8
     collision_mode: str = "bounce"
     energy_budget: float = 100.0
+    map_family: str = "uniform"
+    corridor_width: int = 1
+    room_size: int = 4
+    door_width: int = 1
+    n_traps: int = 3
+    trap_size: int = 5
     restricted_zones: int = 0
     restricted_zone_size: int = 2
     restricted_mode: str = "hard"
@@ -176,6 +188,7 @@ class ScenarioConfig:
         if self.collision_mode not in COLLISION_MODES:
             raise ConfigError("collision_mode", f"must be one of {COLLISION_MODES}, got {self.collision_mode!r}")
         _range("energy_budget", self.energy_budget, 0.0, math.inf, lo_open=True)
+        self._check_family()
         _range("restricted_zones", self.restricted_zones, 0, cells, integer=True)
         _range("restricted_zone_size", self.restricted_zone_size, 1, self.grid_size, integer=True)
         if self.restricted_mode not in RESTRICTED_MODES:
@@ -188,10 +201,29 @@ class ScenarioConfig:
         _range("seed", self.seed, 0, 2**63 - 1, integer=True)
         # more UAVs than free cells can never be placed
         free = cells - self.n_obstacles
-        if self.n_uavs > free - 1:
+        if self.map_family == "uniform" and self.n_uavs > free - 1:
             raise ConfigError("n_uavs", f"must be in [1, {free - 1}] (free cells minus the region "
                                         f"center) for this grid and obstacle count, got {self.n_uavs}")
         self._coerce_nested()
+
+    def _check_family(self) -> None:
+        """Family parameters that cannot make a map on this grid are refused by name."""
+        if self.map_family not in FAMILIES:
+            raise ConfigError("map_family", f"must be one of {FAMILIES}, got {self.map_family!r}")
+        g = self.grid_size
+        for name in ("corridor_width", "room_size", "door_width", "trap_size"):
+            _range(name, getattr(self, name), 1, 10**6, integer=True)  # upper bounds: per family
+        _range("n_traps", self.n_traps, 0, 1000, integer=True)
+        fit = {"maze": ("corridor_width", (g + 1) // 2 - 1, "2 maze cells per side"),
+               "serpentine": ("corridor_width", (g - 1) // 2, "2 corridors"),
+               "rooms": ("room_size", (g + 1) // 2 - 1, "2 rooms per side")}.get(self.map_family)
+        if fit and getattr(self, fit[0]) > fit[1]:
+            raise ConfigError(fit[0], f"{getattr(self, fit[0])} leaves fewer than {fit[2]} of a "
+                                      f"{g}x{g} grid ({self.map_family}: at most {fit[1]})")
+        if self.map_family == "rooms" and self.door_width > self.room_size:
+            raise ConfigError("door_width", f"must be <= room_size ({self.room_size}), got {self.door_width}")
+        if self.map_family == "u_trap" and not 3 <= self.trap_size <= g:
+            raise ConfigError("trap_size", f"must be in [3, {g}] (a U needs 3 cells a side), got {self.trap_size}")
 
     def _coerce_nested(self) -> None:
         if not isinstance(self.profiles, dict) or not self.profiles:

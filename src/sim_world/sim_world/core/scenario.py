@@ -14,11 +14,16 @@ import numpy as np
 
 from uav_crowd_common.seeding import rng_for  # noqa: F401  (the project's seeding rule)
 
-from .config import OWNER_KINDS, ScenarioConfig
+from .config import OWNER_KINDS, ConfigError, ScenarioConfig
 from .distance import UNREACHABLE, distance_field, reachable
 from .grid_map import GridMap
+from .map_families import draw_obstacles
 
 NEVER = np.int64(2**31 - 1)  # dropout tick of a UAV that never drops out
+
+
+class NoMapError(ConfigError, RuntimeError):
+    """No acceptable map within max_resamples: the parameters named by .field cannot make one."""
 
 
 @dataclass(frozen=True)
@@ -133,14 +138,17 @@ def _pick(rng: np.random.Generator, mask: np.ndarray, k: int) -> np.ndarray | No
 def _sample_map(cfg: ScenarioConfig, rng: np.random.Generator):
     """One candidate map; returns (grid, starts, depot, goal_cells) or None to resample."""
     g = cfg.grid_size
-    obstacles = np.zeros((g, g), dtype=bool)
-    allowed = np.ones((g, g), dtype=bool)
-    if cfg.depot is not None:
-        allowed[cfg.depot] = False  # the fixed depot is never an obstacle
-    obs_cells = _pick(rng, allowed, cfg.n_obstacles)
-    if obs_cells is None:
-        return None
-    obstacles[obs_cells[:, 0], obs_cells[:, 1]] = True
+    if cfg.map_family == "uniform":
+        obstacles = np.zeros((g, g), dtype=bool)
+        allowed = np.ones((g, g), dtype=bool)
+        if cfg.depot is not None:
+            allowed[cfg.depot] = False  # the fixed depot is never an obstacle
+        obs_cells = _pick(rng, allowed, cfg.n_obstacles)
+        if obs_cells is None:
+            return None
+        obstacles[obs_cells[:, 0], obs_cells[:, 1]] = True
+    else:
+        obstacles = draw_obstacles(cfg, rng)
     restricted = np.zeros((g, g), dtype=bool)
     s = cfg.restricted_zone_size
     for x0, y0 in rng.integers(0, g - s + 1, size=(cfg.restricted_zones, 2)):
@@ -247,7 +255,8 @@ def sample_episode(source: ScenarioConfig | FixedMap, seed_or_rng=None, episode_
     """Draw episode `episode_index` of a config (or a fixed map) under a seed.
 
     seed_or_rng: int seed, a Generator (one int seed is drawn from it), or None (config.seed).
-    Raises RuntimeError if no acceptable map is found within config.max_resamples resamples.
+    Raises NoMapError (a ValueError and a RuntimeError, naming the field) if no acceptable map
+    is found within config.max_resamples resamples.
     """
     seed = _resolve_seed(source, seed_or_rng)
     ep = int(episode_index)
@@ -264,8 +273,12 @@ def sample_episode(source: ScenarioConfig | FixedMap, seed_or_rng=None, episode_
         if drawn is not None:
             break
     else:
-        raise RuntimeError(f"no map with every start reaching the region after {cfg.max_resamples} "
-                           f"resamples (grid_size={cfg.grid_size}, obstacles={cfg.n_obstacles})")
+        if cfg.map_family == "uniform":
+            field, what = "obstacle_density", f"obstacles={cfg.n_obstacles}"
+        else:
+            field, what = "map_family", f"map_family={cfg.map_family}"
+        raise NoMapError(field, f"no map with every start reaching the region after {cfg.max_resamples} "
+                                f"resamples (grid_size={cfg.grid_size}, {what}, n_uavs={cfg.n_uavs})")
     grid, starts, depot, goal_cells = drawn
     uavs = _draw_profiles(cfg, seed, ep, cfg.n_uavs)
     tasks = _draw_tasks(cfg, rng_for(seed, ep, "tasks"), goal_cells,

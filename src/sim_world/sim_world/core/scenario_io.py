@@ -17,6 +17,7 @@ from .scenario import FixedMap, Task, UavProfile
 SUFFIXES = (".yaml", ".yml", ".json")
 DATA_DIR = pathlib.Path(__file__).resolve().parent.parent / "data" / "scenarios"
 DEFAULT_FILE = DATA_DIR / "paper_default.yaml"
+FAMILIES_DIR = DATA_DIR / "families"  # one example scenario per map family (map_families.py)
 _MAP_KEYS = {"kind", "name", "grid_size", "obstacles", "restricted", "restricted_mode", "region",
              "starts", "tasks", "uavs", "config"}
 
@@ -213,6 +214,15 @@ def save_scenario(obj, path) -> pathlib.Path:
 def default_scenario() -> ScenarioConfig:
     """The paper's defaults, shipped as data/scenarios/paper_default.yaml."""
     return load_scenario(DEFAULT_FILE)
+
+
+def family_scenario(family: str) -> ScenarioConfig:
+    """The shipped example scenario of a map family (data/scenarios/families/FAMILY.yaml)."""
+    path = FAMILIES_DIR / f"{family}.yaml"
+    if not path.exists():
+        names = sorted(p.stem for p in FAMILIES_DIR.glob("*.yaml"))
+        raise ValueError(f"map_family: no example file for {family!r} (have {names})")
+    return load_scenario(path)
 
 
 def resolve_scenarios(path=None, n_uavs: int | None = None) -> list:

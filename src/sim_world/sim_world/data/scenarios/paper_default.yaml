@@ -4,6 +4,12 @@ name: paper_default
 grid_size: 16              # G; sensitivity sweep uses 12 and 20
 obstacle_density: 0.15     # 38 obstacles on 16x16, uniform random placement
 obstacle_count: null       # set an integer to override the density
+map_family: uniform        # uniform | maze | rooms | serpentine | u_trap (examples: families/)
+corridor_width: 1          # maze, serpentine
+room_size: 4               # rooms
+door_width: 1              # rooms
+n_traps: 3                 # u_trap
+trap_size: 5               # u_trap
 region_radius: 0.0         # disaster region = one goal cell; > 0 makes it a circle
 n_uavs: 5
 n_tasks: 3
