@@ -1,4 +1,5 @@
-"""Agent-steps per second of BatchWorld.step vs Farama MiniGrid (MiniGrid-Empty-16x16-v0).
+"""Agent-steps per second of BatchWorld.step (and of step + `local` observation + reward) vs
+Farama MiniGrid (MiniGrid-Empty-16x16-v0) and POGEMA.
 
 An agent-step is one UAV of one environment advanced by one tick: B * N per step() call.
 Episodes run t_max = 200 ticks between resets (resets are outside the timed region; a UAV
@@ -7,7 +8,18 @@ UAVs do not run dry. Random actions are drawn up front. MiniGrid is stepped with
 actions (reset on episode end, inside its timing, as a Gymnasium loop would). Peak memory:
 tracemalloc peak of numpy allocations during the timed world steps, and the process max RSS.
 
-Usage: python benchmarks/env_throughput.py [--seconds S]   (last line: one JSON object)
+What a learner consumes: step() + the `local` observation (LocalObserver, window radius R,
+3 x (2R+1)^2 channels) + step_reward, timed together at B = 1, 64, 1024, 4096 and N = 1, 5.
+POGEMA (pogema==1.4.0, the partially observable multi-agent grid benchmark) runs the same
+window radius, a 16x16 grid at density 0.15 and N = 1, 5 and 64 agents (its fast regime), in
+the same run, from its own venv, since it pins gymnasium 0.28 / numpy 1.26 (not the
+project's): `python -m venv .venv-peers && .venv-peers/bin/pip install -r
+benchmarks/requirements-peers.txt` (--peers-python names another interpreter; POGEMA is
+left out, with ratio_vs_pogema null, when none is there). ratio_vs_pogema = ours at
+B = 4096, N = 1 over POGEMA's best N.
+
+Usage: python benchmarks/env_throughput.py [--seconds S] [--radius R] [--peers-python PY]
+(last line: one JSON object)
 """
 from __future__ import annotations
 
@@ -15,6 +27,7 @@ import argparse
 import json
 import pathlib
 import resource
+import subprocess
 import sys
 import time
 import tracemalloc
@@ -24,9 +37,13 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "src" / "sim_world"))
 from sim_world.core.batch import BatchWorld  # noqa: E402
 from sim_world.core.config import ScenarioConfig  # noqa: E402
+from sim_world.core.observation import LocalObserver  # noqa: E402
+from sim_world.core.reward import step_reward  # noqa: E402
 from sim_world.core.scenario import sample_episodes  # noqa: E402
 
 BATCHES = (1, 64, 1024, 4096)
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+POGEMA_AGENTS = (1, 5, 64)
 
 
 def bench_world(B: int, N: int, seconds: float, n_specs: int = 64, **stress) -> dict:
@@ -56,6 +73,35 @@ def bench_world(B: int, N: int, seconds: float, n_specs: int = 64, **stress) -> 
             "arrived_share_at_t_max": float(np.mean(arrived)), "tracemalloc_peak_step_bytes": peak}
 
 
+def bench_local(B: int, N: int, seconds: float, radius: int) -> float:
+    """Agent-steps/s of step() + LocalObserver + step_reward (resets outside the timing)."""
+    cfg = ScenarioConfig(n_uavs=N, energy_budget=1e6)
+    pool = sample_episodes(cfg, 0, min(64, B))
+    specs = [pool[i % len(pool)] for i in range(B)]
+    world, observe = BatchWorld(specs), LocalObserver(radius)
+    rng = np.random.default_rng(0)
+    acts = [rng.integers(0, 8, (B, N)).astype(np.int64) for _ in range(64)]
+    steps, elapsed, k = 0, 0.0, 0
+    while elapsed < seconds:
+        world.reset(specs)
+        observe(world)
+        t0 = time.perf_counter()
+        for _ in range(cfg.t_max):
+            info = world.step(acts[k % 64])
+            observe(world)
+            step_reward(info)
+            k += 1
+        elapsed += time.perf_counter() - t0
+        steps += cfg.t_max
+    return steps * B * N / elapsed
+
+
+def bench_pogema(python: pathlib.Path, agents: int, radius: int, seconds: float) -> dict:
+    cmd = [str(python), str(ROOT / "benchmarks" / "pogema_peer.py"), "--agents", str(agents), "--radius",
+           str(radius), "--size", "16", "--density", "0.15", "--seconds", str(seconds)]
+    return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.splitlines()[-1])
+
+
 def bench_minigrid(seconds: float) -> tuple[float, str]:
     import gymnasium as gym
     import minigrid
@@ -77,6 +123,9 @@ def bench_minigrid(seconds: float) -> tuple[float, str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=2.0, help="timed seconds per measurement")
+    ap.add_argument("--radius", type=int, default=3, help="local window radius R (both sides)")
+    ap.add_argument("--peers-python", type=pathlib.Path, default=ROOT / ".venv-peers" / "bin" / "python",
+                    help="interpreter with pogema==1.4.0 (benchmarks/requirements-peers.txt)")
     args = ap.parse_args()
     results = {}
     for N in (1, 5):
@@ -90,6 +139,26 @@ def main() -> None:
     print(f"BatchWorld N=5 B= 4096 stressed (r=0.4, p_drop=0.2): {stressed['agent_steps_per_s']:14,.0f} agent-steps/s")
     mg, mg_version = bench_minigrid(args.seconds)
     print(f"MiniGrid {mg_version} MiniGrid-Empty-16x16-v0: {mg:,.0f} steps/s")
+    local = {}
+    for N in (1, 5):
+        for B in BATCHES:
+            local[(N, B)] = bench_local(B, N, args.seconds, args.radius)
+            print(f"step + local obs (R={args.radius}) + reward N={N} B={B:5d}: {local[(N, B)]:14,.0f} agent-steps/s")
+    pogema, pg_version = {}, None
+    if args.peers_python.exists():
+        for n in POGEMA_AGENTS:
+            r = bench_pogema(args.peers_python, n, args.radius, args.seconds)
+            pogema[n], pg_version = r["agent_steps_per_s"], r["version"]
+            print(f"POGEMA {pg_version} N={n:3d} R={args.radius}: {pogema[n]:14,.0f} agent-steps/s")
+    else:
+        print(f"POGEMA left out: no {args.peers_python} (see benchmarks/requirements-peers.txt)")
+    lo1 = {B: round(local[(1, B)]) for B in BATCHES}
+    lo5 = {B: round(local[(5, B)]) for B in BATCHES}
+    best_pg = max(pogema.values()) if pogema else None
+    ratio_pg = round(lo1[4096] / best_pg, 1) if best_pg else None
+    if best_pg:
+        print(f"local obs at B=4096: {ratio_pg:,.1f}x POGEMA's best (N={max(pogema, key=pogema.get)}); "
+              f"N=5: {lo5[4096] / best_pg:,.1f}x")
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     n1 = {B: round(results[(1, B)]["agent_steps_per_s"]) for B in BATCHES}
     n5 = {B: round(results[(5, B)]["agent_steps_per_s"]) for B in BATCHES}
@@ -100,6 +169,12 @@ def main() -> None:
                       "ratio_vs_minigrid_n5": round(n5[4096] / mg, 1),
                       "steps_per_s_n5_b4096_stressed": round(stressed["agent_steps_per_s"]),
                       "target_met": bool(n1[4096] >= 5e6 and ratio >= 1000),
+                      "local_obs_radius": args.radius, "local_obs_steps_per_s": lo1,
+                      "local_obs_steps_per_s_n5": lo5, "pogema_version": pg_version,
+                      "pogema_steps_per_s": {n: round(v) for n, v in pogema.items()},
+                      "ratio_vs_pogema": ratio_pg,
+                      "ratio_vs_pogema_n5": round(lo5[4096] / best_pg, 1) if best_pg else None,
+                      "local_target_met": bool(best_pg and lo1[4096] >= 5e6 and ratio_pg >= 40),
                       "peak_rss_bytes": rss,
                       "tracemalloc_peak_step_bytes": {f"N{N}_B{B}": r["tracemalloc_peak_step_bytes"]
                                                       for (N, B), r in results.items()}}))

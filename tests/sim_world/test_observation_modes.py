@@ -57,7 +57,7 @@ def test_local_window_contents_by_hand():
     assert val["uav_1_0"] == 1 and val["uav_0_0"] == 0 and sum(val[f"uav_{i}_{j}"] for i in (-1, 0, 1)
                                                               for j in (-1, 0, 1)) == 1
     w.set_enabled(np.array([[True, False]]))  # a UAV not in the air is not seen
-    assert LocalObserver(1)(w)[0, 0, 9:].reshape(9, 3)[:, 2].sum() == 0
+    assert LocalObserver(1)(w)[0, 0, 9 + 2 * 9:].sum() == 0  # channel-major: the uav channel last
 
 
 def test_local_window_sees_nothing_beyond_it():

@@ -48,11 +48,11 @@ class GreedyDirection(Baseline):
 
     def __init__(self, action_set: int = 8, radius: int = DEFAULT_RADIUS):
         super().__init__(ObservationSpec("local", radius, action_set))
-        r, w, c = self.obs_spec.radius, 2 * self.obs_spec.radius + 1, len(CHANNELS)
+        r, w = self.obs_spec.radius, 2 * self.obs_spec.radius + 1
         self._moves = moves(action_set).astype(np.float64)
-        k = (self._moves[:, 0] + r) * w + (self._moves[:, 1] + r)
-        self._blocked = (N_SCALARS + c * k).astype(np.intp)
-        self._uav = self._blocked + CHANNELS.index("uav")
+        k = ((self._moves[:, 0] + r) * w + (self._moves[:, 1] + r)).astype(np.intp)
+        self._blocked = N_SCALARS + CHANNELS.index("blocked") * w * w + k
+        self._uav = N_SCALARS + CHANNELS.index("uav") * w * w + k
 
     def _choose(self, obs):
         goal = np.rint(obs[:, 4:6] / obs[:, 8:9])  # goal offset in cells

@@ -9,10 +9,10 @@ vector of local_obs_dim(R) = 9 + 3 (2R+1)^2 entries, each in [-1, 1] (W = 2R + 1
   6 energy       E_t, remaining energy / capacity
   7 rep          reliability (1.0 when unknown)
   8 cell         1 / (G-1): one cell in the units of entries 0-5 (turns dx, dy into cells)
-  9 + 3 k + c    the egocentric window: k = i * W + j for the cell at offset (i - R, j - R)
-                 from the UAV (i over x, j over y); channel c = 0 blocked (obstacle, off the
-                 grid or hard restricted), 1 penalty restricted, 2 another UAV in the air
-                 (alive, enabled, not arrived) there. The UAV's own cell is k = R * W + R.
+  9 + c W^2 + k  the egocentric window, channel-major (C, W, W): k = i * W + j for the cell at
+                 offset (i - R, j - R) from the UAV (i over x, j over y); channel c = 0 blocked
+                 (obstacle, off the grid or hard restricted), 1 penalty restricted, 2 another
+                 UAV in the air (alive, enabled, not arrived) there. Own cell: k = R * W + R.
 
 No entry is computed from the map beyond the window (no distance field): the policy must
 find its own way, and the planner's waypoints are what tell it about the rest of the map.
@@ -30,7 +30,6 @@ MAX_RADIUS = 32
 N_SCALARS = 9
 CHANNELS = ("blocked", "penalty", "uav")
 _BLOCK, _PEN, _UAV = 1, 2, 4  # channel bits of the padded code grid
-_LUT = np.array([[(v >> c) & 1 for c in range(3)] for v in range(8)], dtype=np.float32)
 
 
 def check_radius(radius) -> int:
@@ -48,7 +47,7 @@ def local_fields(radius: int = DEFAULT_RADIUS) -> list[str]:
     """Names of the local_obs_dim(radius) entries, in order ("blocked_-1_2": offset (-1, 2))."""
     r = check_radius(radius)
     names = ["x", "y", "gx", "gy", "dx", "dy", "energy", "rep", "cell"]
-    names += [f"{c}_{i}_{j}" for i in range(-r, r + 1) for j in range(-r, r + 1) for c in CHANNELS]
+    names += [f"{c}_{i}_{j}" for c in CHANNELS for i in range(-r, r + 1) for j in range(-r, r + 1)]
     return names
 
 
@@ -66,7 +65,9 @@ class LocalObserver:
     """The `local` o_t for every UAV of a BatchWorld, (B, N, local_obs_dim(R)) float32.
 
     Keeps the maps as one padded code grid (B, G+2R, G+2R) (re-read only for envs whose
-    world.map_epoch moved) and gathers every window with one precomputed offset table.
+    world.map_epoch moved), gathers every window with one precomputed offset table into a
+    reused buffer, and writes each channel with one bit test: numpy passes over the output
+    are what this costs, so there are as few as the layout allows.
     """
 
     def __init__(self, radius: int = DEFAULT_RADIUS):
@@ -86,6 +87,9 @@ class LocalObserver:
         self._bbase = (np.arange(world.B, dtype=np.intp) * q * q)[:, None]
         self._center = r * w + r
         self._others = ~np.eye(world.N, dtype=bool)[None]
+        self._idx = np.empty((world.B, world.N, w * w), dtype=np.intp)
+        self._codes = np.empty((world.B, world.N, w * w), dtype=np.uint8)
+        self._chan = np.empty((world.B, world.N, len(CHANNELS), w * w), dtype=np.uint8)
 
     def _refresh(self, world) -> None:
         stale = np.flatnonzero(world.map_epoch != self._epoch)
@@ -100,26 +104,30 @@ class LocalObserver:
         if self._shape != (world.B, world.N, world.G):
             self._bind(world)
         self._refresh(world)
-        B, N, g, q = world.B, world.N, world.G, self._q
+        B, N, g, q, ww = world.B, world.N, world.G, self._q, self.width ** 2
         pos = world.positions.astype(np.intp)
         if out is None:
             out = np.empty((B, N, self.obs_dim), dtype=np.float32)
         _scalars(out, pos, world.targets, world.energy, 1.0 if rep is None else rep, g)
         corner = self._bbase + pos[..., 0] * q + pos[..., 1]  # window (0, 0) = cell - (R, R)
-        grid = self._grid
+        grid, codes = self._grid, self._codes
+        np.add(corner[..., None], self._offsets, out=self._idx)
         present = world.alive & world.enabled & ~world.arrived if N > 1 else None
         if present is not None:
             mine = (corner + (self.radius * q + self.radius))[present]
             grid[mine] |= _UAV
-        codes = grid[corner[..., None] + self._offsets]  # (B, N, W*W)
+        np.take(grid, self._idx, out=codes)
         if present is not None:
             grid[mine] &= _BLOCK | _PEN
-            # the own cell: only another UAV in the air there counts
+        chan = self._chan  # channel-major bytes first: then one uint8 -> float32 pass
+        np.bitwise_and(codes, _BLOCK, out=chan[:, :, 0])
+        np.right_shift(codes, 1, out=chan[:, :, 1])
+        np.bitwise_and(chan[:, :, 1], 1, out=chan[:, :, 1])
+        np.right_shift(codes, 2, out=chan[:, :, 2])
+        if present is not None:  # the own cell: only another UAV in the air there counts
             same = (corner[:, :, None] == corner[:, None, :]) & present[:, None, :] & self._others
-            c = codes[..., self._center]
-            codes[..., self._center] = (c & (_BLOCK | _PEN)) | np.where(same.any(axis=2), _UAV, 0)
-        win = out[..., N_SCALARS:].reshape(B, N, -1, 3)
-        np.take(_LUT, codes, axis=0, out=win, mode="clip")
+            chan[:, :, 2, self._center] = same.any(axis=2)
+        out[..., N_SCALARS:] = chan.reshape(B, N, -1)
         return out
 
 
@@ -144,7 +152,7 @@ def observe_local_one(blocked: np.ndarray, penalty: np.ndarray | None, pos, goal
         i, j = int(c[0]) - x + r, int(c[1]) - y + r
         if 0 <= i < w and 0 <= j < w:
             uav[i, j] = True
-    window = np.stack([pad_b[x:x + w, y:y + w], pad_p[x:x + w, y:y + w], uav], axis=-1)
+    window = np.stack([pad_b[x:x + w, y:y + w], pad_p[x:x + w, y:y + w], uav])  # (C, W, W)
     out = np.empty(local_obs_dim(r), dtype=np.float32)
     _scalars(out, np.array([x, y]), np.array([int(goal[0]), int(goal[1])]), energy,
              1.0 if rep is None else rep, g)
