@@ -9,13 +9,14 @@ from sim_world.core.gym_env import UavNavEnv, register_envs
 from sim_world.core.pettingzoo_env import UavCrowdParallelEnv
 from sim_world.core.render import save_png
 from sim_world.core.scenario import sample_episode
+from sim_world.registration import ENV_IDS
 
 
 def test_gym_env_passes_checker_both_action_sets():
     for env_id in register_envs():
         env = gym.make(env_id, render_mode="rgb_array")
         check_env(env.unwrapped, skip_render_check=False)
-        assert env.action_space.n == (8 if env_id == "UavCrowd-Nav-v0" else 4)
+        assert env.action_space.n == ENV_IDS[env_id][0]
 
 
 def test_gym_env_seeded_and_runs_to_an_end():

@@ -1,7 +1,9 @@
 """Gymnasium face of the world: one UAV navigating to the disaster region (B = 1 BatchWorld).
 
-Ids "UavCrowd-Nav-v0" (A8) and "UavCrowd-Nav4-v0" (A4), registered by register_envs().
-Observation: observation.OBS_DIM float32 vector in [-1, 1]; reward: reward.step_reward.
+Ids in sim_world.registration.ENV_IDS ("UavCrowd-Nav-v0" A8, "UavCrowd-Nav4-v0" A4 in the
+edge_context mode; "UavCrowd-NavLocal-v0", "UavCrowd-NavLocal4-v0" in the local mode),
+registered on `import sim_world`. Observation: the obs_mode's float32 vector in [-1, 1]
+(ObservationSpec(obs_mode, obs_radius).obs_dim); reward: reward.step_reward.
 terminated: reached the region, terminal crash, out of energy or dropped out;
 truncated: T_max reached first. reset(seed=s) sets the scenario seed and episode 0; a reset
 without a seed moves to the next episode of the same seed.
@@ -13,13 +15,11 @@ import numpy as np
 
 from .batch import BatchWorld
 from .config import ScenarioConfig
-from .observation import OBS_DIM, build_observations
+from .observation import LocalObserver, ObservationSpec, observe
 from .render import rgb_array
 from .reward import RewardWeights, step_reward
 from .scenario import sample_episode
 from .scenario_io import default_scenario
-
-ENV_IDS = {"UavCrowd-Nav-v0": 8, "UavCrowd-Nav4-v0": 4}
 
 
 def info_dict(info, world, b: int, n: int) -> dict:
@@ -36,19 +36,22 @@ class UavNavEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
 
     def __init__(self, config: ScenarioConfig | None = None, action_set: int | None = None,
-                 reward_weights: RewardWeights | None = None, render_mode: str | None = None):
+                 reward_weights: RewardWeights | None = None, render_mode: str | None = None,
+                 obs_mode: str = "edge_context", obs_radius: int | None = None):
         base = config if config is not None else default_scenario()
         self.config = base.replace(n_uavs=1, action_set=action_set or base.action_set)
+        self.obs_spec = ObservationSpec(obs_mode, obs_radius, self.config.action_set)
+        self._observer = LocalObserver(self.obs_spec.radius) if obs_mode == "local" else None
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
         self.weights = reward_weights or RewardWeights()
-        self.observation_space = gym.spaces.Box(-1.0, 1.0, (OBS_DIM,), np.float32)
+        self.observation_space = gym.spaces.Box(-1.0, 1.0, (self.obs_spec.obs_dim,), np.float32)
         self.action_space = gym.spaces.Discrete(self.config.action_set)
         self._seed, self._episode, self.world, self._trail = self.config.seed, -1, None, []
 
     def _obs(self) -> np.ndarray:
-        return build_observations(self.world)[0, 0]
+        return observe(self.world, self.obs_spec, observer=self._observer)[0, 0]
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -81,9 +84,7 @@ class UavNavEnv(gym.Env):
 
 
 def register_envs() -> list[str]:
-    """Register the Gymnasium ids (idempotent); returns them."""
-    for env_id, action_set in ENV_IDS.items():
-        if env_id not in gym.registry:
-            gym.register(env_id, entry_point="sim_world.core.gym_env:UavNavEnv",
-                         kwargs={"action_set": action_set})
-    return list(ENV_IDS)
+    """Register the Gymnasium ids (idempotent; `import sim_world` already did); returns them."""
+    from ..registration import register_envs as register
+
+    return register()

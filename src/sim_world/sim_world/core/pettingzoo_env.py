@@ -2,7 +2,8 @@
 
 Agents "uav_0".."uav_{N-1}"; UAV i flies to the goal of task i mod n_tasks (radius 0). An
 agent leaves `agents` when it terminates (reached, terminal crash, out of energy, dropped
-out) or is truncated (T_max). Observations and rewards as in the Gymnasium face.
+out) or is truncated (T_max). Observations (obs_mode, obs_radius) and rewards as in the
+Gymnasium face; the PettingZoo module is sim_world.uav_crowd_v0 (parallel_env()).
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from pettingzoo import ParallelEnv
 from .batch import BatchWorld
 from .config import ScenarioConfig
 from .gym_env import info_dict
-from .observation import OBS_DIM, build_observations
+from .observation import LocalObserver, ObservationSpec, observe
 from .render import rgb_array
 from .reward import RewardWeights, step_reward
 from .scenario import sample_episode
@@ -26,9 +27,12 @@ class UavCrowdParallelEnv(ParallelEnv):
     metadata = {"render_modes": ["rgb_array"], "name": "uav_crowd_v0", "render_fps": 8}
 
     def __init__(self, config: ScenarioConfig | None = None, action_set: int | None = None,
-                 reward_weights: RewardWeights | None = None, render_mode: str | None = None):
+                 reward_weights: RewardWeights | None = None, render_mode: str | None = None,
+                 obs_mode: str = "edge_context", obs_radius: int | None = None):
         base = config if config is not None else default_scenario()
         self.config = base.replace(action_set=action_set or base.action_set)
+        self.obs_spec = ObservationSpec(obs_mode, obs_radius, self.config.action_set)
+        self._observer = LocalObserver(self.obs_spec.radius) if obs_mode == "local" else None
         self.render_mode = render_mode
         self.weights = reward_weights or RewardWeights()
         self.possible_agents = [f"uav_{i}" for i in range(self.config.n_uavs)]
@@ -37,15 +41,18 @@ class UavCrowdParallelEnv(ParallelEnv):
 
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent):
-        return gym.spaces.Box(-1.0, 1.0, (OBS_DIM,), np.float32)
+        return gym.spaces.Box(-1.0, 1.0, (self.obs_spec.obs_dim,), np.float32)
 
     @functools.lru_cache(maxsize=None)
     def action_space(self, agent):
         return gym.spaces.Discrete(self.config.action_set)
 
     def _observations(self) -> dict:
-        obs = build_observations(self.world)[0]
+        obs = self._all_obs()
         return {a: obs[int(a[4:])] for a in self.agents}
+
+    def _all_obs(self) -> np.ndarray:
+        return observe(self.world, self.obs_spec, observer=self._observer)[0]
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None:
@@ -70,7 +77,7 @@ class UavCrowdParallelEnv(ParallelEnv):
         live = self.agents
         term = {a: bool(w.arrived[0, int(a[4:])] or not w.alive[0, int(a[4:])]) for a in live}
         trunc = {a: bool(info.timeout[0]) and not term[a] for a in live}
-        obs = {a: o for a, o in zip(live, build_observations(w)[0][[int(a[4:]) for a in live]])}
+        obs = {a: o for a, o in zip(live, self._all_obs()[[int(a[4:]) for a in live]])}
         rew = {a: float(rewards[int(a[4:])]) for a in live}
         infos = {a: info_dict(info, w, 0, int(a[4:])) for a in live}
         self.agents = [a for a in live if not (term[a] or trunc[a])]
