@@ -16,20 +16,24 @@ def _air(w, b, i):
     return [w.positions[b, j] for j in range(w.N) if j != i and present[j]]
 
 
+@pytest.mark.parametrize("tables", [True, False])
 @pytest.mark.parametrize("grid,radius,mode", [(16, 3, "penalty"), (9, 1, "hard"), (12, 5, "penalty")])
-def test_vectorized_local_equals_one_uav_path_on_random_worlds(grid, radius, mode):
+def test_vectorized_local_equals_one_uav_path_on_random_worlds(grid, radius, mode, tables):
     cfg = ScenarioConfig(grid_size=grid, n_uavs=5, restricted_zones=3, restricted_mode=mode,
                          obstacle_density=0.2, start_mode="random", p_drop=0.3)
     specs = sample_episodes(cfg, 11, 6)
     w = BatchWorld(specs)
-    obs = LocalObserver(radius)
+    obs = LocalObserver(radius, table_bytes=2**30 if tables else 0)
     rng = np.random.default_rng(radius)
     for t in range(25):
         w.set_enabled(rng.random((w.B, w.N)) < 0.8)
         if t == 12:  # new maps for half the envs: the observer must re-read them
             w.reset_envs([0, 2, 4], sample_episodes(cfg, 12, 3))
+        if t == 18:  # a map seen before comes back (the tables find it by its cells)
+            w.reset_envs([1], [specs[0]])
         rep = rng.random((w.B, w.N)).astype(np.float32)
         got = obs(w, rep)
+        assert obs.use_tables == tables
         assert got.shape == (w.B, w.N, local_obs_dim(radius)) and got.dtype == np.float32
         for b in range(w.B):
             grid_map = w.specs[b].grid
@@ -98,3 +102,21 @@ def test_spec_dims_meta_and_checker():
                        ({"mode": "local", "radius": 2.5}, "radius"), ({"action_set": 6}, "action_set")):
         with pytest.raises(ValueError, match=f"^{field}:"):
             ObservationSpec(**bad)
+
+
+def test_map_tables_compact_when_full_and_stay_exact():
+    cfg = ScenarioConfig(grid_size=8, n_uavs=2, obstacle_density=0.2, start_mode="random")
+    w = BatchWorld(sample_episodes(cfg, 0, 2))
+    obs = LocalObserver(2)
+    keep = w.specs[1]  # env 1 keeps its first map through every compaction
+    for k, spec in enumerate(sample_episodes(cfg, 1, 150)):
+        w.reset_envs([0], [spec])
+        got = obs(w)
+        assert obs.use_tables and len(obs._keys) <= w.B + 64
+        for b in range(2):
+            g = w.specs[b].grid
+            for i in range(2):
+                one = observe_local_one(g.blocked(), g.penalty(), w.positions[b, i], w.targets[b, i],
+                                        float(w.energy[b, i]), None, _air(w, b, i), 2)
+                assert np.array_equal(got[b, i], one), (k, b, i)
+    assert w.specs[1] is keep

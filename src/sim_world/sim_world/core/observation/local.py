@@ -22,6 +22,7 @@ agent node; they agree exactly (tests/sim_world/test_observation_modes.py).
 from __future__ import annotations
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from ..batch import HARD, OBSTACLE, PENALTY
 
@@ -51,75 +52,127 @@ def local_fields(radius: int = DEFAULT_RADIUS) -> list[str]:
     return names
 
 
-def _scalars(out, pos, goal, energy, rep, g: int) -> None:
-    scale = 1.0 / (g - 1)  # a double, as in observe_local_one, so both paths round alike
-    out[..., 0:2] = pos * scale
-    out[..., 2:4] = goal * scale
-    out[..., 4:6] = (goal - pos) * scale
-    out[..., 6] = energy
-    out[..., 7] = rep
-    out[..., 8] = scale
+def _scalars(pos, goal, energy, rep, g: int) -> np.ndarray:
+    """(..., N_SCALARS) float64 entries 0-8 (built contiguous, then cast once into o_t)."""
+    scale = 1.0 / (g - 1)  # a double in both paths, so both round alike
+    sc = np.empty(pos.shape[:-1] + (N_SCALARS,))
+    sc[..., 0:2] = pos
+    sc[..., 2:4] = goal
+    np.subtract(sc[..., 2:4], sc[..., 0:2], out=sc[..., 4:6])
+    sc[..., 0:6] *= scale
+    sc[..., 6] = energy
+    sc[..., 7] = rep
+    sc[..., 8] = scale
+    return sc
 
 
 class LocalObserver:
     """The `local` o_t for every UAV of a BatchWorld, (B, N, local_obs_dim(R)) float32.
 
-    Keeps the maps as one padded code grid (B, G+2R, G+2R) (re-read only for envs whose
-    world.map_epoch moved), gathers every window with one precomputed offset table into a
-    reused buffer, and writes each channel with one bit test: numpy passes over the output
-    are what this costs, so there are as few as the layout allows.
+    Numpy passes over the output are what this costs, so each step makes as few as it can:
+    the windows land as channel-major bytes in one reused buffer, then one uint8 -> float32
+    copy. Two ways to get the bytes, the same result:
+    - tables (while B + 64 map tables fit table_bytes): per distinct map (keyed by its cell
+      flags), every cell's static window rows; a step is one row gather plus the few UAV
+      pairs that see each other;
+    - gather (otherwise): one padded code grid (B, G+2R, G+2R) and an offset gather per cell.
+    Envs are re-read only when world.map_epoch moved.
     """
 
-    def __init__(self, radius: int = DEFAULT_RADIUS):
+    def __init__(self, radius: int = DEFAULT_RADIUS, table_bytes: int = 256 * 2**20):
         self.radius = check_radius(radius)
         self.width = 2 * self.radius + 1
         self.obs_dim = local_obs_dim(self.radius)
+        self.table_bytes = int(table_bytes)
         self._shape = None
 
     def _bind(self, world) -> None:
-        r, w, g = self.radius, self.width, world.G
-        q = g + 2 * r
-        self._shape, self._q = (world.B, world.N, g), q
-        self._grid = np.full(world.B * q * q, _BLOCK, dtype=np.uint8)  # off-grid everywhere first
-        self._epoch = np.full(world.B, -1, dtype=np.int64)
-        k = np.arange(w)
-        self._offsets = (k[:, None] * q + k[None, :]).reshape(-1).astype(np.intp)
-        self._bbase = (np.arange(world.B, dtype=np.intp) * q * q)[:, None]
+        r, w, g, B, N = self.radius, self.width, world.G, world.B, world.N
+        q, ww = g + 2 * r, w * w
+        self._shape, self._q = (B, N, g), q
+        self._epoch = np.full(B, -1, dtype=np.int64)
         self._center = r * w + r
-        self._others = ~np.eye(world.N, dtype=bool)[None]
-        self._idx = np.empty((world.B, world.N, w * w), dtype=np.intp)
-        self._codes = np.empty((world.B, world.N, w * w), dtype=np.uint8)
-        self._chan = np.empty((world.B, world.N, len(CHANNELS), w * w), dtype=np.uint8)
+        self._others = ~np.eye(N, dtype=bool)[None]
+        self._chan = np.empty((B, N, len(CHANNELS), ww), dtype=np.uint8)
+        self._cap = B + 64
+        self.use_tables = self._cap * g * g * len(CHANNELS) * ww <= self.table_bytes
+        if self.use_tables:
+            self._tables = np.empty((self._cap * g * g, len(CHANNELS) * ww), dtype=np.uint8)
+            self._slot = np.zeros(B, dtype=np.intp)
+            self._slots, self._keys = {}, []
+            bi = np.arange(B, dtype=np.int64)[:, None, None] * N + np.arange(N)[None, :, None]
+            self._pair_base = (bi * len(CHANNELS) + 2) * ww  # flat start of [b, i]'s uav channel
+        else:
+            self._grid = np.full(B * q * q, _BLOCK, dtype=np.uint8)  # off-grid everywhere first
+            k = np.arange(w)
+            self._offsets = (k[:, None] * q + k[None, :]).reshape(-1).astype(np.intp)
+            self._bbase = (np.arange(B, dtype=np.intp) * q * q)[:, None]
+            self._idx = np.empty((B, N, ww), dtype=np.intp)
+            self._codes = np.empty((B, N, ww), dtype=np.uint8)
+
+    def _codes_of(self, flags: np.ndarray) -> np.ndarray:
+        """(K, G+2R, G+2R) uint8 padded channel bits of (K, G, G) cell flags."""
+        r, g = self.radius, flags.shape[-1]
+        pad = np.full((len(flags), g + 2 * r, g + 2 * r), _BLOCK, dtype=np.uint8)
+        pad[:, r:r + g, r:r + g] = (np.where(flags & (OBSTACLE | HARD), _BLOCK, 0)
+                                    | np.where(flags & PENALTY, _PEN, 0))
+        return pad
 
     def _refresh(self, world) -> None:
         stale = np.flatnonzero(world.map_epoch != self._epoch)
-        if stale.size:
-            r, g, q = self.radius, world.G, self._q
-            flags = world.cell_flags(stale)
-            code = np.where(flags & (OBSTACLE | HARD), _BLOCK, 0) | np.where(flags & PENALTY, _PEN, 0)
-            self._grid.reshape(world.B, q, q)[stale, r:r + g, r:r + g] = code
-            self._epoch[stale] = world.map_epoch[stale]
+        if not stale.size:
+            return
+        if not self.use_tables:
+            self._grid.reshape(world.B, self._q, self._q)[stale] = self._codes_of(world.cell_flags(stale))
+        else:
+            for b, flags in zip(stale.tolist(), world.cell_flags(stale)):
+                key = flags.tobytes()
+                if key not in self._slots:
+                    self._slots[key] = self._add_table(flags)
+                self._slot[b] = self._slots[key]
+        self._epoch[stale] = world.map_epoch[stale]
 
-    def __call__(self, world, rep=None, out: np.ndarray | None = None) -> np.ndarray:
-        if self._shape != (world.B, world.N, world.G):
-            self._bind(world)
-        self._refresh(world)
-        B, N, g, q, ww = world.B, world.N, world.G, self._q, self.width ** 2
-        pos = world.positions.astype(np.intp)
-        if out is None:
-            out = np.empty((B, N, self.obs_dim), dtype=np.float32)
-        _scalars(out, pos, world.targets, world.energy, 1.0 if rep is None else rep, g)
+    def _add_table(self, flags: np.ndarray) -> int:
+        """Store one map's window rows: row x * G + y holds the (C, W, W) bytes of cell (x, y)."""
+        if len(self._keys) == self._cap:  # keep only the maps some env still flies
+            used = np.unique(self._slot)
+            gg = flags.size
+            self._tables[:len(used) * gg] = self._tables.reshape(self._cap, gg, -1)[used].reshape(len(used) * gg, -1)
+            self._keys = [self._keys[u] for u in used.tolist()]
+            self._slots = {k: i for i, k in enumerate(self._keys)}
+            self._slot[:] = np.searchsorted(used, self._slot)
+        slot, g, w = len(self._keys), flags.shape[0], self.width
+        pad = self._codes_of(flags[None])[0]
+        win = sliding_window_view(pad, (w, w))  # (G, G, W, W)
+        rows = self._tables[slot * g * g:(slot + 1) * g * g].reshape(g, g, len(CHANNELS), w * w)
+        rows[:, :, 0] = (win & _BLOCK).reshape(g, g, -1)
+        rows[:, :, 1] = (win >> 1).reshape(g, g, -1)
+        rows[:, :, 2] = 0
+        self._keys.append(flags.tobytes())
+        return slot
+
+    def _windows_from_tables(self, world, pos, present) -> None:
+        g, r, w, chan = world.G, self.radius, self.width, self._chan
+        rows = self._slot[:, None] * (g * g) + pos[..., 0] * g + pos[..., 1]
+        np.take(self._tables, rows, axis=0, out=chan.reshape(world.B, world.N, -1))
+        if present is not None:  # other UAVs in the air within R of each UAV
+            x, y = pos[..., 0].astype(np.int32), pos[..., 1].astype(np.int32)
+            dx = x[:, None, :] - x[:, :, None]  # [b, i, j] = x_j - x_i
+            dy = y[:, None, :] - y[:, :, None]
+            sees = (np.abs(dx) <= r) & (np.abs(dy) <= r) & present[:, None, :] & self._others
+            k = self._pair_base + (dx + r) * w + (dy + r)
+            chan.reshape(-1)[k[sees]] = 1
+
+    def _windows_from_grid(self, world, pos, present) -> None:
+        q, r, grid, codes, chan = self._q, self.radius, self._grid, self._codes, self._chan
         corner = self._bbase + pos[..., 0] * q + pos[..., 1]  # window (0, 0) = cell - (R, R)
-        grid, codes = self._grid, self._codes
         np.add(corner[..., None], self._offsets, out=self._idx)
-        present = world.alive & world.enabled & ~world.arrived if N > 1 else None
         if present is not None:
-            mine = (corner + (self.radius * q + self.radius))[present]
+            mine = (corner + (r * q + r))[present]
             grid[mine] |= _UAV
         np.take(grid, self._idx, out=codes)
         if present is not None:
             grid[mine] &= _BLOCK | _PEN
-        chan = self._chan  # channel-major bytes first: then one uint8 -> float32 pass
         np.bitwise_and(codes, _BLOCK, out=chan[:, :, 0])
         np.right_shift(codes, 1, out=chan[:, :, 1])
         np.bitwise_and(chan[:, :, 1], 1, out=chan[:, :, 1])
@@ -127,7 +180,22 @@ class LocalObserver:
         if present is not None:  # the own cell: only another UAV in the air there counts
             same = (corner[:, :, None] == corner[:, None, :]) & present[:, None, :] & self._others
             chan[:, :, 2, self._center] = same.any(axis=2)
-        out[..., N_SCALARS:] = chan.reshape(B, N, -1)
+
+    def __call__(self, world, rep=None, out: np.ndarray | None = None) -> np.ndarray:
+        if self._shape != (world.B, world.N, world.G):
+            self._bind(world)
+        self._refresh(world)
+        B, N = world.B, world.N
+        pos = world.positions.astype(np.intp)
+        if out is None:
+            out = np.empty((B, N, self.obs_dim), dtype=np.float32)
+        out[..., :N_SCALARS] = _scalars(pos, world.targets, world.energy, 1.0 if rep is None else rep, world.G)
+        present = world.alive & world.enabled & ~world.arrived if N > 1 else None
+        if self.use_tables:
+            self._windows_from_tables(world, pos, present)
+        else:
+            self._windows_from_grid(world, pos, present)
+        out[..., N_SCALARS:] = self._chan.reshape(B, N, -1)
         return out
 
 
@@ -154,7 +222,7 @@ def observe_local_one(blocked: np.ndarray, penalty: np.ndarray | None, pos, goal
             uav[i, j] = True
     window = np.stack([pad_b[x:x + w, y:y + w], pad_p[x:x + w, y:y + w], uav])  # (C, W, W)
     out = np.empty(local_obs_dim(r), dtype=np.float32)
-    _scalars(out, np.array([x, y]), np.array([int(goal[0]), int(goal[1])]), energy,
-             1.0 if rep is None else rep, g)
+    out[:N_SCALARS] = _scalars(np.array([x, y]), np.array([int(goal[0]), int(goal[1])]), energy,
+                               1.0 if rep is None else rep, g)
     out[N_SCALARS:] = window.reshape(-1)
     return out
