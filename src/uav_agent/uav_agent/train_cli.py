@@ -3,6 +3,7 @@
   train --algo dqn --action-set 8 --steps 200000 --seed 0 --out runs/ --name dqn8
   train --algo ppo --action-set 8 --cooperative --out runs/          # 3 UAVs share the policy
   train --figures --out figures/      # Figures 6 and 7: trains the five runs, draws both PNGs
+  train --algo ppo --obs-mode local --n-uavs 5 --name ppo8_local   # the paper's o_t, cooperative
 """
 from __future__ import annotations
 
@@ -116,6 +117,10 @@ def main(argv=None) -> int:
     p.add_argument("--reuse", action="store_true", help="--figures: reuse existing CSV logs")
     p.add_argument("--pool-size", type=int, default=1024, help="training maps drawn up front")
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (ppo 128, dqn 64)")
+    p.add_argument("--obs-mode", choices=("edge_context", "local"), default="edge_context",
+                   help="what the policy reads (sim_world.core.observation)")
+    p.add_argument("--obs-radius", type=int, default=None, help="local window radius R (default 3)")
+    p.add_argument("--hidden", type=int, nargs="+", default=None, help="hidden layer sizes (default 64 64)")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
     if a.figures:
@@ -129,7 +134,8 @@ def main(argv=None) -> int:
     n = COOPERATIVE_UAVS if a.cooperative else a.n_uavs
     meta = train_one(a.algo, a.action_set, a.out, a.name, a.grid, a.density, n, scenario,
                      a.steps, a.seed, a.eval_maps, a.quiet, pool_size=a.pool_size,
-                     **({"n_envs": a.n_envs} if a.n_envs else {}))
+                     obs_mode=a.obs_mode, obs_radius=a.obs_radius,
+                     **({"n_envs": a.n_envs} if a.n_envs else {}), **({"hidden": tuple(a.hidden)} if a.hidden else {}))
     print(json.dumps({"name": meta["name"], "steps": meta["steps"],
                       "wall_s": round(meta["wall_s"], 1), "held_out": meta.get("held_out")}))
     return 0

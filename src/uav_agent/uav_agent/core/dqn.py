@@ -10,7 +10,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from sim_world.core.observation import OBS_DIM
+from sim_world.core.observation import ObservationSpec
 
 from .envs import TrainEnv
 from .networks import QNetwork
@@ -40,6 +40,8 @@ class DQNConfig:
     log_every: int = 4096         # transitions per history row
     seed: int = 0
     threads: int = 1
+    obs_mode: str = "edge_context"  # or "local" (observation/local.py, window radius obs_radius)
+    obs_radius: int | None = None
     extra: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -92,13 +94,13 @@ def train_dqn(env_source, cfg: DQNConfig, callback=None, stop=None):
     rng = np.random.default_rng(cfg.seed)
     t0 = time.perf_counter()
     env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size, pool_start=cfg.pool_start,
-                   grow_every=cfg.pool_every)
+                   grow_every=cfg.pool_every, obs_spec=ObservationSpec(cfg.obs_mode, cfg.obs_radius))
     n_act = env.action_set
-    q = QNetwork(OBS_DIM, n_act, cfg.hidden, cfg.activation)
-    target = QNetwork(OBS_DIM, n_act, cfg.hidden, cfg.activation)
+    q = QNetwork(env.obs_dim, n_act, cfg.hidden, cfg.activation)
+    target = QNetwork(env.obs_dim, n_act, cfg.hidden, cfg.activation)
     target.load_state_dict(q.state_dict())
     opt = torch.optim.Adam(q.parameters(), lr=cfg.lr)
-    buf = ReplayBuffer(cfg.buffer_size, OBS_DIM)
+    buf = ReplayBuffer(cfg.buffer_size, env.obs_dim)
     obs = env.reset()
     steps, updates, next_log, it = 0, 0, cfg.log_every, 0
     rets, succ, losses, history = [], [], [], []

@@ -18,7 +18,7 @@ import numpy as np
 from sim_world.core.batch import BatchWorld
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.distance import distance_fields
-from sim_world.core.observation import build_observations
+from sim_world.core.observation import LocalObserver, ObservationSpec, build_observations
 from sim_world.core.reward import RewardWeights, step_reward
 from sim_world.core.scenario import FixedMap, sample_episode
 
@@ -47,7 +47,8 @@ class TrainEnv:
 
     def __init__(self, source, n_envs: int, seed: int, pool_size: int = 1024,
                  weights: RewardWeights = TRAIN_WEIGHTS, w_conflict: float = W_CONFLICT,
-                 pool_start: int = 64, pool_growth: int = 1, grow_every: int = 1):
+                 pool_start: int = 64, pool_growth: int = 1, grow_every: int = 1,
+                 obs_spec: ObservationSpec = ObservationSpec()):
         if n_envs < 1 or pool_size < 1:
             raise ValueError("n_envs and pool_size must be >= 1")
         if pool_start < 1 or pool_growth < 0 or grow_every < 1:
@@ -67,6 +68,8 @@ class TrainEnv:
         self.world = BatchWorld([self.pool[i] for i in self.idx])
         self.G = self.world.G
         self._ret = np.zeros(self.B)
+        self.obs_spec = obs_spec  # the mode the learner reads (the reward may use the geodesic)
+        self._observer = LocalObserver(obs_spec.radius) if obs_spec.mode == "local" else None
 
     def _grow(self, count: int) -> None:
         """Draw the next `count` pool episodes and their distance fields."""
@@ -91,7 +94,13 @@ class TrainEnv:
         d = self.fields[self.idx[:, None], pos[..., 0], pos[..., 1]].astype(np.float64)
         return np.minimum(d, 4 * self.G)  # never UNREACHABLE-sized potentials
 
+    @property
+    def obs_dim(self) -> int:
+        return self.obs_spec.obs_dim
+
     def observe(self) -> np.ndarray:
+        if self._observer is not None:
+            return self._observer(self.world).reshape(self.n_streams, -1)
         return build_observations(self.world, self._dist_fields()).reshape(self.n_streams, -1)
 
     def reset(self) -> np.ndarray:

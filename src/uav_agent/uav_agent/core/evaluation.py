@@ -21,7 +21,7 @@ import numpy as np
 from sim_world.core.batch import BatchWorld
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.distance import distance_field
-from sim_world.core.observation import build_observations
+from sim_world.core.observation import LocalObserver, ObservationSpec, observe
 from sim_world.core.scenario import FixedMap, sample_episode
 
 VAL_SEED = 1_000_001
@@ -85,17 +85,20 @@ def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
     pos0 = world.positions
     shortest = full[b_idx, n_idx, pos0[..., 0], pos0[..., 1]].astype(np.float64)
     guide = _Guide(specs, world, guidance, time_budget_s, lookahead, seed) if guidance else None
+    spec = getattr(policy, "obs_spec", ObservationSpec())  # what the policy reads
+    observer = LocalObserver(spec.radius) if spec.mode == "local" else None
     for _ in range(world.T):
         if not world.active.any():
             break
         if guide is None:
-            obs = build_observations(world, full)
+            obs = observe(world, spec, full, observer=observer)
         else:
             goals, fields = guide.goals_and_fields(world)
             view = SimpleNamespace(B=world.B, N=world.N, G=world.G, positions=world.positions,
                                    targets=goals, energy=world.energy, alive=world.alive,
-                                   enabled=world.enabled, arrived=world.arrived, blocked=world.blocked)
-            obs = build_observations(view, fields)
+                                   enabled=world.enabled, arrived=world.arrived, blocked=world.blocked,
+                                   map_epoch=world.map_epoch, cell_flags=world.cell_flags)
+            obs = observe(view, spec, fields, observer=observer)
         a = policy.act(obs.reshape(-1, obs.shape[-1])).reshape(world.B, world.N)
         world.step(a)
     success = world.arrived.reshape(-1).astype(np.float64)

@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import torch
 
-from sim_world.core.observation import OBS_DIM
+from sim_world.core.observation import ObservationSpec
 
 from .envs import TrainEnv
 from .networks import ActorCritic
@@ -36,6 +36,8 @@ class PPOConfig:
     pool_start: int = 64        # maps drawn up front; the rest one per vector step
     seed: int = 0
     threads: int = 1
+    obs_mode: str = "edge_context"  # or "local" (observation/local.py, window radius obs_radius)
+    obs_radius: int | None = None
     extra: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -67,11 +69,12 @@ def train_ppo(env_source, cfg: PPOConfig, callback=None, stop=None):
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
     t0 = time.perf_counter()
-    env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size, pool_start=cfg.pool_start)
-    S, T = env.n_streams, cfg.rollout
-    model = ActorCritic(OBS_DIM, env.action_set, cfg.hidden, cfg.activation)
+    env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size, pool_start=cfg.pool_start,
+                   obs_spec=ObservationSpec(cfg.obs_mode, cfg.obs_radius))
+    S, T, D = env.n_streams, cfg.rollout, env.obs_dim
+    model = ActorCritic(D, env.action_set, cfg.hidden, cfg.activation)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, eps=1e-5)
-    obs_buf = np.zeros((T, S, OBS_DIM), np.float32)
+    obs_buf = np.zeros((T, S, D), np.float32)
     act_buf = np.zeros((T, S), np.int64)
     logp_buf, val_buf, rew_buf, done_buf, mask_buf = (np.zeros((T, S), np.float32) for _ in range(5))
     obs = env.reset()
@@ -99,7 +102,7 @@ def train_ppo(env_source, cfg: PPOConfig, callback=None, stop=None):
             last_v = model.value(torch.from_numpy(obs)).numpy()
         adv, ret = gae(rew_buf, val_buf, done_buf, last_v, cfg.gamma, cfg.gae_lambda)
         keep = mask_buf.reshape(-1) > 0
-        b_obs = torch.from_numpy(obs_buf.reshape(-1, OBS_DIM)[keep])
+        b_obs = torch.from_numpy(obs_buf.reshape(-1, D)[keep])
         b_act = torch.from_numpy(act_buf.reshape(-1)[keep])
         b_logp = torch.from_numpy(logp_buf.reshape(-1)[keep])
         b_adv = torch.from_numpy(adv.reshape(-1)[keep])

@@ -10,7 +10,7 @@ import platform
 import torch
 
 from sim_world.core.config import ScenarioConfig
-from sim_world.core.observation import OBS_DIM
+from sim_world.core.observation import ObservationSpec
 from sim_world.core.scenario import FixedMap
 
 from .dqn import DQNConfig, train_dqn
@@ -49,7 +49,7 @@ def train(algo: str, source, steps: int | None = None, seed: int = 0, callback=N
     else:
         raise ValueError(f"algo: must be 'ppo' or 'dqn', got {algo!r}")
     c = source.config if isinstance(source, FixedMap) else source
-    meta = {"algo": algo, "action_set": c.action_set, "obs_dim": OBS_DIM,
+    meta = {"algo": algo, "action_set": c.action_set, **ObservationSpec(cfg.obs_mode, cfg.obs_radius).to_meta(),
             "hidden": list(cfg.hidden), "activation": cfg.activation, "seed": seed,
             "steps": hist[-1]["steps"] if hist else 0, "wall_s": hist[-1]["wall_s"] if hist else 0.0,
             "grid_size": c.grid_size, "obstacle_density": c.obstacle_density, "n_uavs": c.n_uavs,

@@ -1,0 +1,48 @@
+"""Training in the `local` mode: N UAVs share a map and the network; the checkpoint records the
+mode and window, loads without torch, and is refused where another observation is wanted."""
+import json
+
+import numpy as np
+import pytest
+
+from sim_world.core.config import ScenarioConfig
+from sim_world.core.observation import ObservationSpec, check_compatible, local_obs_dim
+from uav_agent.core.envs import TrainEnv
+from uav_agent.core.evaluation import evaluate_policy
+from uav_agent.core.policy import load_policy, save_checkpoint
+from uav_agent.core.training import train
+
+COOP = ScenarioConfig(grid_size=8, obstacle_density=0.1, n_uavs=3, action_set=8, t_max=30)
+
+
+def test_train_env_local_streams_are_the_observer_rows():
+    env = TrainEnv(COOP, 4, 0, pool_size=8, obs_spec=ObservationSpec("local", 2))
+    obs = env.reset()
+    assert obs.shape == (4 * 3, local_obs_dim(2)) and env.obs_dim == local_obs_dim(2)
+    o2, r, done, mask, *_ = env.step(np.zeros(12, np.int64))
+    assert o2.shape == obs.shape and r.shape == (12,)
+
+
+def test_cooperative_local_ppo_checkpoint_records_its_spec(tmp_path):
+    net, hist, meta = train("ppo", COOP, steps=4 * 16 * 3 * 3, seed=1, n_envs=4, rollout=16, pool_size=8,
+                            hidden=(16, 16), obs_mode="local", obs_radius=2)
+    assert len(hist) >= 2 and meta["n_uavs"] == 3
+    assert (meta["obs_mode"], meta["obs_radius"], meta["obs_dim"]) == ("local", 2, local_obs_dim(2))
+    assert meta["hyperparameters"]["obs_mode"] == "local"
+    save_checkpoint(net, meta, tmp_path, "tiny_local")
+    pol = load_policy(tmp_path / "tiny_local.pt")
+    assert pol.obs_spec == ObservationSpec("local", 2, 8)
+    check_compatible(pol.obs_spec, ObservationSpec("local", 2, 8))
+    with pytest.raises(ValueError, match="radius, obs_dim differ"):
+        check_compatible(pol.obs_spec, ObservationSpec("local", 3, 8))
+    res = evaluate_policy(pol, ScenarioConfig(grid_size=8, n_uavs=1, t_max=30), n_maps=6)
+    assert res["episodes"] == 6 and 0.0 <= res["success"][0] <= 1.0
+    assert json.loads((tmp_path / "tiny_local.json").read_text())["obs_mode"] == "local"
+
+
+def test_evaluate_runs_the_baselines_in_their_own_modes():
+    cfg = ScenarioConfig(n_uavs=1)
+    geo = evaluate_policy(load_policy("greedy_geodesic"), cfg, n_maps=20)
+    direct = evaluate_policy(load_policy("greedy_direction"), cfg, n_maps=20)
+    assert geo["success"][0] == 1.0 and geo["reach_ratio"][0] == 1.0  # the oracle's shortest path
+    assert direct["success"][0] <= geo["success"][0]
