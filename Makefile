@@ -3,7 +3,7 @@
 SHELL := /bin/bash
 ENV := source tools/env.sh &&
 
-.PHONY: bootstrap demo test paper paper-quick benchmarks clean
+.PHONY: bootstrap demo test paper paper-quick benchmarks clean checkpoints-local
 
 bootstrap:
 	@tools/bootstrap.sh
@@ -22,3 +22,10 @@ paper: bootstrap
 
 paper-quick: bootstrap
 	@$(ENV) python -m uav_crowd_eval.cli --quick $(ARGS)
+
+# ppo8_local: PPO in the `local` observation mode, 5 UAVs sharing each training map and the
+# network (conflict penalty), seed 0; about 2.5 min on 2 cores. Its JSON holds the config.
+checkpoints-local: bootstrap
+	@$(ENV) nice -n 10 python -m uav_agent.train_cli --algo ppo --action-set 8 --obs-mode local \
+	  --n-uavs 5 --hidden 128 128 --steps 3000000 --seed 0 --out runs/ppo8_local --name ppo8_local --quiet
+	cp runs/ppo8_local/ppo8_local.{pt,json,npz} src/uav_agent/uav_agent/data/checkpoints/

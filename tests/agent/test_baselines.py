@@ -3,13 +3,23 @@ import json
 
 import numpy as np
 import pytest
-from sim_helpers import make_spec
 
 from sim_world.core.batch import BatchWorld
+from sim_world.core.config import ScenarioConfig
 from sim_world.core.distance import distance_field
+from sim_world.core.grid_map import GridMap
 from sim_world.core.observation import (LocalObserver, ObservationSpec, build_observations,
                                         check_compatible)
-from uav_agent.core.policy import BASELINE_NAMES, POLICY_NAMES, SHIPPED, load_policy
+from sim_world.core.scenario import FixedMap, Task, sample_episode
+from uav_agent.core.policy import BASELINE_NAMES, LOCAL_SHIPPED, POLICY_NAMES, SHIPPED, load_policy
+
+
+def make_spec(size, starts, goal, obstacles=()):
+    """A fixed map's episode: obstacles, UAV starts, one task at goal, plenty of energy."""
+    cfg = ScenarioConfig(grid_size=size, n_uavs=len(starts), n_tasks=1, obstacle_count=len(obstacles),
+                         energy_budget=1000.0)
+    grid = GridMap.from_cells(size, obstacles, region_center=goal)
+    return sample_episode(FixedMap(cfg, grid, np.array(starts), (Task(0, goal, 1.0, 1.0, 100, 1.0),)), 0)
 
 
 def _fly(spec, policy, t_max=60):
@@ -72,7 +82,7 @@ def test_random_is_seeded_and_uniform_over_the_action_set():
 
 def test_names_specs_and_bad_input():
     assert set(BASELINE_NAMES) == {"greedy_direction", "greedy_geodesic", "random"}
-    assert POLICY_NAMES == SHIPPED + BASELINE_NAMES
+    assert POLICY_NAMES == SHIPPED + LOCAL_SHIPPED + BASELINE_NAMES
     g = load_policy("greedy_direction", action_set=4, radius=2)
     assert g.obs_spec == ObservationSpec("local", 2, 4) and g.obs_dim == 9 + 75 and g.action_set == 4
     with pytest.raises(ValueError, match=r"obs: shape must be \(84,\)"):

@@ -46,3 +46,14 @@ def test_evaluate_runs_the_baselines_in_their_own_modes():
     direct = evaluate_policy(load_policy("greedy_direction"), cfg, n_maps=20)
     assert geo["success"][0] == 1.0 and geo["reach_ratio"][0] == 1.0  # the oracle's shortest path
     assert direct["success"][0] <= geo["success"][0]
+
+
+def test_shipped_local_checkpoint_loads_by_name_without_torch():
+    import subprocess
+    import sys
+    code = ("import sys; from uav_agent.core.policy import load_policy; p = load_policy('ppo8_local'); "
+            "print(p.obs_spec.describe(), p.meta['n_uavs'], p.meta['hyperparameters']['obs_mode'], 'torch' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "mode=local, radius=3, obs_dim=156, action_set=A8 5 local False"
+    from uav_agent.core.policy import CHECKPOINT_DIR
+    assert sum((CHECKPOINT_DIR / f"ppo8_local.{e}").stat().st_size for e in ("pt", "npz")) < 1_000_000

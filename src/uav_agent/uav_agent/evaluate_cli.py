@@ -38,7 +38,7 @@ def _scenario_specs(path: str, policy, n_maps: int, seed: int) -> list:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="evaluate", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--policy", default="dqn8", help="ppo4|ppo8|dqn4|dqn8 or a checkpoint path")
+    p.add_argument("--policy", default="dqn8", help="a shipped name or baseline (policy.POLICY_NAMES) or a checkpoint path")
     p.add_argument("--maps", type=int, default=500, help="held-out maps (per scenario file)")
     p.add_argument("--grid", type=int, default=16)
     p.add_argument("--density", type=float, default=0.15)

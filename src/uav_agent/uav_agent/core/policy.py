@@ -23,9 +23,10 @@ from sim_world.core.observation import DEFAULT_RADIUS, ObservationSpec
 from .baselines import BASELINES, make_baseline
 
 CHECKPOINT_DIR = pathlib.Path(__file__).resolve().parent.parent / "data" / "checkpoints"
-SHIPPED = ("ppo4", "ppo8", "dqn4", "dqn8")  # checkpoints under CHECKPOINT_DIR
+SHIPPED = ("ppo4", "ppo8", "dqn4", "dqn8")  # edge_context checkpoints under CHECKPOINT_DIR
+LOCAL_SHIPPED = ("ppo8_local",)  # local-mode checkpoints there (make checkpoints-local)
 BASELINE_NAMES = tuple(BASELINES)
-POLICY_NAMES = SHIPPED + BASELINE_NAMES  # every name load_policy takes
+POLICY_NAMES = SHIPPED + LOCAL_SHIPPED + BASELINE_NAMES  # every name load_policy takes
 
 
 class Policy:
@@ -100,7 +101,7 @@ def _sha256(path: pathlib.Path) -> str:
 
 def _resolve(name_or_path) -> pathlib.Path:
     s = str(name_or_path)
-    if s in SHIPPED:
+    if s in SHIPPED + LOCAL_SHIPPED:
         return CHECKPOINT_DIR / f"{s}.pt"
     p = pathlib.Path(s)
     if p.suffix == ".json":
@@ -147,7 +148,7 @@ def policy_from_network(net, meta: dict) -> Policy:
 
 
 def load_policy(name_or_path, *, action_set: int = 8, radius: int = DEFAULT_RADIUS, seed: int = 0):
-    """A shipped name ("ppo4", "ppo8", "dqn4", "dqn8") or a path to NAME.pt / NAME.json:
+    """A shipped name (SHIPPED, LOCAL_SHIPPED) or a path to NAME.pt / NAME.json:
     from NAME.npz when it was exported from this very NAME.pt (no torch), else from the
     state_dict. A baseline name ("greedy_direction", "greedy_geodesic", "random") builds
     that baseline for action_set (radius: greedy_direction's window; seed: random's)."""
