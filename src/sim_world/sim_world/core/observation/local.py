@@ -53,16 +53,17 @@ def local_fields(radius: int = DEFAULT_RADIUS) -> list[str]:
 
 
 def _scalars(pos, goal, energy, rep, g: int) -> np.ndarray:
-    """(..., N_SCALARS) float64 entries 0-8 (built contiguous, then cast once into o_t)."""
-    scale = 1.0 / (g - 1)  # a double in both paths, so both round alike
-    sc = np.empty(pos.shape[:-1] + (N_SCALARS,))
-    sc[..., 0:2] = pos
-    sc[..., 2:4] = goal
-    np.subtract(sc[..., 2:4], sc[..., 0:2], out=sc[..., 4:6])
-    sc[..., 0:6] *= scale
-    sc[..., 6] = energy
-    sc[..., 7] = rep
-    sc[..., 8] = scale
+    """(K, N_SCALARS) float32 entries 0-8 of K UAVs (pos, goal (K, 2) ints; energy, rep (K,)
+    or scalars): built contiguous, then copied into o_t once. Products are taken in float64
+    and rounded once to float32, in both paths."""
+    scale = 1.0 / (g - 1)
+    sc = np.empty((len(pos), N_SCALARS), dtype=np.float32)
+    np.multiply(pos, scale, out=sc[:, 0:2])
+    np.multiply(goal, scale, out=sc[:, 2:4])
+    np.multiply(np.subtract(goal, pos), scale, out=sc[:, 4:6])
+    sc[:, 6] = energy
+    sc[:, 7] = rep
+    sc[:, 8] = scale
     return sc
 
 
@@ -154,7 +155,8 @@ class LocalObserver:
     def _windows_from_tables(self, world, pos, present) -> None:
         g, r, w, chan = world.G, self.radius, self.width, self._chan
         rows = self._slot[:, None] * (g * g) + pos[..., 0] * g + pos[..., 1]
-        np.take(self._tables, rows, axis=0, out=chan.reshape(world.B, world.N, -1))
+        # every index is in range by construction; mode="clip" skips numpy's buffered bounds check
+        np.take(self._tables, rows, axis=0, out=chan.reshape(world.B, world.N, -1), mode="clip")
         if present is not None:  # other UAVs in the air within R of each UAV
             x, y = pos[..., 0].astype(np.int32), pos[..., 1].astype(np.int32)
             dx = x[:, None, :] - x[:, :, None]  # [b, i, j] = x_j - x_i
@@ -170,7 +172,7 @@ class LocalObserver:
         if present is not None:
             mine = (corner + (r * q + r))[present]
             grid[mine] |= _UAV
-        np.take(grid, self._idx, out=codes)
+        np.take(grid, self._idx, out=codes, mode="clip")
         if present is not None:
             grid[mine] &= _BLOCK | _PEN
         np.bitwise_and(codes, _BLOCK, out=chan[:, :, 0])
@@ -189,7 +191,9 @@ class LocalObserver:
         pos = world.positions.astype(np.intp)
         if out is None:
             out = np.empty((B, N, self.obs_dim), dtype=np.float32)
-        out[..., :N_SCALARS] = _scalars(pos, world.targets, world.energy, 1.0 if rep is None else rep, world.G)
+        rep = 1.0 if rep is None else np.asarray(rep, dtype=np.float32).reshape(-1)
+        sc = _scalars(pos.reshape(-1, 2), world.targets.reshape(-1, 2), world.energy.reshape(-1), rep, world.G)
+        out[..., :N_SCALARS] = sc.reshape(B, N, -1)
         present = world.alive & world.enabled & ~world.arrived if N > 1 else None
         if self.use_tables:
             self._windows_from_tables(world, pos, present)
@@ -222,7 +226,7 @@ def observe_local_one(blocked: np.ndarray, penalty: np.ndarray | None, pos, goal
             uav[i, j] = True
     window = np.stack([pad_b[x:x + w, y:y + w], pad_p[x:x + w, y:y + w], uav])  # (C, W, W)
     out = np.empty(local_obs_dim(r), dtype=np.float32)
-    out[:N_SCALARS] = _scalars(np.array([x, y]), np.array([int(goal[0]), int(goal[1])]), energy,
-                               1.0 if rep is None else rep, g)
+    out[:N_SCALARS] = _scalars(np.array([[x, y]]), np.array([[int(goal[0]), int(goal[1])]]), energy,
+                               1.0 if rep is None else rep, g)[0]
     out[N_SCALARS:] = window.reshape(-1)
     return out
