@@ -57,3 +57,12 @@ def test_shipped_local_checkpoint_loads_by_name_without_torch():
     assert out == "mode=local, radius=3, obs_dim=156, action_set=A8 5 local False"
     from uav_agent.core.policy import CHECKPOINT_DIR
     assert sum((CHECKPOINT_DIR / f"ppo8_local.{e}").stat().st_size for e in ("pt", "npz")) < 1_000_000
+
+
+def test_guided_evaluation_feeds_local_policies_the_waypoint_window():
+    from sim_world.core.scenario_io import family_scenario
+    cfg = family_scenario("maze").replace(n_uavs=1)
+    pol = load_policy("greedy_direction")
+    alone = evaluate_policy(pol, cfg, n_maps=40)
+    guided = evaluate_policy(pol, cfg, n_maps=40, guidance="ASTAR")
+    assert guided["success"][0] > alone["success"][0]  # the route is what a local policy lacks
