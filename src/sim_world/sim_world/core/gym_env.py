@@ -15,7 +15,7 @@ import numpy as np
 
 from .batch import BatchWorld
 from .config import ScenarioConfig
-from .observation import LocalObserver, ObservationSpec, observe
+from .observation import ObservationSpec, observe, observer_for
 from .render import rgb_array
 from .reward import RewardWeights, step_reward
 from .scenario import sample_episode
@@ -41,7 +41,7 @@ class UavNavEnv(gym.Env):
         base = config if config is not None else default_scenario()
         self.config = base.replace(n_uavs=1, action_set=action_set or base.action_set)
         self.obs_spec = ObservationSpec(obs_mode, obs_radius, self.config.action_set)
-        self._observer = LocalObserver(self.obs_spec.radius) if obs_mode == "local" else None
+        self._observer = observer_for(self.obs_spec)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode

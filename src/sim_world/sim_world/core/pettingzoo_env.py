@@ -16,7 +16,7 @@ from pettingzoo import ParallelEnv
 from .batch import BatchWorld
 from .config import ScenarioConfig
 from .gym_env import info_dict
-from .observation import LocalObserver, ObservationSpec, observe
+from .observation import ObservationSpec, observe, observer_for
 from .render import rgb_array
 from .reward import RewardWeights, step_reward
 from .scenario import sample_episode
@@ -32,7 +32,7 @@ class UavCrowdParallelEnv(ParallelEnv):
         base = config if config is not None else default_scenario()
         self.config = base.replace(action_set=action_set or base.action_set)
         self.obs_spec = ObservationSpec(obs_mode, obs_radius, self.config.action_set)
-        self._observer = LocalObserver(self.obs_spec.radius) if obs_mode == "local" else None
+        self._observer = observer_for(self.obs_spec)
         self.render_mode = render_mode
         self.weights = reward_weights or RewardWeights()
         self.possible_agents = [f"uav_{i}" for i in range(self.config.n_uavs)]

@@ -18,7 +18,7 @@ import numpy as np
 from sim_world.core.batch import BatchWorld
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.distance import distance_fields
-from sim_world.core.observation import LocalObserver, ObservationSpec, build_observations
+from sim_world.core.observation import ObservationSpec, build_observations, observer_for
 from sim_world.core.reward import RewardWeights, step_reward
 from sim_world.core.scenario import FixedMap, sample_episode
 
@@ -69,7 +69,7 @@ class TrainEnv:
         self.G = self.world.G
         self._ret = np.zeros(self.B)
         self.obs_spec = obs_spec  # the mode the learner reads (the reward may use the geodesic)
-        self._observer = LocalObserver(obs_spec.radius) if obs_spec.mode == "local" else None
+        self._observer = observer_for(obs_spec)
 
     def _grow(self, count: int) -> None:
         """Draw the next `count` pool episodes and their distance fields."""

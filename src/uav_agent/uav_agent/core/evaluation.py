@@ -21,7 +21,7 @@ import numpy as np
 from sim_world.core.batch import BatchWorld
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.distance import distance_field
-from sim_world.core.observation import LocalObserver, ObservationSpec, observe
+from sim_world.core.observation import ObservationSpec, observe, observer_for
 from sim_world.core.scenario import FixedMap, sample_episode
 
 VAL_SEED = 1_000_001
@@ -86,7 +86,7 @@ def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
     shortest = full[b_idx, n_idx, pos0[..., 0], pos0[..., 1]].astype(np.float64)
     guide = _Guide(specs, world, guidance, time_budget_s, lookahead, seed) if guidance else None
     spec = getattr(policy, "obs_spec", ObservationSpec())  # what the policy reads
-    observer = LocalObserver(spec.radius) if spec.mode == "local" else None
+    observer = observer_for(spec)
     for _ in range(world.T):
         if not world.active.any():
             break

@@ -19,7 +19,7 @@ from .local import (DEFAULT_RADIUS, LocalObserver, check_radius, local_fields, l
 MODES = ("edge_context", "local")
 
 __all__ = ["MODES", "OBS_DIM", "DEFAULT_RADIUS", "ObservationSpec", "LocalObserver", "build_observations",
-           "check_compatible", "fields_of", "local_fields", "local_obs_dim", "obs_fields", "observe",
+           "check_compatible", "fields_of", "local_fields", "local_obs_dim", "obs_fields", "observe", "observer_for",
            "observe_local_one", "observe_one"]
 
 
@@ -79,6 +79,11 @@ def check_compatible(checkpoint: ObservationSpec, wanted: ObservationSpec) -> No
 
 def fields_of(spec: ObservationSpec) -> list[str]:
     return obs_fields() if spec.mode == "edge_context" else local_fields(spec.radius)
+
+
+def observer_for(spec: ObservationSpec) -> LocalObserver | None:
+    """The reusable LocalObserver a spec's mode needs across steps (None for edge_context)."""
+    return LocalObserver(spec.radius) if spec.mode == "local" else None
 
 
 def observe(world, spec: ObservationSpec, distance_fields=None, rep=None, observer=None):
