@@ -19,7 +19,7 @@ import numpy as np
 from sim_world.core.batch import BatchWorld
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.distance import distance_field
-from sim_world.core.observation import build_observations
+from sim_world.core.observation import ObservationSpec, observe, observer_for
 from sim_world.core.scenario import FixedMap, sample_episode
 from uav_agent.core.mission import UavMission
 
@@ -77,15 +77,17 @@ def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
     pos0 = world.positions
     shortest = full[b_idx, n_idx, pos0[..., 0], pos0[..., 1]].astype(np.float64)
     guide = _Guide(specs, world, guidance, time_budget_s, lookahead, seed) if guidance else None
+    spec = getattr(policy, "obs_spec", ObservationSpec())  # what the policy reads
+    observer = observer_for(spec)
     for _ in range(world.T):
         if not world.active.any():
             break
         if guide is None:
-            obs = build_observations(world, full)
+            obs = observe(world, spec, full, observer=observer)
         else:
             goals, fields = guide.goals_and_fields(world)
-            obs = build_observations(world.observed(goals, world.alive & world.enabled & ~world.arrived),
-                                     fields)
+            obs = observe(world.observed(goals, world.alive & world.enabled & ~world.arrived), spec,
+                          fields, observer=observer)
         a = policy.act(obs.reshape(-1, obs.shape[-1])).reshape(world.B, world.N)
         world.step(a)
     success = world.arrived.reshape(-1).astype(np.float64)
