@@ -9,6 +9,10 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>uav_crowd_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>uav_crowd_common</exec_depend>
   <exec_depend>edge_orchestrator</exec_depend>
 

@@ -24,5 +24,7 @@ setup(
         "recorder = sim_world.recording.recorder:main",
         "bag_summary = sim_world.recording.summary:main",
         "bag_replay = sim_world.recording.replay:main",
+        "bag_render = sim_world.viz.render:main",
+        "viz = sim_world.viz.node:main",
     ]},
 )

@@ -12,7 +12,7 @@ import sys
 import time
 
 from uav_crowd_bringup.launcher import Launcher, launch_environment
-from uav_crowd_bringup.system import add_system_arguments, system_environment, system_specs
+from uav_crowd_bringup.system import add_system_arguments, check_live, system_environment, system_specs
 
 
 def main(argv=None) -> int:
@@ -26,6 +26,11 @@ def main(argv=None) -> int:
         args.record = str(pathlib.Path("recordings") / f"demo-{stamp}.mcap")
     pathlib.Path(args.record).parent.mkdir(parents=True, exist_ok=True)
     specs = system_specs(args)
+    try:
+        check_live(args)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     status = Launcher(specs, system_environment(launch_environment(args.domain_id))).run()
     if status != 0:
         print(f"demo: failed (exit status {status})")

@@ -231,7 +231,7 @@ def run_in_process(specs: list[NodeSpec], domain_id: Optional[int] = None) -> in
 
 
 def main(argv: Optional[list[str]] = None) -> int:
-    from uav_crowd_bringup.system import add_system_arguments, system_environment, system_specs
+    from uav_crowd_bringup.system import add_system_arguments, check_live, system_environment, system_specs
 
     parser = argparse.ArgumentParser(prog="launch", description=__doc__.splitlines()[0])
     parser.add_argument("--domain-id", type=int, default=None,
@@ -243,6 +243,11 @@ def main(argv: Optional[list[str]] = None) -> int:
     add_system_arguments(parser)
     args = parser.parse_args(argv)
     specs = system_specs(args)
+    try:
+        check_live(args)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     if args.in_process:
         os.environ.update(system_environment(dict(os.environ)))
         return run_in_process(specs, args.domain_id)

@@ -25,6 +25,10 @@ def add_system_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="base seed of every random draw")
     parser.add_argument("--scenario", default="", help="scenario file or folder (default: embedded)")
     parser.add_argument("--record", default="", help="MCAP file the world records every topic to")
+    parser.add_argument("--no-viz", dest="viz", action="store_false",
+                        help="do not start the viz node (standard-type views of the run: /viz/*)")
+    parser.add_argument("--live", default="", metavar="[HOST:]PORT",
+                        help="serve every topic to Foxglove (WebSocket) on HOST:PORT, 127.0.0.1 if no HOST")
 
 
 def _parse_value(text: str):
@@ -75,6 +79,9 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
                                  "record": args.record,
                                  # launched without the planner: do not wait for it
                                  **({} if "planner" in wanted else {"wait_for_planner": False})}))
+    if args.viz:   # an observer: started early, so the recorder has its topics before tick 0
+        specs.append(spec("sim_world", "viz", names.NODE_VIZ, "sim_world.viz.node:VizNode",
+                          extra={**episode, "live": args.live}))
     if "orchestrator" in wanted:
         specs.append(spec("edge_orchestrator", "orchestrator", names.NODE_ORCHESTRATOR,
                           "edge_orchestrator.node:OrchestratorNode",
@@ -89,6 +96,27 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
                               "uav_agent.node:AgentNode",
                               extra={**episode, "uav_index": i, **m["agent"]}))
     return specs
+
+
+def check_live(args: argparse.Namespace) -> None:
+    """--live: a well-formed address whose port is free; ValueError (one line) otherwise."""
+    if not args.live:
+        return
+    if not args.viz:
+        raise ValueError("--live needs the viz node (drop --no-viz)")
+    import socket
+
+    from sim_world.viz.live import parse_address
+
+    host, port = parse_address(args.live)
+    probe = socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM)
+    probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # only a listener makes it busy
+    try:
+        probe.bind((host, port))
+    except OSError as err:
+        raise ValueError(f"--live {args.live}: cannot listen on {host}:{port}: {err.strerror}") from err
+    finally:
+        probe.close()
 
 
 def method_parameters(name: str) -> dict:
