@@ -57,7 +57,15 @@ def _format_value(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
-        return value if value else "''"
+        import yaml
+
+        # `-p k:=v` is read as YAML: a string that YAML reads as a number or bool ("0", "true")
+        # is quoted so the node gets a string.
+        try:
+            plain = bool(value) and isinstance(yaml.safe_load(value), str)
+        except yaml.YAMLError:
+            plain = False
+        return value if plain else "'" + value.replace("'", "''") + "'"
     return repr(value)
 
 

@@ -1,12 +1,15 @@
 """A Foxglove WebSocket server (foxglove-sdk) with every topic of the graph: each topic a channel
 with its `ros2msg` schema (the one the MCAP recordings store) and the raw CDR it carries, so
 the Foxglove app decodes them with "Open connection -> Foxglove WebSocket" and no plugin.
+A viewer connects while the run goes on: the last message of each transient-local topic (the
+maps, the routes, the episode results) is sent again when a client subscribes to it.
 
 The topics are found and subscribed by the recorder's GraphRecorder, with a FoxgloveSink in
 place of the MCAP writer: one discovery, one QoS rule, one schema builder for both."""
 from __future__ import annotations
 
 import threading
+import time
 from collections import Counter
 from typing import Dict, Mapping, Optional, Tuple
 
@@ -36,6 +39,7 @@ class FoxgloveSink:
         self.closed = False
         self._channels: Dict[str, foxglove.Channel] = {}
         self._counts: Counter = Counter()
+        self._latched: Dict[str, Optional[bytes]] = {}   # transient-local topic -> last message
         self._lock = threading.Lock()
 
     def add_channel(self, topic: str, type_name: str, metadata: Optional[Mapping[str, str]] = None) -> int:
@@ -46,6 +50,8 @@ class FoxgloveSink:
                                          data=schema_text(type_name).encode("utf-8"))
                 self._channels[topic] = foxglove.Channel(topic, schema=schema, message_encoding=MESSAGE_ENCODING,
                                                          context=self.context, metadata=dict(metadata or {}))
+                if "durability: transient_local" in (metadata or {}).get("offered_qos_profiles", ""):
+                    self._latched[topic] = None
             return self._channels[topic].id()
 
     def write(self, topic: str, type_name: str, cdr_bytes: bytes, log_time_ns: int,
@@ -57,6 +63,15 @@ class FoxgloveSink:
         channel.log(bytes(cdr_bytes), log_time=int(log_time_ns))
         with self._lock:
             self._counts[topic] += 1
+            if topic in self._latched:
+                self._latched[topic] = bytes(cdr_bytes)
+
+    def resend(self, topic: str) -> None:
+        """Log a transient-local topic's last message again (for a client that just subscribed)."""
+        with self._lock:
+            data, channel = self._latched.get(topic), self._channels.get(topic)
+        if data is not None and channel is not None and not self.closed:
+            channel.log(data, log_time=time.time_ns())
 
     def counts(self) -> Dict[str, int]:
         with self._lock:
@@ -73,18 +88,32 @@ class FoxgloveSink:
                 channel.close()
 
 
+class _Resender:
+    """foxglove ServerListener: a new subscription to a latched topic gets its last message.
+    Sent a moment later, from a timer thread: the subscription is then in place."""
+
+    def __init__(self, sink: FoxgloveSink, delay_s: float = 0.05):
+        self.sink, self.delay_s = sink, delay_s
+
+    def on_subscribe(self, client, channel) -> None:
+        timer = threading.Timer(self.delay_s, self.sink.resend, args=(channel.topic,))
+        timer.daemon = True
+        timer.start()
+
+
 class LiveServer:
     """Serve `node`'s graph to Foxglove on `address` ([HOST:]PORT) until close()."""
 
     def __init__(self, node, address: str, discovery_period_s: float = 0.5):
         host, port = parse_address(address)
         context = foxglove.Context()
+        self.sink = FoxgloveSink(context, f"{host}:{port}")
         try:
-            self.server = foxglove.start_server(name="uav-crowd", host=host, port=port, context=context)
+            self.server = foxglove.start_server(name="uav-crowd", host=host, port=port, context=context,
+                                                server_listener=_Resender(self.sink))
         except RuntimeError as err:   # FoxgloveError: the port is in use, the host unknown
             raise ValueError(f"live: cannot serve on {host}:{port}: {err}") from err
-        self.address = f"{host}:{self.server.port}"
-        self.sink = FoxgloveSink(context, self.address)
+        self.address = self.sink.path = f"{host}:{self.server.port}"
         self.recorder = GraphRecorder(node, self.sink, discovery_period_s=discovery_period_s)
 
     @property
