@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence, Tuple
 
+from .style import TASK_COMPLETED
+
 Cell = Tuple[int, int]
 TRAIL_LEN = 40   # cells of trail kept per UAV (the renderer and the markers draw these)
 
@@ -171,8 +173,6 @@ class Scene:
     # ------------------------------------------------------------ derived
     def delivered(self) -> Tuple[int, int]:
         """(completed tasks, tasks) of the episode so far."""
-        from sim_world.viz.style import TASK_COMPLETED
-
         return sum(t.state == TASK_COMPLETED for t in self.tasks), len(self.tasks)
 
     def result(self) -> Optional[EpisodeResult]:
