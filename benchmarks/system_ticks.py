@@ -19,8 +19,12 @@ Fan-out (N <= 10): one Int64 out to N rclpy echo processes and all N answers bac
 (benchmarks/dds_fanout.py); a tick holds two of these, so it is the floor for N agents.
 Recorder: McapBagWriter messages/s for 52-byte CDR messages (benchmarks/recorder_rate.py),
 and end to end: the child bursts Int64 messages over DDS into a GraphRecorder here.
+Views (the viz node, on in every launch above): viz_overhead_ratio_n10 = the median busy tick
+of N = 10 processes with the viz node ÷ without it (--no-viz), launches taken in turn off/on
+in the same run (target <= 1.2); `--viz-overhead` runs only that part, with --viz-repeats pairs.
 Every process: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, ROS_DOMAIN_ID (default 101 + pid % 100).
 Usage: python benchmarks/system_ticks.py [--quick] [--uavs 3,10,50] [--modes processes,in_process]
+       python benchmarks/system_ticks.py --viz-overhead [--viz-repeats 2]
 Last line: one JSON object.
 """
 from __future__ import annotations
@@ -190,8 +194,12 @@ def tick_times(bag: str) -> dict:
     return {k: [t for _, t in sorted(v)] for k, v in out.items()}
 
 
+def tick_gaps(times: list) -> list:
+    return [b - a for a, b in zip(times, times[1:])][WARMUP_INTERVALS:]
+
+
 def tick_figures(times: list) -> dict:
-    gaps = [b - a for a, b in zip(times, times[1:])][WARMUP_INTERVALS:]
+    gaps = tick_gaps(times)
     if not gaps:
         return {"ticks": len(times), "ticks_per_s": None}
     gaps.sort()
@@ -201,9 +209,9 @@ def tick_figures(times: list) -> dict:
 
 
 def run_system(mode: str, n: int, idle_ticks: int, tmp: pathlib.Path, timeout_s: float,
-               busy: bool = True) -> dict:
+               busy: bool = True, viz: bool = True, tag: str = "") -> dict:
     scen = write_scenarios(tmp / f"scen_{n}", n, idle_ticks)
-    bag = tmp / f"{mode}_{n}.mcap"
+    bag = tmp / f"{mode}_{n}{tag}.mcap"
     cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", str(n), "--episodes", "2" if busy else "1",
            "--seed", "0", "--scenario", str(scen), "--record", str(bag),
            "--domain-id", os.environ["ROS_DOMAIN_ID"], "--stop-timeout", "20",
@@ -211,6 +219,8 @@ def run_system(mode: str, n: int, idle_ticks: int, tmp: pathlib.Path, timeout_s:
            "--param", "world:discovery_timeout_s=150.0"]
     if mode == "in_process":
         cmd.append("--in-process")
+    if not viz:
+        cmd.append("--no-viz")
     t0 = time.perf_counter()
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, cwd=ROOT)
     wall = time.perf_counter() - t0
@@ -223,7 +233,32 @@ def run_system(mode: str, n: int, idle_ticks: int, tmp: pathlib.Path, timeout_s:
     if run.returncode != 0 and not eps:
         return {"error": f"exit {run.returncode}", "wall_s": wall}
     return {"idle": tick_figures(eps.get(0, [])), "busy": tick_figures(eps.get(1, [])),
+            "busy_gaps": tick_gaps(eps.get(1, [])),
             "wall_s": wall, "loss_lines": lost, "exit": run.returncode}
+
+
+def viz_overhead(n: int, idle_ticks: int, tmp: pathlib.Path, repeats: int, on_runs=()) -> dict:
+    """Median busy tick with the viz node ÷ without, N agents as processes; launches in turn
+    off, on (`on_runs`: launches with it already made in this run, counted in)."""
+    gaps = {True: [g for r in on_runs for g in r.get("busy_gaps", [])], False: []}
+    for k in range(repeats):
+        for viz in (False, True):
+            r = run_system("processes", n, idle_ticks, tmp, timeout_s=240, viz=viz, tag=f"_viz{int(viz)}_{k}")
+            gaps[viz] += r.get("busy_gaps", [])
+            print(f"  viz {'on ' if viz else 'off'} #{k}: busy median "
+                  f"{statistics.median(r['busy_gaps']) * 1e3 if r.get('busy_gaps') else float('nan'):.1f} ms "
+                  f"({len(r.get('busy_gaps', []))} ticks)", flush=True)
+    if not gaps[True] or not gaps[False]:
+        return {"ratio": None}
+    on, off = statistics.median(gaps[True]) * 1e3, statistics.median(gaps[False]) * 1e3
+    return {"ratio": on / off, "on_ms": on, "off_ms": off, "ticks": {"on": len(gaps[True]), "off": len(gaps[False])}}
+
+
+def print_viz(v: dict, n: int) -> None:
+    if v["ratio"] is not None:
+        print(f"N={n} processes: busy tick median with views {v['on_ms']:.1f} ms, without {v['off_ms']:.1f} ms: "
+              f"viz overhead ratio {v['ratio']:.3f} (target <= 1.2): {'met' if v['ratio'] <= 1.2 else 'NOT met'} "
+              f"[{v['ticks']['on']} / {v['ticks']['off']} ticks]", flush=True)
 
 
 def main() -> None:
@@ -233,9 +268,18 @@ def main() -> None:
     parser.add_argument("--uavs", default=None, help="comma-separated N (default 3,10,50)")
     parser.add_argument("--modes", default="processes,in_process")
     parser.add_argument("--trips", type=int, default=None, help="ping-pong round trips")
+    parser.add_argument("--viz-overhead", action="store_true", help="only the viz node's cost (N = 10)")
+    parser.add_argument("--viz-repeats", type=int, default=2, help="off/on launch pairs for --viz-overhead")
     args = parser.parse_args()
     if args.pong:
         return pong_main()
+    if args.viz_overhead:
+        with tempfile.TemporaryDirectory(prefix="system_ticks_") as tmpdir:
+            v = viz_overhead(10, 60, pathlib.Path(tmpdir), args.viz_repeats)
+        print_viz(v, 10)
+        print(json.dumps({"viz_overhead_ratio_n10": None if v["ratio"] is None else round(v["ratio"], 3),
+                          "viz_busy_tick_median_ms": {k: round(v[k], 2) for k in ("on_ms", "off_ms") if k in v}}))
+        return
     ns = [int(x) for x in (args.uavs or ("3,10" if args.quick else "3,10,50")).split(",")]
     modes = args.modes.split(",")
     trips = args.trips or (300 if args.quick else 1000)
@@ -278,6 +322,10 @@ def main() -> None:
                         line += (f"  {wl} {f['ticks_per_s']:6.1f} ticks/s (median {f['median_ms']:.1f} ms,"
                                  f" p95 {f['p95_ms']:.1f} ms, {f['ticks']} ticks)")
                 print(line + f"  [launch {r['wall_s']:.0f} s{', LOSS' if r['loss_lines'] else ''}]", flush=True)
+        viz = {"ratio": None}
+        if 10 in ns and "processes" in modes and "error" not in results["processes/10"]:
+            viz = viz_overhead(10, 60 if args.quick else 150, tmp, 1, on_runs=[results["processes/10"]])
+            print_viz(viz, 10)
 
     def fig(wl: str, key: str) -> dict:
         out: dict = {}
@@ -310,6 +358,7 @@ def main() -> None:
                                     "dds_end_to_end": round(dds["messages_per_s"]),
                                     "dds_recorded": dds["recorded"], "dds_published": dds["published"]},
         "loss_lines": {k: r.get("loss_lines") for k, r in results.items()},
+        "viz_overhead_ratio_n10": None if viz["ratio"] is None else round(viz["ratio"], 3),
     }))
 
 

@@ -1,30 +1,24 @@
-"""--live: a real Foxglove WebSocket client (websockets) sees
-every topic of a launch advertised with its ros2msg schema, subscribes, and gets CDR that
-decodes to the advertised types; a busy port is one line and exit code 2."""
+"""--live: a real Foxglove WebSocket client (websockets) sees every topic of a launch advertised
+with its ros2msg schema, subscribes, and gets CDR that decodes to the advertised types; a busy
+port or a bad address is one line and exit code 2."""
 from __future__ import annotations
 
 import asyncio
-import json
 import socket
-import struct
 import subprocess
 import sys
-import time
 
 import pytest
 from rclpy.serialization import deserialize_message
 from rosbags.typesys import get_types_from_msg
 
+from foxglove_client import watch
 from launched import Launched
 from sim_world.recording.recorder import import_message_type
 from sim_world.recording.schema import schema_text
 from uav_crowd_common import names
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
-# The protocol the issue names foxglove.websocket.v1 is spoken by foxglove-sdk 0.30.3 under its
-# current name (it refuses the old one with HTTP 400); the Foxglove app offers both.
-SUBPROTOCOL = "foxglove.sdk.v1"
-MESSAGE_DATA = 0x01   # binary opcode: subscription id u32, log time u64, payload
 EXPECTED = {names.VIZ_MAP: "nav_msgs/msg/OccupancyGrid", names.VIZ_UAVS: "visualization_msgs/msg/MarkerArray",
             names.VIZ_TASKS: "visualization_msgs/msg/MarkerArray", names.WORLD_TICK: "uav_crowd_msgs/msg/WorldTick",
             names.WORLD_MAP: "uav_crowd_msgs/msg/GridMap", names.ORCH_METRICS: "uav_crowd_msgs/msg/EpisodeMetrics"}
@@ -37,45 +31,12 @@ def _launch(*extra):
             "--domain-id", str(TEST_DOMAIN_ID), *extra]
 
 
-async def _watch(port: int, run: Launched, timeout_s: float):
-    """Subscribe to every channel as it is advertised; collect (channel, payloads) until the
-    launch ends."""
-    from websockets.asyncio.client import connect
-    from websockets.exceptions import ConnectionClosedOK
-
-    channels, received, subs = {}, {}, {}
-    async with connect(f"ws://127.0.0.1:{port}", subprotocols=[SUBPROTOCOL]) as ws:
-        assert ws.subprotocol == SUBPROTOCOL
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and run.proc.poll() is None:
-            try:
-                frame = await asyncio.wait_for(ws.recv(), timeout=0.5)
-            except asyncio.TimeoutError:
-                continue
-            except ConnectionClosedOK:   # the launch ended: the viz node stopped its server
-                break
-            if isinstance(frame, bytes):
-                assert frame[0] == MESSAGE_DATA
-                sub_id, _log_time = struct.unpack_from("<IQ", frame, 1)
-                received.setdefault(subs[sub_id], []).append(frame[13:])
-                continue
-            msg = json.loads(frame)
-            if msg["op"] == "advertise":
-                new = []
-                for ch in msg["channels"]:
-                    channels[ch["id"]] = ch
-                    subs[len(subs) + 1] = ch["id"]
-                    new.append({"id": len(subs), "channelId": ch["id"]})
-                await ws.send(json.dumps({"op": "subscribe", "subscriptions": new}))
-    return channels, received
-
-
 def test_live_launch_serves_every_topic_to_a_foxglove_client():
     run = Launched(_launch("--episodes", "3", "--live", "0"))
     try:
         assert run.until(lambda: run.find(r"Foxglove WebSocket server on ws://127\.0\.0\.1:(\d+)"), 60), run.text()[-3000:]
         port = int(run.find(r"ws://127\.0\.0\.1:(\d+)")[0].group(1))
-        channels, received = asyncio.run(_watch(port, run, timeout_s=180))
+        channels, received = asyncio.run(watch(port, run.proc, timeout_s=180))
         assert run.proc.wait(timeout=60) == 0, run.text()[-3000:]
     finally:
         run.stop()

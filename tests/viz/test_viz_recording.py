@@ -159,6 +159,27 @@ def test_bag_render_bad_input_is_one_line_exit_2_nothing_written(bag, tmp_path, 
     assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".bag_render")]
 
 
+def test_bag_replay_live_serves_the_recorded_views_to_a_foxglove_client(bag):
+    import asyncio
+
+    from foxglove_client import watch
+    from launched import Launched
+    from uav_crowd_bringup.launcher import find_executable
+
+    run = Launched([str(find_executable("sim_world", "bag_replay")), str(bag), "--live", "0", "--delay", "2",
+                    "--topics", names.VIZ_MAP, names.VIZ_UAVS])
+    try:
+        assert run.until(lambda: run.find(r"ws://127\.0\.0\.1:(\d+)"), 30), run.text()
+        port = int(run.find(r"ws://127\.0\.0\.1:(\d+)")[0].group(1))
+        channels, received = asyncio.run(watch(port, run.proc, timeout_s=60))
+        assert run.proc.wait(timeout=30) == 0, run.text()
+    finally:
+        run.stop()
+    got = {channels[c]["topic"]: len(p) for c, p in received.items()}
+    assert got[names.VIZ_UAVS] == _topics(bag)[names.VIZ_UAVS], "every recorded view, replayed"
+    assert got[names.VIZ_MAP] >= 1
+
+
 def test_bag_replay_drives_the_views_without_the_system(bag, ros_context):
     from nav_msgs.msg import OccupancyGrid
     from rclpy.executors import SingleThreadedExecutor

@@ -1,4 +1,8 @@
-"""Replay a recording: republish its raw CDR at `rate` x the recorded timing, or iterate it."""
+"""Replay a recording: republish its raw CDR at `rate` x the recorded timing, or iterate it.
+
+A recording of a launch with the viz node holds the standard types too (/viz/*: OccupancyGrid,
+MarkerArray, Path), so RViz or Foxglove show the replay without the system; `--live [HOST:]PORT`
+also serves the replayed topics to Foxglove over WebSocket (sim_world.viz.live)."""
 from __future__ import annotations
 
 import argparse
@@ -106,12 +110,16 @@ def main(argv=None) -> None:
     parser.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S",
                         help="wait up to S seconds for a subscriber on every topic first")
     parser.add_argument("--delay", type=float, default=0.5, help="seconds to sleep first (discovery)")
+    parser.add_argument("--live", default="", metavar="[HOST:]PORT",
+                        help="serve the replayed topics to Foxglove (WebSocket), 127.0.0.1 if no HOST")
     args, ros_args = parser.parse_known_args(argv)
     rclpy.init(args=ros_args)
     node = rclpy.create_node("bag_replay")
-    code = 0
+    code, live, executor = 0, None, None
     try:
         replayer = Replayer(node, args.path, rate=args.rate, topics=args.topics or None)
+        if args.live:
+            live, executor = _serve(node, args.live)
         time.sleep(max(0.0, args.delay))
         if args.wait_subscribers > 0 and not replayer.wait_for_subscribers(args.wait_subscribers):
             print("warning: not every topic has a subscriber; replaying anyway", file=sys.stderr)
@@ -126,9 +134,26 @@ def main(argv=None) -> None:
     except KeyboardInterrupt:
         pass
     finally:
+        if live is not None:
+            live.close()
+            executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
     sys.exit(code)
+
+
+def _serve(node, address: str):
+    """A Foxglove server with `node`'s topics, its subscriptions spun in a thread of their own."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    from sim_world.viz.live import LiveServer
+
+    live = LiveServer(node, address)   # ValueError on a bad or busy address
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    threading.Thread(target=executor.spin, daemon=True).start()
+    print(f"Foxglove WebSocket server on ws://{live.address}", flush=True)
+    return live, executor
 
 
 if __name__ == "__main__":

@@ -6,9 +6,10 @@ An observer: it subscribes to the system's topics (sim_world.viz.feed.INPUTS), p
   /viz/uavs           visualization_msgs/MarkerArray: UAVs (colour by owner kind and state),
                       labels (id, energy, rep), trails; per tick
   /viz/tasks          visualization_msgs/MarkerArray: the disaster region and the tasks
-                      (colour by task state); per task-pool update
+                      (colour by task state); when the task pool changes
   /viz/route/<uav>    nav_msgs/Path: the UAV's current planner route (transient local)
-and never anything the lockstep reads. Every message is in the fixed frame `map` (RViz's
+and never anything the lockstep reads; it runs at a lower CPU priority (`niceness`), so on a
+loaded machine the views wait, not the ticks. Every message is in the fixed frame `map` (RViz's
 default fixed frame; the shipped Foxglove layout follows it), so no /tf is needed.
 With `live` = [HOST:]PORT it also serves every topic of the graph to Foxglove (viz.live).
 Owner kinds are not on any topic: like an agent, the node derives episode k itself
@@ -16,6 +17,7 @@ Owner kinds are not on any topic: like an agent, the node derives episode k itse
 """
 from __future__ import annotations
 
+import os
 import sys
 
 from rclpy.node import Node
@@ -51,6 +53,10 @@ class VizNode(Node):
         n_uavs = p("n_uavs", 5, "the run's UAV count (owner kinds)", low=0, high=200, read_only=True)
         live = p("live", "", "[HOST:]PORT of a Foxglove WebSocket server for every topic (host 127.0.0.1 if "
                  "omitted); empty: none", read_only=True)
+        niceness = p("niceness", 10, "added to the process's nice value: the lockstep nodes get the CPU first",
+                     low=0, high=19, read_only=True)
+        if niceness:
+            os.nice(niceness)
         self.scenarios = resolve_scenarios(scenario or None, n_uavs=n_uavs)
         self.scene = Scene()
         self.pub_map = self.create_publisher(messages.OccupancyGrid, names.VIZ_MAP, qos.MAP)

@@ -115,9 +115,11 @@ class Scene:
         return True
 
     def on_tasks(self, episode: int, tasks: Sequence[TaskView]) -> bool:
-        if episode != self.episode:
+        """The task pool (every tick); False when it is stale or has not changed."""
+        tasks = list(tasks)
+        if episode != self.episode or tasks == self.tasks:
             return False
-        self.tasks = list(tasks)
+        self.tasks = tasks
         return True
 
     def on_assignments(self, episode: int, assigned: Sequence[Tuple[str, Cell, Sequence[Cell]]],
