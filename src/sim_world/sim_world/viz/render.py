@@ -93,7 +93,10 @@ def write_gif(frames: List, out: str, frame_ms: int) -> None:
     folder = os.path.dirname(os.path.abspath(out))
     fd, tmp = tempfile.mkstemp(prefix=".bag_render-", suffix=".gif", dir=folder)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
     try:
+        os.chmod(tmp, 0o666 & ~umask)   # as an ordinary new file, not mkstemp's 0600
         frames[0].save(tmp, save_all=True, append_images=frames[1:], duration=frame_ms, loop=0,
                        optimize=True)
         os.replace(tmp, out)
