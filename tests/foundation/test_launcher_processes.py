@@ -12,7 +12,7 @@ import rclpy
 from launched import Launched, alive
 from uav_crowd_bringup.launcher import NodeSpec, find_executable, ros_args
 
-EXPECTED = {"world", "orchestrator", "planner", "uav_0", "uav_1"}
+EXPECTED = {"world", "viz", "orchestrator", "planner", "uav_0", "uav_1"}   # viz: on by default
 
 
 class LaunchProcess(Launched):

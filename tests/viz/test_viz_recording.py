@@ -88,10 +88,18 @@ def _topics(bag):
 
 
 def test_standard_types_are_recorded_and_decode_with_a_stock_reader(bag):
-    counts = _topics(bag)
     ticks = _messages(bag, names.WORLD_TICK)
-    assert counts[names.VIZ_UAVS] == len(ticks) + EPISODES, "one UAV view per tick (and a clear per map)"
-    assert counts[names.VIZ_MAP] == EPISODES
+    views = [v.markers[0].header.stamp for v in _messages(bag, names.VIZ_UAVS)]
+    tick_stamps = [(t.episode, t.stamp) for t in ticks]
+    of_ticks = [s for s in views if any(s == ts for _, ts in tick_stamps)]
+    assert len(views) - len(of_ticks) == EPISODES, "the other views: one clear per map"
+    assert len(of_ticks) == len(set((s.sec, s.nanosec) for s in of_ticks)), "one view per tick at most"
+    # every tick has its view, but the last ticks may not: the world closes its recording when it
+    # finishes, and a view the observer publishes after that is not in it
+    first = [ts for k, ts in tick_stamps if k < EPISODES - 1]
+    assert all(ts in of_ticks for ts in first), "every tick of the episodes before the last has its view"
+    assert len(of_ticks) >= len(first) + 1
+    assert _topics(bag)[names.VIZ_MAP] == EPISODES
     run = subprocess.run([sys.executable, "-I", "-c", STOCK_READER, str(bag), *STANDARD],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stderr
@@ -201,7 +209,7 @@ def test_bag_replay_drives_the_views_without_the_system(bag, ros_context):
     spinner.start()
     try:
         assert replayer.wait_for_subscribers(10.0)
-        assert replayer.run() == _topics(bag)[names.VIZ_UAVS] + EPISODES
+        assert replayer.run() == _topics(bag)[names.VIZ_UAVS] + _topics(bag)[names.VIZ_MAP]
         deadline = time.monotonic() + 10
         while len(got) < replayer.published[names.VIZ_UAVS] and time.monotonic() < deadline:
             time.sleep(0.05)

@@ -79,9 +79,11 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
                                  "record": args.record,
                                  # launched without the planner: do not wait for it
                                  **({} if "planner" in wanted else {"wait_for_planner": False})}))
-    if args.viz:   # an observer: started early, so the recorder has its topics before tick 0
+    if "world" in wanted and getattr(args, "viz", True):
+        # the views go with the world; an observer, started early so that the recorder has its
+        # topics before tick 0
         specs.append(spec("sim_world", "viz", names.NODE_VIZ, "sim_world.viz.node:VizNode",
-                          extra={**episode, "live": args.live}))
+                          extra={**episode, "live": getattr(args, "live", "")}))
     if "orchestrator" in wanted:
         specs.append(spec("edge_orchestrator", "orchestrator", names.NODE_ORCHESTRATOR,
                           "edge_orchestrator.node:OrchestratorNode",
@@ -102,8 +104,8 @@ def check_live(args: argparse.Namespace) -> None:
     """--live: a well-formed address whose port is free; ValueError (one line) otherwise."""
     if not args.live:
         return
-    if not args.viz:
-        raise ValueError("--live needs the viz node (drop --no-viz)")
+    if not args.viz or "world" not in args.nodes.split(","):
+        raise ValueError("--live needs the viz node, which starts with the world (drop --no-viz)")
     import socket
 
     from sim_world.viz.live import parse_address

@@ -8,9 +8,10 @@ An observer: it subscribes to the system's topics (sim_world.viz.feed.INPUTS), p
   /viz/tasks          visualization_msgs/MarkerArray: the disaster region and the tasks
                       (colour by task state); when the task pool changes
   /viz/route/<uav>    nav_msgs/Path: the UAV's current planner route (transient local)
-and never anything the lockstep reads; it runs at a lower CPU priority (`niceness`), so on a
-loaded machine the views wait, not the ticks. Every message is in the fixed frame `map` (RViz's
-default fixed frame; the shipped Foxglove layout follows it), so no /tf is needed.
+and never anything the lockstep reads. The views of a tick carry the WorldTick's stamp (the
+task views the TaskArray's). On a loaded machine `niceness` lets the views wait, not the ticks.
+Every message is in the fixed frame `map` (RViz's default fixed frame; the shipped Foxglove
+layout follows it), so no /tf is needed.
 With `live` = [HOST:]PORT it also serves every topic of the graph to Foxglove (viz.live).
 Owner kinds are not on any topic: like an agent, the node derives episode k itself
 (sample_episode with the run's scenario and seed) when the map of k arrives.
@@ -53,10 +54,12 @@ class VizNode(Node):
         n_uavs = p("n_uavs", 5, "the run's UAV count (owner kinds)", low=0, high=200, read_only=True)
         live = p("live", "", "[HOST:]PORT of a Foxglove WebSocket server for every topic (host 127.0.0.1 if "
                  "omitted); empty: none", read_only=True)
-        niceness = p("niceness", 10, "added to the process's nice value: the lockstep nodes get the CPU first",
-                     low=0, high=19, read_only=True)
-        if niceness:
-            os.nice(niceness)
+        # Lowered once the first tick came, not before: starved while starting up, the node
+        # could miss the first ticks (the world does not wait for an observer). Off by default:
+        # a niced node lags, and views it has not published when the world closes its
+        # recording are not in it.
+        self.niceness = p("niceness", 0, "added to the process's nice value once the run ticks (the lockstep "
+                          "nodes get the CPU first); 0: unchanged", low=0, high=19, read_only=True)
         self.scenarios = resolve_scenarios(scenario or None, n_uavs=n_uavs)
         self.scene = Scene()
         self.pub_map = self.create_publisher(messages.OccupancyGrid, names.VIZ_MAP, qos.MAP)
@@ -80,10 +83,16 @@ class VizNode(Node):
                                f"{names.VIZ_ROUTE_PREFIX}<uav> in frame '{names.VIZ_FRAME}'")
 
     def _on_input(self, topic: str, msg) -> None:
+        if self.niceness and topic == names.WORLD_TICK:
+            os.nice(self.niceness)
+            self.niceness = 0
         changed = feed(self.scene, topic, msg)
         if not changed:
             return
-        stamp = self.get_clock().now().to_msg()
+        # a view of a tick (or task pool) carries its stamp: viewers and tests match them up
+        stamp = getattr(msg, "stamp", None)
+        if stamp is None or (stamp.sec == 0 and stamp.nanosec == 0):
+            stamp = self.get_clock().now().to_msg()
         if MAP in changed:
             self._owner_kinds(self.scene.episode)
             self.pub_map.publish(messages.occupancy_grid(self.scene.grid, stamp))
