@@ -13,6 +13,7 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>service_msgs</exec_depend>
   <exec_depend>uav_crowd_common</exec_depend>
   <exec_depend>edge_orchestrator</exec_depend>
 

@@ -7,6 +7,8 @@ from __future__ import annotations
 from collections import defaultdict
 from typing import Set
 
+from service_msgs.msg import ServiceEventInfo
+
 from uav_crowd_common import names
 
 from .scene import GridView, Scene, TaskView
@@ -14,7 +16,6 @@ from .standard import LABELS_NS, UAV_NS_PREFIX
 from .style import PENALTY_MODE
 
 MAP, UAVS, TASKS, RESULTS = "map", "uavs", "tasks", "results"
-RESPONSE_SENT = 2   # service_msgs/ServiceEventInfo.RESPONSE_SENT
 INPUTS = {
     names.WORLD_MAP: "uav_crowd_msgs/msg/GridMap",
     names.WORLD_TICK: "uav_crowd_msgs/msg/WorldTick",
@@ -63,7 +64,7 @@ def feed(scene: Scene, topic: str, msg) -> Set[str]:
             int(msg.episode), [(a.uav_id, _cell(a.goal), [_cell(c) for c in a.waypoints]) for a in msg.assignments],
             [w.uav_id for w in msg.withdrawals]))
     if topic == names.SRV_PLAN_ROUTE_EVENTS:
-        if int(msg.info.event_type) != RESPONSE_SENT or not msg.response or not msg.response[0].success:
+        if int(msg.info.event_type) != ServiceEventInfo.RESPONSE_SENT or not msg.response or not msg.response[0].success:
             return set()
         uav_id = scene.on_route([_cell(c) for c in msg.response[0].waypoints])
         return {uav_id} if uav_id else set()

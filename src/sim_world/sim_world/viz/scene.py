@@ -1,4 +1,4 @@
-"""What a viewer of a run knows, built from the system's topics (no rclpy, no messages).
+"""What a viewer of a run knows, built from the system's topics (no rclpy; plain values in).
 
 One Scene is fed by the viz node (live) and by bag_render (from a recording) through
 sim_world.viz.feed, so the two show the same thing. Codes (UAV and task states) are the
