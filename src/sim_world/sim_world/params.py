@@ -1,5 +1,5 @@
-"""The world node's ROS parameters (the node declares from this table; --help and
-docs/parameters.md print it)."""
+"""The ROS parameters of the world and viz nodes (each node declares from its table; --help
+and docs/parameters.md print them)."""
 from __future__ import annotations
 
 from uav_crowd_common.params import NodeParams, Param
@@ -21,4 +21,17 @@ WORLD = NodeParams("sim_world", "world_node", "Owns simulated time, the map and 
     Param("exit_after_discovery", False, "finish once every peer is discovered (a graph check)"),
     Param("wait_for_planner", True, "discovery waits for the planner too; false: start without it (agents fly on the policy alone)", read_only=True),
     Param("record", "", "MCAP file to record every topic to (must not exist yet); empty: no recording", read_only=True),
+))
+
+VIZ = NodeParams("sim_world", "viz", "An observer: the run in standard ROS types (nav_msgs/OccupancyGrid, "
+                 "visualization_msgs/MarkerArray, nav_msgs/Path) for Foxglove and RViz, and optionally "
+                 "a live Foxglove WebSocket server for every topic.", (
+    Param("scenario", "", "the run's scenario file or folder (owner kinds); empty: the embedded default", read_only=True),
+    Param("seed", 0, "the run's base seed (owner kinds)", low=0, high=2**31 - 1, read_only=True),
+    Param("n_uavs", 5, "the run's UAV count (owner kinds)", low=1, high=200, read_only=True),
+    Param("live", "", "[HOST:]PORT of a Foxglove WebSocket server for every topic (host 127.0.0.1 if omitted); empty: none", read_only=True),
+    # lowered once the first tick came, not before: starved while starting up, the node could
+    # miss the first ticks (the world does not wait for an observer); off by default: a niced
+    # node lags, and views it has not published when the world closes its recording are lost
+    Param("niceness", 0, "added to the process's nice value once the run ticks (the lockstep nodes get the CPU first); 0: unchanged", low=0, high=19, read_only=True),
 ))

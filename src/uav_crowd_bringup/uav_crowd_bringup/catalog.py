@@ -14,11 +14,11 @@ def node_tables() -> dict[tuple[str, str], NodeParams]:
     """(package, executable) -> the table that node declares from."""
     from edge_orchestrator.params import ORCHESTRATOR
     from planner_node.params import PLANNER
-    from sim_world.params import WORLD
+    from sim_world.params import VIZ, WORLD
     from sim_world.recording.recorder import RECORDER
     from uav_agent.params import AGENT
 
-    return {(t.package, t.executable): t for t in (WORLD, ORCHESTRATOR, PLANNER, AGENT, RECORDER)}
+    return {(t.package, t.executable): t for t in (WORLD, ORCHESTRATOR, PLANNER, AGENT, RECORDER, VIZ)}
 
 
 HEADER = """# ROS parameters of every node

@@ -30,7 +30,7 @@ def plan_launch(args: argparse.Namespace) -> tuple[list[NodeSpec], list[str]]:
     """The launch's nodes, their parameters typed by the nodes' descriptors, and every
     problem found (empty: safe to start)."""
     from uav_crowd_bringup.catalog import node_tables
-    from uav_crowd_bringup.system import system_specs
+    from uav_crowd_bringup.system import check_live, system_specs
 
     problems = _option_problems(args)
     if problems:
@@ -48,6 +48,10 @@ def plan_launch(args: argparse.Namespace) -> tuple[list[NodeSpec], list[str]]:
     if args.params_file:
         problems += _params_file(args.params_file, specs, table_of)
     problems += _files(args, specs)
+    try:
+        check_live(args)
+    except ValueError as err:
+        problems.append(str(err))
     return specs, problems
 
 

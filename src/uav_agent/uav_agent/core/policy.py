@@ -72,7 +72,7 @@ def save_checkpoint(model, meta: dict, out_dir, name: str) -> pathlib.Path:
     returns the .pt path."""
     import torch
 
-    for key in ("algo", "action_set", "obs_dim", "hidden", "activation"):
+    for key in META_KEYS:
         if key not in meta:
             raise ValueError(f"meta: missing {key!r}")
     out = pathlib.Path(out_dir)
@@ -113,8 +113,18 @@ def _resolve(name_or_path) -> pathlib.Path:
     return p
 
 
+META_KEYS = ("algo", "action_set", "obs_dim", "hidden", "activation")
+
+
 def _meta(pt: pathlib.Path) -> dict:
-    meta = json.loads(pt.with_suffix(".json").read_text())
+    path = pt.with_suffix(".json")
+    try:
+        meta = json.loads(path.read_text())
+    except (OSError, ValueError) as err:
+        raise ValueError(f"policy: {pt.name}: its metadata {path.name} is unreadable ({err})") from None
+    missing = [k for k in META_KEYS if not isinstance(meta, dict) or k not in meta]
+    if missing:
+        raise ValueError(f"policy: {pt.name}: its metadata {path.name} lacks {', '.join(missing)}")
     ObservationSpec.from_meta(meta)  # a recorded obs_dim that its mode cannot have fails here
     return meta
 
