@@ -48,3 +48,42 @@ def _refuses_its_parameters():
 def test_bad_input_while_starting_is_exit_code_2_with_the_reason(capsys):
     assert run_nodes([_refuses_its_parameters]) == 2
     assert "error: uav_index: must be in [0, 4]" in capsys.readouterr().err
+
+
+_HANGS_IN_TEARDOWN = '''
+import sys, time
+import rclpy
+from rclpy.node import Node
+from uav_crowd_common.runtime import run_nodes
+
+class Done(Node):
+    """Ends the run at once, then hangs in destroy_node as rcl's teardown did here."""
+    exit_code = 3
+    def __init__(self):
+        super().__init__("runtime_teardown_probe")
+        self.create_timer(0.01, rclpy.shutdown)
+    def close(self):
+        print("closed: results written", flush=True)
+    def destroy_node(self):
+        time.sleep(60)
+
+sys.exit(run_nodes([Done], args=["probe"]))
+'''
+
+
+def test_a_teardown_that_hangs_ends_with_the_runs_exit_code(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    from uav_crowd_common.runtime import TEARDOWN_S
+
+    script = tmp_path / "probe.py"
+    script.write_text(_HANGS_IN_TEARDOWN)
+    start = time.monotonic()
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=30)
+    took = time.monotonic() - start
+    assert run.returncode == 3, run.stderr
+    assert "closed: results written" in run.stdout
+    assert f"rcl teardown did not finish in {TEARDOWN_S:g} s" in run.stderr
+    assert took < 30 - 1   # ended by its own watchdog, not by the sleep

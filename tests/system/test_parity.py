@@ -32,7 +32,9 @@ def launch_system(tmp_path, domain_id, method, seed, scenario=None):
     bag = tmp_path / f"{method}-{seed}.mcap"
     cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", str(N_UAVS),
            "--episodes", str(EPISODES), "--seed", str(seed), "--method", method,
-           "--domain-id", str(domain_id), "--record", str(bag)]
+           "--domain-id", str(domain_id), "--record", str(bag),
+           # the runner's planner always answers: so must the node, even on a loaded machine
+           "--param", "all:planner_timeout_s=30"]
     if scenario:
         cmd += ["--scenario", str(scenario)]
     try:
@@ -41,7 +43,9 @@ def launch_system(tmp_path, domain_id, method, seed, scenario=None):
         out = err.stdout.decode() if isinstance(err.stdout, bytes) else (err.stdout or "")
         raise AssertionError(f"the launch did not finish in 240 s; its output ended:\n{out[-6000:]}") from None
     assert run.returncode == 0, run.stdout[-4000:]
-    assert "answers lost" not in run.stdout and "applied without" not in run.stdout, run.stdout[-4000:]
+    for lapse in ("answers lost", "applied without", "flying on the policy alone"):
+        said = [line for line in run.stdout.splitlines() if lapse in line]
+        assert not said, f"{lapse!r}:\n" + "\n".join(said[:10])
     return [metrics_from_msg(msg) for _t, _type, msg, _ in iter_messages(str(bag), [names.ORCH_METRICS])]
 
 

@@ -90,9 +90,33 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
             close = getattr(node, "close", None)
             if close is not None:
                 close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return getattr(nodes[0], "exit_code", code) if nodes and code == 0 else code
+        failing = sys.exc_info()[1] is not None
+        result = 1 if failing else (getattr(nodes[0], "exit_code", code) if nodes and code == 0 else code)
+        _tear_down(nodes, prog, result)
+    return result
+
+
+TEARDOWN_S = 4.0   # below the launcher's stop timeout (10 s)
+
+
+def _tear_down(nodes, prog: str, code: int) -> None:
+    """Destroy the nodes and the context. Their work is done and said (close()); if rcl's
+    node destruction hangs (seen here on a loaded machine: a participant's deletion inside
+    rclpy Node.destroy_node never returned), the process exits with its code after
+    TEARDOWN_S instead of being killed, saying so."""
+    def abandon():
+        print(f"[{prog}] rcl teardown did not finish in {TEARDOWN_S:g} s; exiting without it",
+              file=sys.__stderr__, flush=True)
+        sys.stdout.flush()
+        os._exit(code)
+
+    watchdog = threading.Timer(TEARDOWN_S, abandon)
+    watchdog.daemon = True
+    watchdog.start()
+    for node in nodes:
+        node.destroy_node()
+    rclpy.try_shutdown()
+    watchdog.cancel()
 
 
 def _missing_params_files(argv: list[str]) -> str:
