@@ -57,7 +57,8 @@ from rclpy.node import Node
 from uav_crowd_common.runtime import run_nodes
 
 class Done(Node):
-    """Ends the run at once, then hangs in destroy_node as rcl's teardown did here."""
+    """Ends the run at once, then hangs in destroy_node as rcl's teardown did here (in C,
+    holding the GIL: a blocking sleep stands in for it)."""
     exit_code = 3
     def __init__(self):
         super().__init__("runtime_teardown_probe")
@@ -71,19 +72,15 @@ sys.exit(run_nodes([Done], args=["probe"]))
 '''
 
 
-def test_a_teardown_that_hangs_ends_with_the_runs_exit_code(tmp_path):
+def test_a_teardown_that_hangs_is_ended_by_its_watchdog_after_saying_where(tmp_path):
     import subprocess
     import sys
-    import time
 
-    from uav_crowd_common.runtime import TEARDOWN_S
+    from uav_crowd_common.teardown import TEARDOWN_SIGNAL
 
     script = tmp_path / "probe.py"
     script.write_text(_HANGS_IN_TEARDOWN)
-    start = time.monotonic()
     run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=30)
-    took = time.monotonic() - start
-    assert run.returncode == 3, run.stderr
+    assert run.returncode == -TEARDOWN_SIGNAL, run.stderr   # not the 60 s sleep, not a kill
     assert "closed: results written" in run.stdout
-    assert f"rcl teardown did not finish in {TEARDOWN_S:g} s" in run.stderr
-    assert took < 30 - 1   # ended by its own watchdog, not by the sleep
+    assert "in destroy_node" in run.stderr   # faulthandler's stacks: where it hung

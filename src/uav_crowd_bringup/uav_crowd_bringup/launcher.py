@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional, TextIO
 
+from uav_crowd_common.teardown import TEARDOWN_SIGNAL
+
 DEFAULT_STOP_TIMEOUT_S = 10.0   # 13 processes tearing down DDS at once on 2 loaded cores
 
 
@@ -126,6 +128,7 @@ class Launcher:
         self.out = out
         self.procs: dict[str, subprocess.Popen] = {}
         self._readers: list[threading.Thread] = []
+        self._teardown_hung: set[str] = set()
         self._lock = threading.Lock()
         self._stopping = False
         self._signalled = threading.Event()
@@ -153,6 +156,16 @@ class Launcher:
             reader.start()
             self._readers.append(reader)
 
+    def _status(self, name: str, proc) -> int:
+        """A node's exit status; one ended by its own teardown watchdog (runtime.TEARDOWN_SIGNAL:
+        its work done and closed, only rcl's teardown hung) counts as a clean exit, said once."""
+        if proc.returncode == -TEARDOWN_SIGNAL:
+            if name not in self._teardown_hung:
+                self._teardown_hung.add(name)
+                self.log(f"{name}: rcl teardown hung after the node closed; ended by its watchdog")
+            return 0
+        return proc.returncode
+
     def request_stop(self, *_args) -> None:
         self._signalled.set()
 
@@ -164,7 +177,7 @@ class Launcher:
             if self._signalled.is_set():
                 self.log("stop requested")
                 break
-            finished = {n: p.returncode for n, p in self.procs.items() if p.poll() is not None}
+            finished = {n: self._status(n, p) for n, p in self.procs.items() if p.poll() is not None}
             crashed = {n: c for n, c in finished.items() if c != 0}
             if crashed:
                 for name, code in crashed.items():
@@ -204,7 +217,7 @@ class Launcher:
             deadline = time.monotonic() + 2.0
         for name, proc in live.items():
             proc.wait()
-            if proc.returncode not in (0, -signal.SIGINT) and status == 0:
+            if self._status(name, proc) not in (0, -signal.SIGINT) and status == 0:
                 self.log(f"node {name} exited with {proc.returncode} while stopping")
                 status = 1
         for reader in self._readers:

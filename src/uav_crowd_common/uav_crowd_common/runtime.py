@@ -16,6 +16,7 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, Si
 
 from uav_crowd_common.cli import USER_ERRORS, debug_wanted, report
 from uav_crowd_common.params import NodeParams
+from uav_crowd_common.teardown import TEARDOWN_S, TEARDOWN_SIGNAL
 
 
 def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
@@ -96,27 +97,27 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
     return result
 
 
-TEARDOWN_S = 4.0   # below the launcher's stop timeout (10 s)
-
-
 def _tear_down(nodes, prog: str, code: int) -> None:
-    """Destroy the nodes and the context. Their work is done and said (close()); if rcl's
-    node destruction hangs (seen here on a loaded machine: a participant's deletion inside
-    rclpy Node.destroy_node never returned), the process exits with its code after
-    TEARDOWN_S instead of being killed, saying so."""
-    def abandon():
-        print(f"[{prog}] rcl teardown did not finish in {TEARDOWN_S:g} s; exiting without it",
-              file=sys.__stderr__, flush=True)
-        sys.stdout.flush()
-        os._exit(code)
-
-    watchdog = threading.Timer(TEARDOWN_S, abandon)
-    watchdog.daemon = True
-    watchdog.start()
-    for node in nodes:
-        node.destroy_node()
-    rclpy.try_shutdown()
-    watchdog.cancel()
+    """Destroy the nodes and the context. Their work is done and said (close()). rcl's node
+    destruction has hung here on a loaded machine (rclpy Node.destroy_node never returned,
+    holding the GIL, so no Python-level timer can end it): a kernel alarm with the default
+    action ends the process then (status -SIGALRM, which the launcher reads as a teardown
+    that hung, not a failure), after faulthandler, which needs no GIL either, has printed
+    where it hung."""
+    armed = threading.current_thread() is threading.main_thread()
+    if armed:
+        previous = signal.signal(TEARDOWN_SIGNAL, signal.SIG_DFL)
+        faulthandler.dump_traceback_later(TEARDOWN_S - 0.5, file=sys.__stderr__)
+        signal.alarm(TEARDOWN_S)
+    try:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    finally:
+        if armed:
+            signal.alarm(0)
+            faulthandler.cancel_dump_traceback_later()
+            signal.signal(TEARDOWN_SIGNAL, previous)
 
 
 def _missing_params_files(argv: list[str]) -> str:
