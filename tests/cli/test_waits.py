@@ -43,3 +43,37 @@ def test_waiting_is_reported_at_most_every_interval(monkeypatch):
     assert "discovery_timeout_s 20" in node.logged[0]
     node.seen = EXPECTED
     assert graph.missing_peers(node, EXPECTED) == [] and len(node.logged) == 1
+
+
+class _FirstTick:
+    """What WorldNode._report_first_tick reads of the world node while tick 0 waits."""
+
+    def __init__(self):
+        self.episode, self.first_tick_timeout_s, self._first_tick_reported = 2, 10.0, 0.0
+        self._answers, self._assignments, self.logged, self.now = {0: "answer"}, None, [], 0.0
+
+    def _waited(self):
+        return self.now
+
+    def _awaited(self):
+        return [0, 1, 2]
+
+    def get_logger(self):
+        return self
+
+    def info(self, text):
+        self.logged.append(text)
+
+
+def test_the_first_tick_wait_says_who_answered_every_interval():
+    from sim_world.node import WorldNode
+
+    world = _FirstTick()
+    for now in (0.5, 2.1, 3.0, 4.2):
+        world.now = now
+        WorldNode._report_first_tick(world)
+    assert world.logged == [
+        "episode 2 tick 0: waiting for the agents' first answers (they register first): 1 of 3 in, "
+        "no dispatch yet, 2 s of first_tick_timeout_s 10",
+        "episode 2 tick 0: waiting for the agents' first answers (they register first): 1 of 3 in, "
+        "no dispatch yet, 4 s of first_tick_timeout_s 10"]

@@ -25,7 +25,7 @@ from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import resolve_scenarios
 from sim_world.params import WORLD
 from uav_crowd_common import names, qos
-from uav_crowd_common.graph import missing_endpoints, missing_peers
+from uav_crowd_common.graph import REPORT_EVERY_S, missing_endpoints, missing_peers
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
 
@@ -91,6 +91,7 @@ class WorldNode(Node):
     # ------------------------------------------------------------ phases
     def _enter(self, phase: str) -> None:
         self._phase, self._phase_since = phase, time.monotonic()
+        self._first_tick_reported = 0.0
         if phase == "tick":
             self._watchdog.cancel()
         elif self._watchdog.is_canceled():
@@ -112,12 +113,27 @@ class WorldNode(Node):
                 f"{[names.agent_name(i) for i in missing] or 'none'}"
                 f"{'' if self._assignments is not None else ' and no dispatch from the orchestrator'}")
             self._step()
+        elif self._phase == "tick" and self.stepper.tick == 0:
+            self._report_first_tick()
         elif self._phase == "metrics" and (len(self.metrics) > self._episodes_done
                                            or self._waited() >= self.tick_timeout_s * 5):
             if len(self.metrics) <= self._episodes_done:
                 self.get_logger().error(f"no metrics for episode {self.episode} from the orchestrator")
                 self.exit_code = 4
             self._next_episode()
+
+    def _report_first_tick(self) -> None:
+        """Tick 0 waits while the agents register: say so every REPORT_EVERY_S."""
+        waited = self._waited()
+        if waited < self._first_tick_reported + REPORT_EVERY_S:
+            return
+        self._first_tick_reported = waited
+        awaited = self._awaited()
+        self.get_logger().info(
+            f"episode {self.episode} tick 0: waiting for the agents' first answers (they register "
+            f"first): {sum(i in self._answers for i in awaited)} of {len(awaited)} in, "
+            f"{'' if self._assignments is not None else 'no dispatch yet, '}"
+            f"{waited:.0f} s of first_tick_timeout_s {self.first_tick_timeout_s:g}")
 
     def _discover(self) -> None:
         graph_check = self.exit_after_discovery or self.episodes == 0
