@@ -40,6 +40,21 @@ def view_of(entry) -> UavView:
                    bool(entry.collided), bool(entry.crashed), bool(entry.out_of_energy), bool(entry.dropped))
 
 
+def map_differs(msg, spec) -> Optional[str]:
+    """Why the world's GridMap is not the map derived here for the episode, or None."""
+    from sim_world.conversions import grid_map_from_msg
+
+    try:
+        grid = grid_map_from_msg(msg)
+    except ValueError as err:
+        return f"bad map message: {err}"
+    if (grid.size == spec.grid.size and np.array_equal(grid.blocked(), spec.grid.blocked())
+            and int(msg.t_max) == int(spec.config.t_max)):
+        return None
+    return ("the world's map differs from the one derived here (scenario, seed and n_uavs must "
+            "match the world's)")
+
+
 def assignments_of(entries) -> list:
     """(uav_id, task_id, goal) of each TaskAssignment (assignments or withdrawals)."""
     return [(e.uav_id, e.task_id, cell_of(e.goal)) for e in entries]

@@ -26,7 +26,6 @@ from uav_crowd_msgs.srv import PlanRoute, RegisterUav
 from edge_orchestrator import conversions as orch_conv
 from edge_orchestrator.core.credentials import CredentialAuthority, load_secret
 from edge_orchestrator.core.messages import Participant
-from sim_world.conversions import grid_map_from_msg
 from sim_world.core.distance import distance_field
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import resolve_scenarios
@@ -44,18 +43,11 @@ class AgentNode(Node):
     def __init__(self, node_name: str = "uav_0", **kwargs):
         super().__init__(node_name, **kwargs)
         v = declare_all(self, AGENT)
-        self.uav_index = v["uav_index"]
-        self.scenario_path = v["scenario"]
-        self.seed = v["seed"]
-        self.n_uavs = v["n_uavs"]
-        self.policy_name = v["policy"]
-        self.planner = v["planner"]
-        self.lookahead = v["lookahead"]
-        self.planner_budget_s = v["planner_budget_s"]
-        self.planner_timeout_s = v["planner_timeout_s"]
+        self.uav_index, self.scenario_path, self.seed, self.n_uavs = (v[k] for k in ("uav_index", "scenario", "seed", "n_uavs"))
+        self.policy_name, self.planner, self.lookahead = v["policy"], v["planner"], v["lookahead"]
+        self.planner_budget_s, self.planner_timeout_s = v["planner_budget_s"], v["planner_timeout_s"]
         self.heartbeat_deadline_s = v["heartbeat_deadline_s"]
-        self.tick_timeout_s = v["tick_timeout_s"]
-        self.first_tick_timeout_s = v["first_tick_timeout_s"]
+        self.tick_timeout_s, self.first_tick_timeout_s = v["tick_timeout_s"], v["first_tick_timeout_s"]
         self.add_post_set_parameters_callback(self._on_params_set)   # the two timeouts may change
         self.uav_id = names.agent_name(self.uav_index)
         if self.uav_id != self.get_name():
@@ -140,17 +132,10 @@ class AgentNode(Node):
         self._register()
 
     def _check_map(self, msg: GridMapMsg, spec) -> None:
-        try:
-            grid = grid_map_from_msg(msg)
-            same = (grid.size == spec.grid.size and np.array_equal(grid.blocked(), spec.grid.blocked())
-                    and int(msg.t_max) == int(spec.config.t_max))
-        except ValueError as err:
-            same = False
-            self.get_logger().error(f"episode {msg.episode}: bad map message: {err}")
-        if not same:
+        why = conv.map_differs(msg, spec)
+        if why:
             self.stats["map_mismatches"] += 1
-            self.get_logger().error(f"episode {msg.episode}: the world's map differs from the one derived here "
-                                    f"(scenario, seed and n_uavs must match the world's)")
+            self.get_logger().error(f"episode {msg.episode}: {why}")
 
     def _register(self) -> None:
         ep = self.ep

@@ -1,0 +1,69 @@
+"""`make paper`'s evaluator on this tree beside an earlier commit, interleaved runs, CPU time.
+
+    python benchmarks/paper_speed.py --base b074b21 [--rounds 4] [--seeds 0 --episodes 20]
+
+The earlier commit is checked out into a temporary git worktree; its packages are put first
+on PYTHONPATH (the evaluator is pure Python, no build needed) and both sides run the same
+reduced `python -m uav_crowd_eval.cli` workload in alternation, so machine noise falls on
+both. Prints each run's user CPU seconds and, last, a JSON line with the medians and
+`ratio_new_over_base` (< 1: this tree is faster).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def _packages(tree: pathlib.Path) -> str:
+    return os.pathsep.join(str(p) for p in sorted((tree / "src").iterdir()) if (p / "setup.py").exists())
+
+
+def _run(pythonpath: str, out: str, seeds: str, episodes: int) -> float:
+    """User CPU seconds of one evaluator run (its own child process)."""
+    env = dict(os.environ, PYTHONPATH=pythonpath + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime
+    subprocess.run([sys.executable, "-m", "uav_crowd_eval.cli", "--out", out, "--no-progress",
+                    "--seeds", seeds, "--episodes", str(episodes)],
+                   env=env, check=True, stdout=subprocess.DEVNULL)
+    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime - before
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--base", required=True, help="the earlier commit to compare with")
+    ap.add_argument("--rounds", type=int, default=4)
+    ap.add_argument("--seeds", default="0")
+    ap.add_argument("--episodes", type=int, default=20)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        base_tree = pathlib.Path(tmp) / "base"
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(base_tree),
+                        args.base], check=True)
+        try:
+            times = {"base": [], "new": []}
+            for r in range(args.rounds):
+                for side, path in (("base", _packages(base_tree)), ("new", "")):
+                    out = str(pathlib.Path(tmp) / f"{side}{r}")
+                    times[side].append(_run(path, out, args.seeds, args.episodes))
+                    print(f"round {r + 1} {side}: {times[side][-1]:.2f} s CPU", flush=True)
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(base_tree)],
+                           check=False)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(json.dumps({"base": args.base, "cpu_s_median.base": round(med["base"], 3),
+                      "cpu_s_median.new": round(med["new"], 3),
+                      "ratio_new_over_base": round(med["new"] / med["base"], 3),
+                      "runs": times}))
+
+
+if __name__ == "__main__":
+    main()
