@@ -79,7 +79,7 @@ def test_all_nodes_discover_each_other_and_sigint_stops_them_cleanly(launch, ros
     lp = launch(*ENDLESS)
     seen = _graph_names(ros_context, timeout_s=10.0)
     assert EXPECTED <= seen, f"missing from the graph: {EXPECTED - seen}"
-    assert lp.until(lambda: any("discovered all 4 peers" in l for l in lp.lines), 10.0), lp.lines
+    assert lp.until(lambda: any("discovered all 5 peers" in l for l in lp.lines), 10.0), lp.lines
     assert all(any(l.startswith(f"[{n}] ") for l in lp.lines) for n in EXPECTED), \
         "every node's output is prefixed with its name"
     pids = lp.pids()
@@ -113,4 +113,4 @@ def test_world_finishing_ends_the_launch_with_status_zero(launch):
 def test_in_process_mode_runs_every_node_in_one_process(launch):
     lp = launch("--in-process", "--param", "world:exit_after_discovery=true")
     assert lp.proc.wait(timeout=30) == 0, "\n".join(lp.lines)
-    assert any("discovered all 4 peers" in l for l in lp.lines), "\n".join(lp.lines)
+    assert any("discovered all 5 peers" in l for l in lp.lines), "\n".join(lp.lines)

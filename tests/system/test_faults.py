@@ -182,7 +182,7 @@ def test_a_hung_planner_costs_each_agent_one_bounded_wait(start, ros_context):
         node.destroy_node()
         spinner.join(timeout=5.0)
     out = system.text()
-    assert re.search(r"\[world\] .*discovered all 5 peers: orchestrator, planner", out), out[-4000:]
+    assert re.search(r"\[world\] .*discovered all 6 peers: orchestrator, planner, viz", out), out[-4000:]
     # every route asked for fell back after its bounded wait: "no route within" once the hung
     # server took the request; "not available" while rclpy holds the server as busy
     n = _agents_fell_back(out, rf"no route within {timeout_s} s|/planner/plan_route is not available within {timeout_s} s")

@@ -54,6 +54,7 @@ class WorldNode(Node):
         self.exit_code = 0
         self.scenarios = resolve_scenarios(self.scenario_path or None, n_uavs=self.n_uavs)
         self._expected_peers = [names.NODE_ORCHESTRATOR] + [names.NODE_PLANNER] * self.wait_for_planner + [
+            names.NODE_VIZ] * v["wait_for_viz"] + [
             names.agent_name(i) for i in range(self.n_uavs)]
         self.recorder = self._make_recorder() if self.record else None
         self.pub_clock = self.create_publisher(Clock, names.CLOCK, 10, event_callbacks=qos.QUIET_PUB)

@@ -20,6 +20,7 @@ WORLD = NodeParams("sim_world", "world_node", "Owns simulated time, the map and 
     Param("discovery_timeout_s", 20.0, "time allowed for every peer (orchestrator, planner, each agent) to appear in the graph; raise it when the peers start elsewhere, later", low=0.1, high=600.0),
     Param("exit_after_discovery", False, "finish once every peer is discovered (a graph check)"),
     Param("wait_for_planner", True, "discovery waits for the planner too; false: start without it (agents fly on the policy alone)", read_only=True),
+    Param("wait_for_viz", False, "discovery waits for the viz node too (the launcher sets it when it starts one), so the views have the run from tick 0; the lockstep never waits for it", read_only=True),
     Param("record", "", "MCAP file to record every topic to (must not exist yet); empty: no recording", read_only=True),
 ))
 

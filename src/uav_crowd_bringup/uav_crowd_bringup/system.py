@@ -95,7 +95,8 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
                           extra={**episode, "episodes": args.episodes, "method": args.method,
                                  "record": args.record,
                                  # launched without the planner: do not wait for it
-                                 **({} if "planner" in wanted else {"wait_for_planner": False})}))
+                                 **({} if "planner" in wanted else {"wait_for_planner": False}),
+                                 "wait_for_viz": bool(getattr(args, "viz", True))}))
     if "world" in wanted and getattr(args, "viz", True):
         # the views go with the world; an observer, started early so that the recorder has its
         # topics before tick 0
