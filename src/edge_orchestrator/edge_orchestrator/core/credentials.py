@@ -66,7 +66,7 @@ class Credential:
 
 
 def _mac(key: bytes, data: bytes) -> str:
-    return hmac.digest(key, data, "sha256").hex()   # one-shot: a hot path (every report)
+    return hmac.new(key, data, hashlib.sha256).hexdigest()
 
 
 def _message_bytes(uav_id: str, seq: int, payload: bytes) -> bytes:
