@@ -180,7 +180,8 @@ def test_bag_replay_live_serves_the_recorded_views_to_a_foxglove_client(bag):
         assert run.until(lambda: run.find(r"ws://127\.0\.0\.1:(\d+)"), 30), run.text()
         port = int(run.find(r"ws://127\.0\.0\.1:(\d+)")[0].group(1))
         channels, received = asyncio.run(watch(port, run.proc, timeout_s=60))
-        assert run.proc.wait(timeout=30) == 0, run.text()
+        code = run.proc.wait(timeout=30)
+        assert code == 0, f"bag_replay exited {code}:\n{run.text()}"
     finally:
         run.stop()
     got = {channels[c]["topic"]: len(p) for c, p in received.items()}

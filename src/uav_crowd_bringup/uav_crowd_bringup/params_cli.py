@@ -97,6 +97,9 @@ def typed_value(ptype: int, text: str, name: str) -> ParameterValue:
     return ParameterValue(type=ptype, **{field: v})
 
 
+SETTLE_S = 1.0
+
+
 def run(args) -> int:
     import rclpy
 
@@ -104,11 +107,18 @@ def run(args) -> int:
     node = rclpy.create_node(f"params_cli_{os.getpid()}")
     try:
         if not args.node:
+            # discovery: until the graph has been still for SETTLE_S (a first node seen is not
+            # every node), or the timeout
             deadline = time.monotonic() + args.timeout
             names: list = []
-            while not names and time.monotonic() < deadline:   # discovery
-                time.sleep(0.5)
-                names = sorted(n for n in node.get_node_names() if n != node.get_name())
+            still_since = time.monotonic()
+            while time.monotonic() < deadline:
+                time.sleep(0.25)
+                seen = sorted(n for n in node.get_node_names() if n != node.get_name())
+                if seen != names:
+                    names, still_since = seen, time.monotonic()
+                elif names and time.monotonic() - still_since >= SETTLE_S:
+                    break
             print("\n".join(names) if names else "no nodes seen in this domain", flush=True)
             return 0
         client = ParamClient(node, args.node, args.timeout)

@@ -100,6 +100,9 @@ class _Resender:
         timer.daemon = True
         timer.start()
 
+    def on_unsubscribe(self, client, channel) -> None:
+        """Nothing to undo (the SDK calls it when a client leaves)."""
+
 
 class LiveServer:
     """Serve `node`'s graph to Foxglove on `address` ([HOST:]PORT) until close()."""
