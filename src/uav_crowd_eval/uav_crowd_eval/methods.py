@@ -31,7 +31,8 @@ class MethodConfig:
     lookahead: the local goal is the route cell this many cells past the furthest route cell
     reached; planner_budget_s: the planner's time budget (generous, so it never binds and
     the route depends on the seed only); redispatch_failed: a failed delivery re-queues the
-    task once (OrchestratorConfig.redispatch_failed), as a dropout does."""
+    task once (OrchestratorConfig.redispatch_failed), as a dropout does; dispatch, eta,
+    oracle: see the fields."""
 
     name: str
     label: str
@@ -42,6 +43,9 @@ class MethodConfig:
     lookahead: int = 3
     planner_budget_s: float = 5.0
     redispatch_failed: bool = False
+    dispatch: tuple = ()      # (field, value) pairs of DispatchParams (campaign rules)
+    eta: Optional[float] = None   # Eq. (3)'s rate; None: IncentiveParams' default
+    oracle: bool = False      # the campaign runner hands the pool's truth to Eq. (11)
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -62,7 +66,7 @@ class MethodConfig:
         orchestrator node builds it from its parameters and the map)."""
         c = scenario_config
         return lockstep_config(c.grid_size, c.t_max, c.action_set, self.mode, self.gating,
-                               self.redispatch_failed)
+                               self.redispatch_failed, eta=self.eta, **dict(self.dispatch))
 
 
 _PROPOSED = MethodConfig("proposed", "Proposed (Crowdsourced)", "crowd", "ppo8", "GA_ACO", True,
@@ -86,10 +90,33 @@ ABLATION = ("rl_only", "rl_ga", "rl_aco", "gating_off", "full")
 ALIASES = {"full": "proposed"}
 
 
+# Campaign dispatch rules (issue 13): every rule flies the proposed system (crowd mode, the
+# same policy and planner, incentives, Eq. (3) learning) and follows the same re-dispatch
+# rules (one re-dispatch after a failed delivery or a dropout); only who is sent differs.
+# Gate and exponents: benchmarks/campaign_quality.py --sweep (docs/campaigns.md).
+CAMPAIGN_GATE = (("rep_threshold", 0.6), ("gamma", 4.0))
+_RULE = replace(_PROPOSED, name="aco_rep", label="Eqs. (11)-(14) with rep", dispatch=CAMPAIGN_GATE)
+CAMPAIGN_METHODS: dict[str, MethodConfig] = {m.name: m for m in (
+    replace(_RULE, name="random", label="Random feasible", gating=False, dispatch=(("rule", "random"),)),
+    replace(_RULE, name="nearest", label="Nearest feasible", gating=False, dispatch=(("rule", "nearest"),)),
+    replace(_RULE, name="aco_norep", label="Eqs. (11)-(14) without rep", gating=False, dispatch=()),
+    _RULE,
+    replace(_RULE, name="aco_rep_pheromone", label="Eqs. (11)-(14), rep + region pheromone",
+            dispatch=CAMPAIGN_GATE + (("pheromone", "region"),)),
+    replace(_RULE, name="oracle", label="Oracle (true reliability)", oracle=True,
+            dispatch=CAMPAIGN_GATE + (("pheromone", "region"),)),
+)}
+CAMPAIGN_RULES = tuple(CAMPAIGN_METHODS)
+CAMPAIGN_PROPOSED = "aco_rep_pheromone"
+
+
 def get_method(method) -> MethodConfig:
-    """A MethodConfig, or the METHODS entry of a name."""
+    """A MethodConfig, or the METHODS (or CAMPAIGN_METHODS) entry of a name."""
     if isinstance(method, MethodConfig):
         return method
-    if method not in METHODS:
-        raise ValueError(f"method: must be one of {sorted(METHODS)} or a MethodConfig, got {method!r}")
-    return METHODS[method]
+    if method in METHODS:
+        return METHODS[method]
+    if method not in CAMPAIGN_METHODS:
+        raise ValueError(f"method: must be one of {sorted(METHODS) + sorted(CAMPAIGN_METHODS)} "
+                         f"or a MethodConfig, got {method!r}")
+    return CAMPAIGN_METHODS[method]

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from edge_orchestrator.core.credentials import CredentialAuthority, make_throwaway_secret
-from edge_orchestrator.core.lockstep import open_episode, tick_uav
+from edge_orchestrator.core.lockstep import next_episode, open_episode, tick_uav
 from edge_orchestrator.core.messages import Participant
 from edge_orchestrator.core.metrics import EpisodeMetrics
 from edge_orchestrator.core.registry import OwnerKind, UavProfile
@@ -67,13 +67,19 @@ def resolve_policy(name_or_policy):
 class _Episode:
     """Episode b of a batch: its world row, its orchestrator episode and its agents."""
 
-    def __init__(self, spec, method: MethodConfig, world: BatchWorld, b: int):
+    def __init__(self, spec, method: MethodConfig, world: BatchWorld, b: int, campaign=None):
+        """campaign: a campaign's facade (lockstep.open_campaign) to play this episode on, its
+        UAVs registering again (keeping rep); None: a fresh facade for the episode."""
         self.spec, self.method, self.b = spec, method, b
         self.n = spec.n_uavs
         self.stepper = WorldStepper(spec, world, b)
-        authority = CredentialAuthority(make_throwaway_secret())
-        self.lockstep = open_episode(method.orchestrator_config(spec.config), authority,
-                                     spec.seed, spec.episode_index)
+        if campaign is None:
+            authority = CredentialAuthority(make_throwaway_secret())
+            self.lockstep = open_episode(method.orchestrator_config(spec.config), authority,
+                                         spec.seed, spec.episode_index)
+        else:
+            authority = campaign.authority
+            self.lockstep = next_episode(campaign, spec.seed, spec.episode_index)
         orch = self.orch = self.lockstep.orch
         self.agents = [AgentEpisode(spec, i, Participant(authority.issue(agent_name(i), 0.0)),
                                     method.lookahead, method.planner) for i in range(self.n)]
@@ -202,14 +208,16 @@ class _FieldCache:
         return np.stack([self.store[k] for k in keys]).reshape(B, N, G, G)
 
 
-def run_specs(specs, method, policy=None) -> list:
-    """Play every EpisodeSpec under one method in one BatchWorld; EpisodeResults in order."""
+def run_specs(specs, method, policy=None, campaigns=None) -> list:
+    """Play every EpisodeSpec under one method in one BatchWorld; EpisodeResults in order.
+    campaigns: per spec the campaign facade it is played on (uav_crowd_eval.campaign)."""
     method = get_method(method)
     policy = resolve_policy(policy if policy is not None else method.policy)
     world = BatchWorld(specs)
     if int(policy.action_set) != world.action_set:
         raise ValueError(f"policy: action set {policy.action_set} != the scenario's {world.action_set}")
-    eps = [_Episode(s, method, world, b) for b, s in enumerate(specs)]
+    campaigns = campaigns or [None] * len(specs)
+    eps = [_Episode(s, method, world, b, c) for b, (s, c) in enumerate(zip(specs, campaigns))]
     cache = _FieldCache(world)
     for t in range(world.T + 1):   # an episode ends at the latest at its tick t_max
         for e in eps:

@@ -24,6 +24,11 @@ A_ij = 0 are never drawn.
 
 Reliability gating: on -> UAVs with rep_i < rep_threshold are excluded and A uses
 rep_i^gamma; off -> gamma = 0 and no threshold (the ablation).
+
+Pheromone (14): as written, tau_j lives on task T_j. A task is dispatched once (once more
+after a failure or dropout) and each episode brings new tasks at tau0, so tau_j is read at
+most twice and cannot steer dispatch. `pheromone="region"` is the faithful variant for
+campaigns: the same update on a trail per map region, kept across episodes (trail.py).
 """
 from __future__ import annotations
 
@@ -33,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 NO_TASK = -1
+RULES = ("aco", "random", "nearest")
 _SQRT2_M1 = math.sqrt(2.0) - 1.0
 
 
@@ -52,6 +58,10 @@ class DispatchParams:
     tau_min: float = 1e-3     # floor: keep tau_j > 0 so a task never becomes unreachable
     tau_max: float = 10.0     # cap: keep one task from dominating
     action_set: int = 8       # 4 or 8: distance metric of eta
+    rule: str = "aco"         # "aco": Eqs. (11)-(12); "random": uniform over feasible pairs;
+    #                           "nearest": the nearest-feasible baseline (campaign comparisons)
+    pheromone: str = "task"   # "task": tau_j of Eq. (14) as written; "region": trail.RegionTrail
+    region_cells: int = 4     # side of a pheromone region in cells ("region" only)
 
     def __post_init__(self):
         for name in ("alpha", "beta", "gamma", "delta", "kappa_s", "kappa_f"):
@@ -68,6 +78,12 @@ class DispatchParams:
             raise ValueError("need 0 < tau_min <= tau0 <= tau_max")
         if self.action_set not in (4, 8):
             raise ValueError(f"action_set must be 4 or 8, got {self.action_set!r}")
+        if self.rule not in RULES:
+            raise ValueError(f"rule must be one of {RULES}, got {self.rule!r}")
+        if self.pheromone not in ("task", "region"):
+            raise ValueError(f"pheromone must be 'task' or 'region', got {self.pheromone!r}")
+        if not (isinstance(self.region_cells, int) and self.region_cells >= 1):
+            raise ValueError(f"region_cells must be an int >= 1, got {self.region_cells!r}")
 
 
 def travel_distance(uav_cells: np.ndarray, task_cells: np.ndarray, action_set: int = 8) -> np.ndarray:
@@ -226,8 +242,10 @@ def dispatch_decision(uav_cells: np.ndarray, battery: np.ndarray, payload_capaci
     if allowed is not None:
         feasible &= allowed
     eta = heuristic_eta(dist, battery, energy_capacity, params.b_min)
-    if mode == "centralized":
-        return centralized_assign(dist, feasible & (eta > 0), urgency)
-    if mode != "crowd":
+    if mode not in ("crowd", "centralized"):
         raise ValueError(f"mode must be 'crowd' or 'centralized', got {mode!r}")
+    if mode == "centralized" or params.rule == "nearest":
+        return centralized_assign(dist, feasible & (eta > 0), urgency)
+    if params.rule == "random":   # every reachable feasible pair alike: the no-skill reference
+        return sample_conflict_free((feasible & (eta > 0)).astype(np.float64), rng)
     return sample_conflict_free(attractiveness(tau, eta, rep, urgency, feasible, params), rng)

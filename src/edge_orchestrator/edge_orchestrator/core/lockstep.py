@@ -9,6 +9,7 @@ of the episode or check_deadlines + dispatch_round. Time `now` is the tick numbe
 from __future__ import annotations
 
 import collections
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 from typing import NamedTuple, Optional
@@ -31,20 +32,39 @@ def uav_order(uav_id: str) -> tuple:
 
 
 def lockstep_config(grid_size: int, t_max: int, action_set: int, mode: str, gating: bool,
-                    redispatch_failed: bool, ledger_path: Optional[str] = None) -> OrchestratorConfig:
+                    redispatch_failed: bool, ledger_path: Optional[str] = None,
+                    eta: Optional[float] = None, **dispatch) -> OrchestratorConfig:
     """THE facade config of a lockstep episode: the facade's defaults, the world's grid, horizon
     and action set, and the method's choices (uav_crowd_eval MethodConfig and the node's
-    parameters both come here)."""
+    parameters both come here). eta: Eq. (3)'s rate (None: the default); dispatch: further
+    DispatchParams fields (a campaign rule's rep_threshold, gamma, rule, pheromone, ...)."""
+    incentives = IncentiveParams(d_max=2.0 * grid_size)
+    if eta is not None:
+        incentives = dataclasses.replace(incentives, eta=float(eta))
     return OrchestratorConfig(
         grid_size=grid_size, mode=mode, t_max=t_max,
-        dispatch=DispatchParams(gating=gating, action_set=action_set),
-        incentives=IncentiveParams(d_max=2.0 * grid_size), redispatch_failed=redispatch_failed,
+        dispatch=DispatchParams(gating=gating, action_set=action_set, **dispatch),
+        incentives=incentives, redispatch_failed=redispatch_failed,
         ledger_path=ledger_path or None)
 
 
 def open_episode(config: OrchestratorConfig, authority, seed: int, episode: int) -> "LockstepEpisode":
     """Episode k's fresh facade, seeded rng_for(seed, k, "orchestrator") (docs/lockstep.md)."""
     orch = Orchestrator(config, authority, rng_for(seed, episode, "orchestrator"))
+    return LockstepEpisode(orch, episode)
+
+
+def open_campaign(config: OrchestratorConfig, authority, oracle: Optional[dict] = None) -> Orchestrator:
+    """A campaign's one facade: it keeps registry, rep, payments' ledger and the region trail
+    across the K episodes (each opened with `next_episode`). oracle: see Orchestrator."""
+    return Orchestrator(config, authority, rng_for(0, 0, "orchestrator"), oracle=oracle)
+
+
+def next_episode(orch: Orchestrator, seed: int, episode: int) -> "LockstepEpisode":
+    """Episode k of a campaign on its facade: new_episode (tasks and payments fresh, rep kept),
+    dispatch draws reseeded rng_for(seed, k, "orchestrator") as a fresh facade's would be."""
+    orch.new_episode(0.0)
+    orch.rng = rng_for(seed, episode, "orchestrator")
     return LockstepEpisode(orch, episode)
 
 

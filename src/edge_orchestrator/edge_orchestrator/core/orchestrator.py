@@ -29,6 +29,7 @@ from .metrics import EpisodeMetrics, compute_episode_metrics
 from .registry import Availability, Registry, UavProfile
 from .settlement import Settlement, settle
 from .task_pool import ACTIVE_STATES, TaskPool, TaskState
+from .trail import RegionTrail
 from .validation import (BAD_TYPE, NOT_ASSIGNED, Rejected, check_bool, check_cell, check_id,
                          check_int, check_keys, check_real, check_time)
 
@@ -101,8 +102,14 @@ def _counted(method):
 
 class Orchestrator:
     def __init__(self, config: OrchestratorConfig, secret: Union[bytes, CredentialAuthority],
-                 seed: Union[int, np.random.Generator] = 0):
+                 seed: Union[int, np.random.Generator] = 0, oracle: Optional[dict] = None):
+        """oracle: uav_id -> true success probability, used by Eq. (11) instead of rep_i. Only
+        the evaluation's oracle reference sets it (uav_crowd_eval); no node ever does."""
         self.config = config
+        self.oracle = dict(oracle) if oracle else None
+        # the region variant of Eq. (14) (trail.py); it persists across episodes, like rep
+        self.trail = RegionTrail(config.dispatch) if config.dispatch.pheromone == "region" else None
+        self._rejoin: set[str] = set()
         self.authority = secret if isinstance(secret, CredentialAuthority) else CredentialAuthority(secret)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.registry = Registry(self.authority, config.max_uavs)
@@ -114,7 +121,8 @@ class Orchestrator:
 
     # ---- episode -------------------------------------------------------------
     def new_episode(self, now: float) -> None:
-        """Fresh task pool, payments and counters; registry, rep and the ledger persist."""
+        """Fresh task pool, payments and counters; registry, rep, the region trail and the
+        ledger persist. Every registered UAV may register again once (it keeps its rep)."""
         self.pool = TaskPool(self.config.grid_size, self.config.dispatch.tau0, self.config.max_tasks)
         self.episode_start = float(now)
         self.payments: dict[str, float] = {}
@@ -124,6 +132,7 @@ class Orchestrator:
         self.uav_steps_reported = 0
         self._assign_info: dict[str, tuple[str, float, float]] = {}  # task -> (uav, d_i, b_i at start)
         self._episode_rejections: collections.Counter = collections.Counter()
+        self._rejoin = set(self.registry.uavs)
         for rec in self.registry.uavs.values():
             rec.task_id = None
             if rec.status.availability is Availability.BUSY:
@@ -136,8 +145,10 @@ class Orchestrator:
 
     @_counted
     def register(self, uav_id: str, profile: UavProfile, token: str, now: float) -> None:
-        self.registry.register(uav_id, profile, token, now)
+        self.registry.register(uav_id, profile, token, now, rejoin=uav_id in self._rejoin)
+        self._rejoin.discard(uav_id)
         self.monitor.watch(uav_id, float(now))
+        self.monitor.dropped.discard(uav_id)
 
     @_counted
     def submit_task(self, task_id: str, goal, urgency: float, payload_req: float,
@@ -261,12 +272,14 @@ class Orchestrator:
         allowed = None
         if any(t.excluded for t in tasks):
             allowed = np.array([[r.uav_id not in t.excluded for t in tasks] for r in uavs])
+        rep = [s.rep for s in st] if self.oracle is None else [self.oracle[r.uav_id] for r in uavs]
+        tau = [t.pheromone if self.trail is None else self.trail.value(t.goal) for t in tasks]
         choice = dispatch_decision(
             np.array([s.cell for s in st]), np.array([s.energy for s in st]),
             np.array([r.profile.payload_capacity for r in uavs]),
-            np.array([r.profile.energy_capacity for r in uavs]), np.array([s.rep for s in st]),
+            np.array([r.profile.energy_capacity for r in uavs]), np.array(rep, dtype=np.float64),
             np.array([t.goal for t in tasks]), np.array([t.payload_req for t in tasks]),
-            np.array([t.urgency for t in tasks]), np.array([t.pheromone for t in tasks]),
+            np.array([t.urgency for t in tasks]), np.array(tau, dtype=np.float64),
             np.array([t.zone_safe for t in tasks]), self.config.dispatch, self.rng,
             self.config.mode, allowed)
         out = []
@@ -351,6 +364,8 @@ class Orchestrator:
         s = settle(rec, task, now, d, max(b0 - rec.status.energy, 0.0), success, collision, dropout,
                    self.config.mode == "crowd", self.config.dispatch, self.config.incentives,
                    self.ledger)
+        if self.trail is not None:
+            self.trail.update(task.goal, success and not collision)
         if s.payment is not None:
             self.payments[rec.uav_id] = self.payments.get(rec.uav_id, 0.0) + s.payment
         rec.task_id = None

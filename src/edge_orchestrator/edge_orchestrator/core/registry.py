@@ -82,19 +82,26 @@ class Registry:
         self.max_uavs = max_uavs
         self.uavs: dict[str, UavRecord] = {}
 
-    def register(self, uav_id: str, profile: UavProfile, token: object, now: float) -> UavRecord:
-        """Add a UAV whose token verifies for uav_id; rep starts at profile.rep_prior."""
+    def register(self, uav_id: str, profile: UavProfile, token: object, now: float,
+                 rejoin: bool = False) -> UavRecord:
+        """Add a UAV whose token verifies for uav_id; rep starts at profile.rep_prior.
+
+        rejoin: a UAV already registered may register again (a campaign's next episode): its
+        new token's key, declared profile and a fresh status replace the old ones, but its
+        learned rep is kept (the prior counts only on first registration)."""
         check_id("uav_id", uav_id)
         now = check_time("now", now)
         if not isinstance(profile, UavProfile):
             raise Rejected(BAD_TYPE, "profile", "must be a UavProfile")
         profile = profile.validated()
-        if uav_id in self.uavs:
+        old = self.uavs.get(uav_id)
+        if old is not None and not rejoin:
             raise Rejected(DUPLICATE_ID, "uav_id", f"{uav_id!r} already registered")
-        if len(self.uavs) >= self.max_uavs:
+        if old is None and len(self.uavs) >= self.max_uavs:
             raise Rejected(CAPACITY, "uav_id", f"registry full ({self.max_uavs})")
         key = self.authority.verify_token(token, uav_id)
-        rec = UavRecord(uav_id, profile, UavStatus(rep=profile.rep_prior, last_heard=now), now, key)
+        rep = profile.rep_prior if old is None else old.status.rep
+        rec = UavRecord(uav_id, profile, UavStatus(rep=rep, last_heard=now), now, key)
         self.uavs[uav_id] = rec
         return rec
 

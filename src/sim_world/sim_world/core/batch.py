@@ -94,7 +94,7 @@ class BatchWorld:
         self.steps, self.reach_tick = z(np.int32), z(np.int32)
         self.conflicts, self.tick = np.zeros(B, np.int32), np.zeros(B, np.int32)
         self.t_max = np.zeros(B, np.int32)
-        self._p_noise, self._p_fail = np.zeros((B, 1), np.float32), np.zeros((B, 1), np.float32)
+        self._p_noise, self._p_fail = np.zeros((B, 1), np.float32), np.zeros((B, N), np.float32)
         self._terminal = np.zeros((B, 1), bool)
         self.specs = [None] * B
         self.map_epoch = np.zeros(B, np.int64)  # bumped per env on every reset: observers re-read its map
@@ -143,7 +143,9 @@ class BatchWorld:
             t = c.t_max
             nu[:t, b], na[:t, b], du[:t, b] = s.noise_u.T, s.noise_action.T, s.delivery_u.T
             self.t_max[b] = t
-            self._p_noise[b], self._p_fail[b] = c.unreliable_action_noise, c.unreliable_delivery_failure
+            self._p_noise[b] = c.unreliable_action_noise
+            self._p_fail[b] = (c.unreliable_delivery_failure if s.delivery_failure is None
+                               else s.delivery_failure)   # per UAV in a campaign
             self._terminal[b] = c.collision_mode == "terminal"
             for arr in (self.collisions, self.clipped_moves, self.restricted_entries, self.steps):
                 arr[b] = 0

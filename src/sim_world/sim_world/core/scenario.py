@@ -90,6 +90,8 @@ class EpisodeSpec:
     """One episode, fully drawn up front (the world only reads it).
 
     starts (N, 2); unreliable (N,) bool; dropout_tick (N,) (NEVER if the UAV stays);
+    delivery_failure (N,): an unreliable UAV's delivery-failure probability (a campaign's pool
+    sets it per UAV; None: config.unreliable_delivery_failure for all);
     noise_u / noise_action / delivery_u (N, t_max): per-tick uniforms and replacement actions
     of the stressors (used only for unreliable UAVs); resamples: rejected maps before this one.
     """
@@ -109,6 +111,8 @@ class EpisodeSpec:
     depot: tuple | None = None
     resamples: int = 0
     extra: dict = field(default_factory=dict)
+    delivery_failure: np.ndarray | None = None   # (N,) per-UAV; None: the config's value
+
 
     @property
     def n_uavs(self) -> int:
@@ -218,11 +222,16 @@ def _draw_tasks(cfg: ScenarioConfig, rng: np.random.Generator, goal_cells: np.nd
     return tuple(out)
 
 
-def _draw_stress(cfg: ScenarioConfig, seed: int, ep: int, n: int) -> dict:
+def _draw_stress(cfg: ScenarioConfig, seed: int, ep: int, n: int, pool=None) -> dict:
     # permutation drawn always, first round(r*N) unreliable: sets nest as r grows
     perm = rng_for(seed, ep, "unreliable").permutation(n)
     unreliable = np.zeros(n, dtype=bool)
     unreliable[perm[:cfg.n_unreliable]] = True
+    failure = None
+    if pool is not None:   # a campaign: who is unreliable is the pool's, for every episode
+        if len(pool.unreliable) != n:
+            raise ValueError(f"pool: has {len(pool.unreliable)} UAVs, the episode needs {n}")
+        unreliable, failure = pool.unreliable.copy(), pool.delivery_failure.copy()
     t = cfg.t_max
     window = min(cfg.dropout_window or t, t)
     dropout = np.full(n, NEVER, dtype=np.int64)
@@ -239,7 +248,7 @@ def _draw_stress(cfg: ScenarioConfig, seed: int, ep: int, n: int) -> dict:
         noise_a[i] = r.integers(0, cfg.action_set, t, dtype=np.int8)
         deliv[i] = rng_for(seed, ep, "delivery", i).random(t, dtype=np.float32)
     return dict(unreliable=unreliable, dropout_tick=dropout, noise_u=noise_u,
-                noise_action=noise_a, delivery_u=deliv)
+                noise_action=noise_a, delivery_u=deliv, delivery_failure=failure)
 
 
 def _resolve_seed(source, seed_or_rng) -> int:
@@ -250,11 +259,14 @@ def _resolve_seed(source, seed_or_rng) -> int:
     return int(seed_or_rng)
 
 
-def sample_episode(source: ScenarioConfig | FixedMap, seed_or_rng=None, episode_index: int = 0
-                   ) -> EpisodeSpec:
+def sample_episode(source: ScenarioConfig | FixedMap, seed_or_rng=None, episode_index: int = 0,
+                   pool=None) -> EpisodeSpec:
     """Draw episode `episode_index` of a config (or a fixed map) under a seed.
 
     seed_or_rng: int seed, a Generator (one int seed is drawn from it), or None (config.seed).
+    pool: a campaign's participant pool (sim_world.core.campaign.ParticipantPool): its declared
+    profiles, unreliable flags and failure probabilities replace the episode's own draws (map,
+    starts, tasks and stressor timings are still drawn per episode).
     Raises NoMapError (a ValueError and a RuntimeError, naming the field) if no acceptable map
     is found within config.max_resamples resamples.
     """
@@ -262,8 +274,9 @@ def sample_episode(source: ScenarioConfig | FixedMap, seed_or_rng=None, episode_
     ep = int(episode_index)
     if isinstance(source, FixedMap):
         cfg = source.config
-        stress = _draw_stress(cfg, seed, ep, len(source.starts))
-        uavs = source.uavs or _draw_profiles(cfg, seed, ep, len(source.starts))
+        stress = _draw_stress(cfg, seed, ep, len(source.starts), pool)
+        uavs = pool.profiles if pool is not None else (
+            source.uavs or _draw_profiles(cfg, seed, ep, len(source.starts)))
         return EpisodeSpec(cfg, seed, ep, source.grid, source.starts.copy(), tuple(uavs),
                            source.tasks, **stress)
     cfg = source
@@ -280,11 +293,11 @@ def sample_episode(source: ScenarioConfig | FixedMap, seed_or_rng=None, episode_
         raise NoMapError(field, f"no map with every start reaching the region after {cfg.max_resamples} "
                                 f"resamples (grid_size={cfg.grid_size}, {what}, n_uavs={cfg.n_uavs})")
     grid, starts, depot, goal_cells = drawn
-    uavs = _draw_profiles(cfg, seed, ep, cfg.n_uavs)
+    uavs = pool.profiles if pool is not None else _draw_profiles(cfg, seed, ep, cfg.n_uavs)
     tasks = _draw_tasks(cfg, rng_for(seed, ep, "tasks"), goal_cells,
                         max(u.payload_capacity for u in uavs))
     return EpisodeSpec(cfg, seed, ep, grid, starts, uavs, tasks,
-                       depot=depot, resamples=attempt, **_draw_stress(cfg, seed, ep, cfg.n_uavs))
+                       depot=depot, resamples=attempt, **_draw_stress(cfg, seed, ep, cfg.n_uavs, pool))
 
 
 def sample_episodes(source, seed=None, count: int = 1, start: int = 0) -> list:
