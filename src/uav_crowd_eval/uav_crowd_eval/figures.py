@@ -89,3 +89,26 @@ def fig12_trajectories(results: list, path):
         draw_episode(spec, res.trajectories, title=f"{METHODS[res.method].label}: seed {res.seed}, episode "
                                         f"{res.episode_index}, Success {res.metrics.success:.2f}", ax=ax)
     return _save(fig, path)
+
+
+def campaign_rep_figure(result, path, title: str = "") -> pathlib.Path:
+    """rep_i over a campaign's episodes (solid) against each UAV's true success probability
+    (dashed, same colour); unreliable UAVs in warm colours. result: a CampaignResult."""
+    truth, rep = result.pool.success_probability, result.rep
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    warm, cool = plt.get_cmap("autumn"), plt.get_cmap("winter")
+    n_bad = max(int(result.pool.unreliable.sum()), 1)
+    n_good = max(len(truth) - n_bad, 1)
+    bad = good = 0
+    for i, p in enumerate(truth):
+        if result.pool.unreliable[i]:
+            color, bad = warm(bad / n_bad), bad + 1
+        else:
+            color, good = cool(good / n_good), good + 1
+        ax.plot(np.arange(rep.shape[0]), rep[:, i], color=color, lw=1.4)
+        ax.axhline(p, color=color, ls="--", lw=0.8)
+    ax.set_xlabel("episodes played")
+    ax.set_ylabel("rep_i (solid) / true success prob. (dashed)")
+    ax.set_ylim(0.0, 1.05)
+    ax.set_title(title or f"rep vs true reliability, {result.method}, seed {result.seed}")
+    return _save(fig, path)

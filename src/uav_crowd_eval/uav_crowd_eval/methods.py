@@ -95,6 +95,7 @@ ALIASES = {"full": "proposed"}
 # rules (one re-dispatch after a failed delivery or a dropout); only who is sent differs.
 # Gate and exponents: benchmarks/campaign_quality.py --sweep (docs/campaigns.md).
 CAMPAIGN_GATE = (("rep_threshold", 0.6), ("gamma", 4.0))
+CAMPAIGN_TRAIL = (("pheromone", "uav_region"),)
 _RULE = replace(_PROPOSED, name="aco_rep", label="Eqs. (11)-(14) with rep", dispatch=CAMPAIGN_GATE)
 CAMPAIGN_METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     replace(_RULE, name="random", label="Random feasible", gating=False, dispatch=(("rule", "random"),)),
@@ -102,9 +103,9 @@ CAMPAIGN_METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     replace(_RULE, name="aco_norep", label="Eqs. (11)-(14) without rep", gating=False, dispatch=()),
     _RULE,
     replace(_RULE, name="aco_rep_pheromone", label="Eqs. (11)-(14), rep + region pheromone",
-            dispatch=CAMPAIGN_GATE + (("pheromone", "region"),)),
+            dispatch=CAMPAIGN_GATE + CAMPAIGN_TRAIL),
     replace(_RULE, name="oracle", label="Oracle (true reliability)", oracle=True,
-            dispatch=CAMPAIGN_GATE + (("pheromone", "region"),)),
+            dispatch=CAMPAIGN_GATE + CAMPAIGN_TRAIL),
 )}
 CAMPAIGN_RULES = tuple(CAMPAIGN_METHODS)
 CAMPAIGN_PROPOSED = "aco_rep_pheromone"

@@ -1,5 +1,5 @@
-"""Summary statistics over evaluation episodes: mean, std, seeded bootstrap CI, Welch's t-test
-and a permutation test. Pure numpy + math (scipy is not in the venv)."""
+"""Summary statistics over evaluation episodes: mean, std, seeded bootstrap CI, Welch's t-test,
+a permutation test and a paired (sign-flip) permutation test. Pure numpy + math (scipy is not in the venv)."""
 from __future__ import annotations
 
 import math
@@ -116,4 +116,19 @@ def permutation_test(x, y, n_perm: int = N_PERM, seed: int = 0) -> float:
     perm = pooled[idx]
     diffs = np.abs(perm[:, :a.size].mean(axis=1) - perm[:, a.size:].mean(axis=1))
     k = int(np.sum(diffs >= observed - 1e-12))
+    return (k + 1) / (n_perm + 1)
+
+
+def paired_permutation_test(x, y, n_perm: int = N_PERM, seed: int = 0) -> float:
+    """Two-sided paired (sign-flip) permutation test of mean(x - y) = 0, for runs that share
+    random numbers pairwise (same seed, same episode); seeded, (k + 1) / (n + 1)."""
+    a, b = _arr(x), _arr(y)
+    if a.size != b.size:
+        raise ValueError(f"paired test: x has {a.size} values, y has {b.size}")
+    if a.size == 0:
+        return math.nan
+    d = a - b
+    observed = abs(d.mean())
+    signs = np.where(np.random.default_rng(seed).random((n_perm, d.size)) < 0.5, -1.0, 1.0)
+    k = int(np.sum(np.abs((signs * d).mean(axis=1)) >= observed - 1e-12))
     return (k + 1) / (n_perm + 1)

@@ -28,7 +28,8 @@ rep_i^gamma; off -> gamma = 0 and no threshold (the ablation).
 Pheromone (14): as written, tau_j lives on task T_j. A task is dispatched once (once more
 after a failure or dropout) and each episode brings new tasks at tau0, so tau_j is read at
 most twice and cannot steer dispatch. `pheromone="region"` is the faithful variant for
-campaigns: the same update on a trail per map region, kept across episodes (trail.py).
+campaigns: the same update on a trail per map region, kept across episodes; "uav_region"
+keeps it per (UAV, region) edge, tau_ij, ACO's usual form (trail.py).
 """
 from __future__ import annotations
 
@@ -39,6 +40,7 @@ import numpy as np
 
 NO_TASK = -1
 RULES = ("aco", "random", "nearest")
+PHEROMONES = ("task", "region", "uav_region")
 _SQRT2_M1 = math.sqrt(2.0) - 1.0
 
 
@@ -60,7 +62,8 @@ class DispatchParams:
     action_set: int = 8       # 4 or 8: distance metric of eta
     rule: str = "aco"         # "aco": Eqs. (11)-(12); "random": uniform over feasible pairs;
     #                           "nearest": the nearest-feasible baseline (campaign comparisons)
-    pheromone: str = "task"   # "task": tau_j of Eq. (14) as written; "region": trail.RegionTrail
+    pheromone: str = "task"   # "task": tau_j of Eq. (14) as written; "region" / "uav_region":
+    #                           a trail per map region / per (UAV, region) edge (trail.py)
     region_cells: int = 4     # side of a pheromone region in cells ("region" only)
 
     def __post_init__(self):
@@ -80,8 +83,8 @@ class DispatchParams:
             raise ValueError(f"action_set must be 4 or 8, got {self.action_set!r}")
         if self.rule not in RULES:
             raise ValueError(f"rule must be one of {RULES}, got {self.rule!r}")
-        if self.pheromone not in ("task", "region"):
-            raise ValueError(f"pheromone must be 'task' or 'region', got {self.pheromone!r}")
+        if self.pheromone not in PHEROMONES:
+            raise ValueError(f"pheromone must be one of {PHEROMONES}, got {self.pheromone!r}")
         if not (isinstance(self.region_cells, int) and self.region_cells >= 1):
             raise ValueError(f"region_cells must be an int >= 1, got {self.region_cells!r}")
 
@@ -121,13 +124,14 @@ def attractiveness(tau: np.ndarray, eta: np.ndarray, rep: np.ndarray, urgency: n
                    feasible: np.ndarray, params: DispatchParams) -> np.ndarray:
     """Eq. (11): A_ij = tau_j^alpha * eta_ij^beta * rep_i^gamma * u_j^delta (0 where infeasible).
 
+    tau is (m,) (tau_j) or (N, m) (a trail per (UAV, region) edge, tau_ij).
     Gating off uses gamma = 0 and no rep threshold."""
     gamma = params.gamma if params.gating else 0.0
     row = rep ** gamma
     if params.gating:
         row = np.where(rep >= params.rep_threshold, row, 0.0)
-    col = tau ** params.alpha * urgency ** params.delta
-    a = (eta ** params.beta) * row[:, None] * col[None, :]
+    col = np.asarray(tau) ** params.alpha * urgency ** params.delta
+    a = (eta ** params.beta) * row[:, None] * (col if col.ndim == 2 else col[None, :])
     return np.where(feasible, a, 0.0)
 
 

@@ -108,7 +108,7 @@ class Orchestrator:
         self.config = config
         self.oracle = dict(oracle) if oracle else None
         # the region variant of Eq. (14) (trail.py); it persists across episodes, like rep
-        self.trail = RegionTrail(config.dispatch) if config.dispatch.pheromone == "region" else None
+        self.trail = RegionTrail(config.dispatch) if config.dispatch.pheromone != "task" else None
         self._rejoin: set[str] = set()
         self.authority = secret if isinstance(secret, CredentialAuthority) else CredentialAuthority(secret)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -273,13 +273,14 @@ class Orchestrator:
         if any(t.excluded for t in tasks):
             allowed = np.array([[r.uav_id not in t.excluded for t in tasks] for r in uavs])
         rep = [s.rep for s in st] if self.oracle is None else [self.oracle[r.uav_id] for r in uavs]
-        tau = [t.pheromone if self.trail is None else self.trail.value(t.goal) for t in tasks]
+        tau = (np.array([t.pheromone for t in tasks]) if self.trail is None
+               else self.trail.matrix([r.uav_id for r in uavs], [t.goal for t in tasks]))
         choice = dispatch_decision(
             np.array([s.cell for s in st]), np.array([s.energy for s in st]),
             np.array([r.profile.payload_capacity for r in uavs]),
             np.array([r.profile.energy_capacity for r in uavs]), np.array(rep, dtype=np.float64),
             np.array([t.goal for t in tasks]), np.array([t.payload_req for t in tasks]),
-            np.array([t.urgency for t in tasks]), np.array(tau, dtype=np.float64),
+            np.array([t.urgency for t in tasks]), tau,
             np.array([t.zone_safe for t in tasks]), self.config.dispatch, self.rng,
             self.config.mode, allowed)
         out = []
@@ -365,7 +366,7 @@ class Orchestrator:
                    self.config.mode == "crowd", self.config.dispatch, self.config.incentives,
                    self.ledger)
         if self.trail is not None:
-            self.trail.update(task.goal, success and not collision)
+            self.trail.update(task.goal, rec.uav_id, success and not collision)
         if s.payment is not None:
             self.payments[rec.uav_id] = self.payments.get(rec.uav_id, 0.0) + s.payment
         rec.task_id = None

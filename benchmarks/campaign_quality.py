@@ -1,0 +1,163 @@
+"""Campaign quality (issue 13): what the crowd's learned reliability buys in dispatch.
+
+    python benchmarks/campaign_quality.py [--seeds 100 101 ...] [--episodes 50] [--n-uavs 10]
+        [--n-tasks 5] [--r 0.4] [--failure 0.2 0.6] [--over-declare 0.25]
+        [--figure docs/figures/campaign_rep.png]
+    python benchmarks/campaign_quality.py --sweep gate       # rep_threshold x gamma x eta
+    python benchmarks/campaign_quality.py --sweep pheromone  # trail x rho_t x kappa_f x region_cells
+
+Every dispatch rule of uav_crowd_eval.methods.CAMPAIGN_METHODS flies the same campaigns
+(same pools, maps, tasks and stressor draws per (seed, episode): common random numbers) and
+the same re-dispatch rules. Paired tests pair (seed, episode); the per-seed test pairs
+campaign means. The sweeps run on seeds 0..3, the comparison on held-out seeds 100.. .
+Metrics over the second half of the campaigns (episodes K/2..K-1):
+  first-attempt success: share of tasks delivered by the first UAV sent to them;
+  learning_gain_ratio = (proposed - random) / (oracle - random) of it;
+  rep_mae_at_20: mean_i |rep_i after 20 episodes - true success probability| (proposed);
+  gini: mean per-episode payment Gini (Eq. 6).
+Last line: one JSON object.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+from dataclasses import replace
+
+import numpy as np
+from tqdm import tqdm
+
+from sim_world.core.campaign import PoolOptions
+from sim_world.core.config import ScenarioConfig
+from uav_crowd_eval.campaign import run_campaigns
+from uav_crowd_eval.methods import CAMPAIGN_METHODS, CAMPAIGN_PROPOSED, CAMPAIGN_RULES
+from uav_crowd_eval.stats import paired_permutation_test
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SWEEP_SEEDS = (0, 1, 2, 3)
+
+
+def args_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--seeds", type=int, nargs="+", default=list(range(100, 108)))
+    p.add_argument("--episodes", type=int, default=50)
+    p.add_argument("--n-uavs", type=int, default=10)
+    p.add_argument("--n-tasks", type=int, default=5)
+    p.add_argument("--r", type=float, default=0.4, help="unreliable ratio")
+    p.add_argument("--region-radius", type=float, default=0.0,
+                   help="disaster region radius (0: one goal cell, the paper's default)")
+    p.add_argument("--failure", type=float, nargs=2, default=(0.2, 0.6),
+                   help="range of an unreliable UAV's delivery-failure probability")
+    p.add_argument("--over-declare", type=float, default=0.25, help="share of over-declaring owners")
+    p.add_argument("--sweep", choices=("gate", "pheromone"))
+    p.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "campaign_rep.png"))
+    p.add_argument("--no-progress", action="store_true")
+    return p
+
+
+def second_half(cs, what: str) -> np.ndarray:
+    """Per (seed, episode) values of the second half, campaigns in seed order."""
+    half = len(cs[0].episodes) // 2
+    if what == "first":
+        return np.concatenate([c.first[half:] for c in cs])
+    return np.concatenate([[getattr(e.metrics, what) or 0.0 for e in c.episodes[half:]] for c in cs])
+
+
+def play(scenario, seeds, episodes, method, options, bar):
+    return run_campaigns(scenario, seeds, episodes, method, options=options, progress=bar)
+
+
+def summary(cs) -> dict:
+    k20 = min(20, len(cs[0].episodes))
+    return {"first_attempt": float(second_half(cs, "first").mean()),
+            "success": float(second_half(cs, "success").mean()),
+            "utility": float(second_half(cs, "utility").mean()),
+            "gini": float(second_half(cs, "gini").mean()),
+            "rep_mae_at_20": float(np.mean([c.rep_error(k20) for c in cs])),
+            "rep_mae_end": float(np.mean([c.rep_error(len(c.episodes)) for c in cs]))}
+
+
+def sweep(kind, scenario, episodes, options, progress) -> None:
+    base = CAMPAIGN_METHODS["aco_rep" if kind == "gate" else CAMPAIGN_PROPOSED]
+    if kind == "gate":
+        grid = [(("rep_threshold", th), ("gamma", g), ("eta", eta))
+                for th in (0.0, 0.5, 0.6, 0.7) for g in (0.0, 2.0, 4.0, 8.0) for eta in (0.2, 0.3)]
+    else:
+        gate = tuple(x for x in base.dispatch if x[0] in ("rep_threshold", "gamma"))
+        grid = [gate + (("pheromone", ph), ("rho_t", rho), ("kappa_f", kf), ("region_cells", rc))
+                for ph in ("region", "uav_region") for rho in (0.1, 0.3) for kf in (0.0, 0.1)
+                for rc in (4, 16)]
+    rows = []
+    with tqdm(total=len(grid) * episodes * len(SWEEP_SEEDS), desc=f"sweep {kind}", unit="ep",
+              disable=not progress, file=sys.stderr) as bar:
+        for pairs in grid:
+            d = dict(pairs)
+            eta = d.pop("eta", base.eta)
+            m = replace(base, name="sweep", dispatch=tuple(d.items()), eta=eta)
+            s = summary(play(scenario, SWEEP_SEEDS, episodes, m, options, bar))
+            rows.append({**{k: v for k, v in pairs}, **s})
+    rows.sort(key=lambda r: (-r["first_attempt"], r["rep_mae_at_20"]))
+    keys = [k for k, _ in grid[0]]
+    print(" ".join(f"{k:>13}" for k in keys), " first  success  gini  rep_mae@20")
+    for r in rows:
+        print(" ".join(f"{r[k]!s:>13}" for k in keys),
+              f"{r['first_attempt']:.3f}  {r['success']:.3f}  {r['gini']:.3f}  {r['rep_mae_at_20']:.3f}")
+    print(json.dumps({"sweep": kind, "seeds": list(SWEEP_SEEDS), "episodes": episodes, "best": rows[0],
+                      "rows": rows}))
+
+
+def main(argv=None) -> None:
+    a = args_parser().parse_args(argv)
+    scenario = ScenarioConfig(n_uavs=a.n_uavs, n_tasks=a.n_tasks, unreliable_ratio=a.r,
+                              region_radius=a.region_radius)
+    options = PoolOptions(failure=tuple(a.failure), over_declare=a.over_declare)
+    if a.sweep:
+        return sweep(a.sweep, scenario, a.episodes, options, not a.no_progress)
+    runs = {}
+    with tqdm(total=len(CAMPAIGN_RULES) * a.episodes * len(a.seeds), desc="campaigns", unit="ep",
+              disable=a.no_progress, file=sys.stderr) as bar:
+        for rule in CAMPAIGN_RULES:
+            runs[rule] = play(scenario, a.seeds, a.episodes, rule, options, bar)
+    stats = {rule: summary(cs) for rule, cs in runs.items()}
+    print(f"{len(a.seeds)} campaigns x {a.episodes} episodes, N={a.n_uavs}, tasks={a.n_tasks}, "
+          f"r={a.r}, failure~U{tuple(a.failure)}, over-declare {a.over_declare}; 2nd half:")
+    print(f"{'rule':<20} first  success  utility  gini   rep_mae@20  rep_mae@end")
+    for rule, s in stats.items():
+        print(f"{rule:<20} {s['first_attempt']:.3f}  {s['success']:.3f}    {s['utility']:.3f}    "
+              f"{s['gini']:.3f}  {s['rep_mae_at_20']:.3f}       {s['rep_mae_end']:.3f}")
+    fa = {rule: second_half(cs, "first") for rule, cs in runs.items()}
+    per_seed = {rule: np.array([c.first[len(c.first) // 2:].mean() for c in cs]) for rule, cs in runs.items()}
+    prop, rnd, orc = (stats[r]["first_attempt"] for r in (CAMPAIGN_PROPOSED, "random", "oracle"))
+    gain = (prop - rnd) / (orc - rnd) if orc != rnd else float("nan")
+    out = {
+        "learning_gain_ratio": gain,
+        "rep_mae_at_20": stats[CAMPAIGN_PROPOSED]["rep_mae_at_20"],
+        "p_proposed_vs_random": paired_permutation_test(fa[CAMPAIGN_PROPOSED], fa["random"]),
+        "p_gating_on_vs_off": paired_permutation_test(fa["aco_rep"], fa["aco_norep"]),
+        "p_pheromone_on_vs_off": paired_permutation_test(fa[CAMPAIGN_PROPOSED], fa["aco_rep"]),
+        "p_per_seed_proposed_vs_random": paired_permutation_test(per_seed[CAMPAIGN_PROPOSED],
+                                                                 per_seed["random"]),
+        "gini": {r: s["gini"] for r, s in stats.items()},
+        "first_attempt": {r: s["first_attempt"] for r, s in stats.items()},
+        "success": {r: s["success"] for r, s in stats.items()},
+        "oracle": stats["oracle"], "proposed": CAMPAIGN_PROPOSED,
+        "config": {"seeds": a.seeds, "episodes": a.episodes, "n_uavs": a.n_uavs, "n_tasks": a.n_tasks,
+                   "r": a.r, "failure": list(a.failure), "over_declare": a.over_declare,
+                   "region_radius": a.region_radius},
+    }
+    out["targets_met"] = {"learning_gain_ratio": gain >= 0.8, "rep_mae_at_20": out["rep_mae_at_20"] <= 0.1,
+                          "p_proposed_vs_random": out["p_proposed_vs_random"] < 0.01,
+                          "p_gating_on_vs_off": out["p_gating_on_vs_off"] < 0.01,
+                          "gini.proposed": out["gini"][CAMPAIGN_PROPOSED] <= 0.2}
+    if a.figure:
+        from uav_crowd_eval.figures import campaign_rep_figure
+        path = pathlib.Path(a.figure)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        campaign_rep_figure(runs[CAMPAIGN_PROPOSED][0], path)
+        print(f"figure: {path}")
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
