@@ -5,6 +5,7 @@
         [--figure docs/figures/campaign_rep.png]
     python benchmarks/campaign_quality.py --sweep gate       # rep_threshold x gamma x eta
     python benchmarks/campaign_quality.py --sweep pheromone  # trail x rho_t x kappa_f x region_cells
+    python benchmarks/campaign_quality.py --sweep oracle     # the oracle's own gate and gamma
 
 Every dispatch rule of uav_crowd_eval.methods.CAMPAIGN_METHODS flies the same campaigns
 (same pools, maps, tasks and stressor draws per (seed, episode): common random numbers) and
@@ -50,7 +51,7 @@ def args_parser() -> argparse.ArgumentParser:
     p.add_argument("--failure", type=float, nargs=2, default=(0.2, 0.6),
                    help="range of an unreliable UAV's delivery-failure probability")
     p.add_argument("--over-declare", type=float, default=0.25, help="share of over-declaring owners")
-    p.add_argument("--sweep", choices=("gate", "pheromone"))
+    p.add_argument("--sweep", choices=("gate", "pheromone", "oracle"))
     p.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "campaign_rep.png"))
     p.add_argument("--no-progress", action="store_true")
     return p
@@ -79,8 +80,10 @@ def summary(cs) -> dict:
 
 
 def sweep(kind, scenario, episodes, options, progress) -> None:
-    base = CAMPAIGN_METHODS["aco_rep" if kind == "gate" else CAMPAIGN_PROPOSED]
-    if kind == "gate":
+    base = CAMPAIGN_METHODS[{"gate": "aco_rep", "pheromone": CAMPAIGN_PROPOSED, "oracle": "oracle"}[kind]]
+    if kind == "oracle":   # the reference configured as its best user would
+        grid = [(("rep_threshold", th), ("gamma", g)) for th in (0.0, 0.6, 0.9) for g in (4.0, 32.0)]
+    elif kind == "gate":
         grid = [(("rep_threshold", th), ("gamma", g), ("eta", eta))
                 for th in (0.0, 0.5, 0.6, 0.7) for g in (0.0, 2.0, 4.0, 8.0) for eta in (0.2, 0.3)]
     else:

@@ -132,3 +132,27 @@ def test_paired_permutation_test():
     assert paired_permutation_test(x, rng.permutation(x)) > 0.05
     with pytest.raises(ValueError, match="paired"):
         paired_permutation_test(x, x[:-1])
+
+
+def test_campaign_ledger_resumes_rep_and_refuses_tampered_or_foreign_ledgers(tmp_path):
+    import json
+    import shutil
+    first = run_campaign(CFG, 3, 3, "random", ledger_dir=tmp_path)
+    path = tmp_path / "campaign_3.jsonl"
+    assert path.exists() and len(path.read_text().splitlines()) > 0
+    # a restart: a new facade on the same ledger starts from the reps where the ledger ends
+    resumed = run_campaigns(CFG, [3], 1, "random", ledger_dir=tmp_path, first_episode=3)[0]
+    assert np.allclose(resumed.rep[0], first.rep[-1])
+    # another campaign's ledger (seed 4's name) is refused at its first line
+    shutil.copy(path, tmp_path / "campaign_4.jsonl")
+    shutil.copy(str(path) + ".head", str(tmp_path / "campaign_4.jsonl") + ".head")
+    with pytest.raises(ValueError, match="line 1 .*another campaign"):
+        run_campaigns(CFG, [4], 1, "random", ledger_dir=tmp_path)
+    # an edited entry is refused, naming its line
+    lines = path.read_text().splitlines()
+    e = json.loads(lines[1])
+    e["rep"] = 1.0
+    lines[1] = json.dumps(e, sort_keys=True, separators=(",", ":"))
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match="line 2 .*edited"):
+        run_campaigns(CFG, [3], 1, "random", ledger_dir=tmp_path, first_episode=4)

@@ -13,11 +13,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import dataclasses
+import pathlib
+
 import numpy as np
 
 from edge_orchestrator.core.credentials import CredentialAuthority, make_throwaway_secret
 from edge_orchestrator.core.lockstep import open_campaign
-from sim_world.core.campaign import ParticipantPool, PoolOptions, campaign_episode, draw_pool
+from sim_world.core.campaign import (ParticipantPool, PoolOptions, campaign_episode, campaign_id,
+                                    draw_pool)
 from sim_world.core.config import ScenarioConfig
 from uav_crowd_common.names import agent_name
 
@@ -62,7 +66,7 @@ def first_attempt(res, n_tasks: int) -> float:
     return len(done) / n_tasks
 
 
-def _check(scenario, seeds, episodes) -> list:
+def _check(scenario, seeds, episodes, first_episode) -> list:
     cfg = scenario if isinstance(scenario, ScenarioConfig) else getattr(scenario, "config", None)
     if cfg is None:
         raise ValueError(f"scenario: must be a ScenarioConfig or FixedMap, got {type(scenario).__name__}")
@@ -73,29 +77,46 @@ def _check(scenario, seeds, episodes) -> list:
         raise ValueError("seeds: need at least one campaign seed")
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"seeds: must be distinct, got {seeds}")
+    if not isinstance(first_episode, (int, np.integer)) or not 0 <= first_episode < 2**31 - 1 - episodes:
+        raise ValueError(f"first_episode: must be an int >= 0, got {first_episode!r}")
     return seeds
 
 
+def facade_config(method, scenario, seed: int, ledger_dir=None):
+    """The campaign facade's config: the method's, named by the campaign, its ledger (if
+    ledger_dir) at <ledger_dir>/campaign_<seed>.jsonl."""
+    cfg = scenario if isinstance(scenario, ScenarioConfig) else scenario.config
+    path = None if ledger_dir is None else str(pathlib.Path(ledger_dir) / f"campaign_{int(seed)}.jsonl")
+    return dataclasses.replace(get_method(method).orchestrator_config(cfg), ledger_path=path,
+                               campaign_id=campaign_id(scenario, seed))
+
+
 def run_campaigns(scenario, seeds, episodes: int, method, policy=None,
-                  options: PoolOptions = PoolOptions(), progress=None) -> list:
+                  options: PoolOptions = PoolOptions(), progress=None, ledger_dir=None,
+                  first_episode: int = 0) -> list:
     """One campaign of `episodes` episodes per seed under one method: [CampaignResult].
-    The scenario's own n_uavs and n_tasks >= 1 are checked by ScenarioConfig itself."""
-    seeds = _check(scenario, seeds, episodes)
+    The scenario's own n_uavs and n_tasks >= 1 are checked by ScenarioConfig itself.
+    ledger_dir: each campaign's hash-chained ledger there (facade_config); an existing one
+    is verified and resumed (rep from its last entries), a tampered one refused;
+    first_episode: the campaign's episodes are first_episode .. first_episode + episodes - 1
+    (a resumed campaign goes on where it stopped)."""
+    seeds = _check(scenario, seeds, episodes, first_episode)
     m = get_method(method)
     policy = resolve_policy(policy if policy is not None else m.policy)
     cfg = scenario if isinstance(scenario, ScenarioConfig) else scenario.config
     pools = [draw_pool(scenario, s, options) for s in seeds]
     ids = [agent_name(i) for i in range(cfg.n_uavs)]
-    facades = [open_campaign(m.orchestrator_config(cfg), CredentialAuthority(make_throwaway_secret()),
+    facades = [open_campaign(facade_config(m, scenario, s, ledger_dir),
+                             CredentialAuthority(make_throwaway_secret()),
                              dict(zip(ids, p.success_probability.tolist())) if m.oracle else None)
-               for p in pools]
+               for s, p in zip(seeds, pools)]
     out = [CampaignResult(s, m.name, p, [], np.empty((episodes + 1, len(ids))),
                           np.zeros((episodes, len(ids))), np.zeros(episodes))
            for s, p in zip(seeds, pools)]
-    for c in out:
-        c.rep[0] = c.pool.declared_prior
+    for c, f in zip(out, facades):   # declared priors, or where a resumed ledger left off
+        c.rep[0] = [f.resumed_rep.get(u, prior) for u, prior in zip(ids, c.pool.declared_prior)]
     for k in range(episodes):
-        specs = [campaign_episode(scenario, p, k) for p in pools]
+        specs = [campaign_episode(scenario, p, first_episode + k) for p in pools]
         for c, f, res in zip(out, facades, run_specs(specs, m, policy, facades)):
             c.episodes.append(res)
             c.rep[k + 1] = [f.registry.uavs[u].status.rep for u in ids]
@@ -107,6 +128,6 @@ def run_campaigns(scenario, seeds, episodes: int, method, policy=None,
 
 
 def run_campaign(scenario, seed: int, episodes: int, method, policy=None,
-                 options: PoolOptions = PoolOptions()) -> CampaignResult:
-    """One campaign (see run_campaigns)."""
-    return run_campaigns(scenario, [seed], episodes, method, policy, options)[0]
+                 options: PoolOptions = PoolOptions(), **kwargs) -> CampaignResult:
+    """One campaign (see run_campaigns; kwargs: ledger_dir, first_episode)."""
+    return run_campaigns(scenario, [seed], episodes, method, policy, options, **kwargs)[0]

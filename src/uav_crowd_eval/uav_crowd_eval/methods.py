@@ -96,6 +96,7 @@ ALIASES = {"full": "proposed"}
 # Gate and exponents: benchmarks/campaign_quality.py --sweep (docs/campaigns.md).
 CAMPAIGN_GATE = (("rep_threshold", 0.6), ("gamma", 4.0))
 CAMPAIGN_TRAIL = (("pheromone", "uav_region"),)
+ORACLE_DISPATCH = (("rep_threshold", 0.0), ("gamma", 32.0))
 _RULE = replace(_PROPOSED, name="aco_rep", label="Eqs. (11)-(14) with rep", dispatch=CAMPAIGN_GATE)
 CAMPAIGN_METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     replace(_RULE, name="random", label="Random feasible", gating=False, dispatch=(("rule", "random"),)),
@@ -104,8 +105,10 @@ CAMPAIGN_METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     _RULE,
     replace(_RULE, name="aco_rep_pheromone", label="Eqs. (11)-(14), rep + region pheromone",
             dispatch=CAMPAIGN_GATE + CAMPAIGN_TRAIL),
+    # the ceiling: Eq. (11) on the true success probabilities with gamma so large that the
+    # most reliable feasible UAV is sent (distance breaks ties), no gate (never idles a task)
     replace(_RULE, name="oracle", label="Oracle (true reliability)", oracle=True,
-            dispatch=CAMPAIGN_GATE + CAMPAIGN_TRAIL),
+            dispatch=ORACLE_DISPATCH),
 )}
 CAMPAIGN_RULES = tuple(CAMPAIGN_METHODS)
 CAMPAIGN_PROPOSED = "aco_rep_pheromone"

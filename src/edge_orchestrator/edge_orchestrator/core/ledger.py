@@ -8,6 +8,9 @@ hash, a removed, inserted or reordered one breaks the prev_hash link and/or the 
 A sidecar `<file>.head` (count and last hash, rewritten after every append) lets verify
 also catch entries cut from the end. The chain shows tampering to anyone holding the
 file; it does not stop someone who rewrites the whole chain and its head.
+A campaign's ledger starts from its own genesis, `campaign_genesis(campaign_id)`, instead of
+64 zeros, so a ledger of another campaign fails verification at its first line; `reps`
+gives the last rep_i of each UAV, from which a restarted orchestrator resumes.
 """
 from __future__ import annotations
 
@@ -19,6 +22,11 @@ from typing import Optional
 
 GENESIS = "0" * 64
 FIELDS = ("seq", "time", "uav", "task", "rep", "contribution", "payment", "prev_hash", "hash")
+
+
+def campaign_genesis(campaign_id: str) -> str:
+    """The prev_hash of a campaign ledger's first entry (binds the chain to the campaign)."""
+    return hashlib.sha256(f"uav-crowd campaign {campaign_id}".encode()).hexdigest()
 
 
 def _canonical(obj: dict) -> bytes:
@@ -47,9 +55,9 @@ def _head_path(path: str) -> str:
     return path + ".head"
 
 
-def verify(path: str) -> VerifyReport:
-    """Check the whole chain of a ledger file; report the first bad entry."""
-    prev, count = GENESIS, 0
+def verify(path: str, genesis: str = GENESIS) -> VerifyReport:
+    """Check the whole chain of a ledger file (from `genesis`); report the first bad entry."""
+    prev, count = genesis, 0
     with open(path, "r", encoding="utf-8") as fh:
         for lineno, line in enumerate(fh, start=1):
             try:
@@ -61,6 +69,9 @@ def verify(path: str) -> VerifyReport:
             seq = entry["seq"]
             if entry["hash"] != entry_hash(entry):
                 return VerifyReport(False, count, lineno, seq, "entry edited (hash mismatch)")
+            if count == 0 and entry["prev_hash"] != genesis:
+                return VerifyReport(False, count, lineno, seq,
+                                    "another campaign's ledger (first prev_hash is not this campaign's genesis)")
             if entry["prev_hash"] != prev:
                 return VerifyReport(False, count, lineno, seq,
                                     "chain broken (prev_hash mismatch: entry removed, inserted or reordered before it)")
@@ -84,17 +95,27 @@ def verify(path: str) -> VerifyReport:
 class Ledger:
     """Appends entries to the record; resumes an existing file after verifying it."""
 
-    def __init__(self, path: str):
+    def __init__(self, path: str, genesis: str = GENESIS):
         self.path = path
-        self.count, self.last_hash = 0, GENESIS
+        self.count, self.last_hash = 0, genesis
         if os.path.exists(path):
-            rep = verify(path)
+            rep = verify(path, genesis)
             if not rep.ok:
                 raise ValueError(f"ledger {path} fails verification: {rep}")
             with open(path, "r", encoding="utf-8") as fh:
                 for line in fh:
                     self.last_hash = json.loads(line)["hash"]
                     self.count += 1
+
+    def reps(self) -> dict:
+        """uav -> rep_i of its last entry (what a restarted orchestrator resumes from)."""
+        out = {}
+        if os.path.exists(self.path):
+            with open(self.path, "r", encoding="utf-8") as fh:
+                for line in fh:
+                    e = json.loads(line)
+                    out[e["uav"]] = float(e["rep"])
+        return out
 
     def append(self, *, uav: str, task: str, time: float, rep: float, contribution: float,
                payment: float) -> dict:

@@ -23,7 +23,7 @@ from .credentials import Credential, CredentialAuthority
 from .dispatch import NO_TASK, DispatchParams, dispatch_decision, pair_distance
 from .dropout import DropoutMonitor, DropoutParams
 from .incentives import IncentiveParams, reliability_update
-from .ledger import Ledger
+from .ledger import GENESIS, Ledger, campaign_genesis
 from .messages import SignedEnvelope
 from .metrics import EpisodeMetrics, compute_episode_metrics
 from .registry import Availability, Registry, UavProfile
@@ -55,6 +55,9 @@ class OrchestratorConfig:
     incentives: IncentiveParams = field(default_factory=IncentiveParams)
     dropout: DropoutParams = field(default_factory=DropoutParams)
     ledger_path: Optional[str] = None   # None: no record L
+    # a campaign's ledger starts from campaign_genesis(campaign_id); a restart resumes rep
+    # from it (ledger.Ledger.reps), and another campaign's ledger is refused
+    campaign_id: Optional[str] = None
     # a failed outcome re-queues the task within the dropout re-dispatch budget (Section 5.7)
     redispatch_failed: bool = False
     max_uavs: int = 1000
@@ -68,6 +71,8 @@ class OrchestratorConfig:
             raise ValueError(f"grid_size must be in [1, 4096], got {self.grid_size}")
         if self.t_max < 1:
             raise ValueError(f"t_max must be >= 1, got {self.t_max}")
+        if self.campaign_id is not None and not (isinstance(self.campaign_id, str) and self.campaign_id):
+            raise ValueError(f"campaign_id must be a non-empty string or None, got {self.campaign_id!r}")
 
 
 @dataclass(frozen=True)
@@ -114,7 +119,11 @@ class Orchestrator:
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.registry = Registry(self.authority, config.max_uavs)
         self.monitor = DropoutMonitor(config.dropout.deadline)
-        self.ledger = Ledger(config.ledger_path) if config.ledger_path and config.mode == "crowd" else None
+        genesis = GENESIS if config.campaign_id is None else campaign_genesis(config.campaign_id)
+        self.ledger = (Ledger(config.ledger_path, genesis) if config.ledger_path and config.mode == "crowd"
+                       else None)
+        # a campaign resumed from its ledger: the first registration of a UAV takes its last rep
+        self.resumed_rep = self.ledger.reps() if self.ledger is not None and config.campaign_id else {}
         self.rejections: collections.Counter = collections.Counter()
         self.rejection_log: collections.deque = collections.deque(maxlen=config.rejection_log_size)
         self.new_episode(0.0)
@@ -145,7 +154,8 @@ class Orchestrator:
 
     @_counted
     def register(self, uav_id: str, profile: UavProfile, token: str, now: float) -> None:
-        self.registry.register(uav_id, profile, token, now, rejoin=uav_id in self._rejoin)
+        self.registry.register(uav_id, profile, token, now, rejoin=uav_id in self._rejoin,
+                               rep=self.resumed_rep.get(uav_id))
         self._rejoin.discard(uav_id)
         self.monitor.watch(uav_id, float(now))
         self.monitor.dropped.discard(uav_id)

@@ -83,12 +83,13 @@ class Registry:
         self.uavs: dict[str, UavRecord] = {}
 
     def register(self, uav_id: str, profile: UavProfile, token: object, now: float,
-                 rejoin: bool = False) -> UavRecord:
+                 rejoin: bool = False, rep: Optional[float] = None) -> UavRecord:
         """Add a UAV whose token verifies for uav_id; rep starts at profile.rep_prior.
 
         rejoin: a UAV already registered may register again (a campaign's next episode): its
         new token's key, declared profile and a fresh status replace the old ones, but its
-        learned rep is kept (the prior counts only on first registration)."""
+        learned rep is kept (the prior counts only on first registration). rep: the rep a new
+        record starts from instead of the prior (a campaign resumed from its ledger)."""
         check_id("uav_id", uav_id)
         now = check_time("now", now)
         if not isinstance(profile, UavProfile):
@@ -100,7 +101,10 @@ class Registry:
         if old is None and len(self.uavs) >= self.max_uavs:
             raise Rejected(CAPACITY, "uav_id", f"registry full ({self.max_uavs})")
         key = self.authority.verify_token(token, uav_id)
-        rep = profile.rep_prior if old is None else old.status.rep
+        if old is not None:
+            rep = old.status.rep
+        elif rep is None:
+            rep = profile.rep_prior
         rec = UavRecord(uav_id, profile, UavStatus(rep=rep, last_heard=now), now, key)
         self.uavs[uav_id] = rec
         return rec

@@ -12,6 +12,7 @@ stressors' timings are drawn per episode (`campaign_episode`).
 """
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -96,6 +97,11 @@ def draw_pool(source, seed: int, options: PoolOptions = PoolOptions()) -> Partic
     profiles = tuple(replace(p, rep_prior=float(claim[i])) if over[i] else p
                      for i, p in enumerate(profiles))
     return ParticipantPool(seed, profiles, unreliable, failure.astype(np.float64), over)
+
+
+def campaign_id(source, seed: int) -> str:
+    """A campaign's name: the scenario and seed it is drawn from (binds its ledger to it)."""
+    return hashlib.sha256(repr((_config(source), int(seed))).encode()).hexdigest()[:16]
 
 
 def campaign_episode(source, pool: ParticipantPool, episode_index: int) -> EpisodeSpec:
