@@ -69,14 +69,27 @@ def play(scenario, seeds, episodes, method, options, bar):
     return run_campaigns(scenario, seeds, episodes, method, options=options, progress=bar)
 
 
+def never_sent(cs) -> tuple:
+    """Shares of the reliable / unreliable UAVs never sent in the second half."""
+    rel, bad = [], []
+    for c in cs:
+        half = len(c.episodes) // 2
+        sent = {e["uav"] for r in c.episodes[half:] for e in r.events if e["kind"] in ("assign", "redispatch")}
+        for i, u in enumerate(c.pool.unreliable):
+            (bad if u else rel).append(f"uav_{i}" not in sent)
+    return float(np.mean(rel)) if rel else 0.0, float(np.mean(bad)) if bad else 0.0
+
+
 def summary(cs) -> dict:
     k20 = min(20, len(cs[0].episodes))
+    idle_rel, idle_bad = never_sent(cs)
     return {"first_attempt": float(second_half(cs, "first").mean()),
             "success": float(second_half(cs, "success").mean()),
             "utility": float(second_half(cs, "utility").mean()),
             "gini": float(second_half(cs, "gini").mean()),
             "rep_mae_at_20": float(np.mean([c.rep_error(k20) for c in cs])),
-            "rep_mae_end": float(np.mean([c.rep_error(len(c.episodes)) for c in cs]))}
+            "rep_mae_end": float(np.mean([c.rep_error(len(c.episodes)) for c in cs])),
+            "never_sent_reliable": idle_rel, "never_sent_unreliable": idle_bad}
 
 
 def sweep(kind, scenario, episodes, options, progress) -> None:
@@ -125,10 +138,11 @@ def main(argv=None) -> None:
     stats = {rule: summary(cs) for rule, cs in runs.items()}
     print(f"{len(a.seeds)} campaigns x {a.episodes} episodes, N={a.n_uavs}, tasks={a.n_tasks}, "
           f"r={a.r}, failure~U{tuple(a.failure)}, over-declare {a.over_declare}; 2nd half:")
-    print(f"{'rule':<20} first  success  utility  gini   rep_mae@20  rep_mae@end")
+    print(f"{'rule':<20} first  success  utility  gini   rep_mae@20  rep_mae@end  idle(rel/unrel)")
     for rule, s in stats.items():
         print(f"{rule:<20} {s['first_attempt']:.3f}  {s['success']:.3f}    {s['utility']:.3f}    "
-              f"{s['gini']:.3f}  {s['rep_mae_at_20']:.3f}       {s['rep_mae_end']:.3f}")
+              f"{s['gini']:.3f}  {s['rep_mae_at_20']:.3f}       {s['rep_mae_end']:.3f}        "
+              f"{s['never_sent_reliable']:.2f}/{s['never_sent_unreliable']:.2f}")
     fa = {rule: second_half(cs, "first") for rule, cs in runs.items()}
     per_seed = {rule: np.array([c.first[len(c.first) // 2:].mean() for c in cs]) for rule, cs in runs.items()}
     prop, rnd, orc = (stats[r]["first_attempt"] for r in (CAMPAIGN_PROPOSED, "random", "oracle"))
@@ -145,6 +159,7 @@ def main(argv=None) -> None:
         "first_attempt": {r: s["first_attempt"] for r, s in stats.items()},
         "success": {r: s["success"] for r, s in stats.items()},
         "oracle": stats["oracle"], "proposed": CAMPAIGN_PROPOSED,
+        "proposed_stats": stats[CAMPAIGN_PROPOSED],
         "config": {"seeds": a.seeds, "episodes": a.episodes, "n_uavs": a.n_uavs, "n_tasks": a.n_tasks,
                    "r": a.r, "failure": list(a.failure), "over_declare": a.over_declare,
                    "region_radius": a.region_radius},

@@ -34,8 +34,10 @@ class DropoutMonitor:
         self.dropped: set[str] = set()
 
     def watch(self, uav_id: str, now: float) -> None:
-        """Start the clock for a newly registered UAV."""
+        """Start the clock for a newly registered UAV (restart it for one registering again:
+        a dropout of an earlier episode is forgotten)."""
         self.last_heard[uav_id] = now
+        self.dropped.discard(uav_id)
 
     def on_heartbeat(self, uav_id: str, now: float) -> bool:
         """Record a heartbeat; True when this brings a dropped UAV back."""

@@ -55,8 +55,9 @@ def open_episode(config: OrchestratorConfig, authority, seed: int, episode: int)
 
 
 def open_campaign(config: OrchestratorConfig, authority, oracle: Optional[dict] = None) -> Orchestrator:
-    """A campaign's one facade: it keeps registry, rep, payments' ledger and the region trail
-    across the K episodes (each opened with `next_episode`). oracle: see Orchestrator."""
+    """A campaign's one facade: it keeps registry, rep, the ledger and the pheromone trail
+    across the K episodes (each opened with `next_episode`, which seeds its draws).
+    oracle: see Orchestrator."""
     return Orchestrator(config, authority, rng_for(0, 0, "orchestrator"), oracle=oracle)
 
 

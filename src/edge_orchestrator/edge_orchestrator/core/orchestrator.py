@@ -158,7 +158,6 @@ class Orchestrator:
                                rep=self.resumed_rep.get(uav_id))
         self._rejoin.discard(uav_id)
         self.monitor.watch(uav_id, float(now))
-        self.monitor.dropped.discard(uav_id)
 
     @_counted
     def submit_task(self, task_id: str, goal, urgency: float, payload_req: float,
