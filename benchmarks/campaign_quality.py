@@ -33,6 +33,7 @@ from sim_world.core.campaign import PoolOptions
 from sim_world.core.config import ScenarioConfig
 from uav_crowd_eval.campaign import run_campaigns
 from uav_crowd_eval.methods import CAMPAIGN_METHODS, CAMPAIGN_PROPOSED, CAMPAIGN_RULES
+from uav_crowd_common.names import agent_index
 from uav_crowd_eval.stats import paired_permutation_test
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -78,6 +79,28 @@ def never_sent(cs) -> tuple:
         for i, u in enumerate(c.pool.unreliable):
             (bad if u else rel).append(f"uav_{i}" not in sent)
     return float(np.mean(rel)) if rel else 0.0, float(np.mean(bad)) if bad else 0.0
+
+
+OUTCOMES = ("delivered", "delivery_failed", "crashed", "out_of_energy")
+
+
+def nominal_vs_observed(runs) -> float:
+    """mean over UAVs of |nominal true success probability - observed success share|, the
+    outcomes of every rule's campaigns pooled (a check on the truth rep_mae is taken against)."""
+    gaps = []
+    for i_seed in range(len(next(iter(runs.values())))):
+        pool = next(iter(runs.values()))[i_seed].pool
+        won, tried = np.zeros(pool.n_uavs), np.zeros(pool.n_uavs)
+        for cs in runs.values():
+            for r in cs[i_seed].episodes:
+                for e in r.events:
+                    if e["kind"] in OUTCOMES:
+                        i = agent_index(e["uav"])
+                        tried[i] += 1
+                        won[i] += e["kind"] == "delivered"
+        seen = tried > 0
+        gaps.extend(np.abs(pool.success_probability[seen] - won[seen] / tried[seen]))
+    return float(np.mean(gaps))
 
 
 def summary(cs) -> dict:
@@ -158,6 +181,7 @@ def main(argv=None) -> None:
         "gini": {r: s["gini"] for r, s in stats.items()},
         "first_attempt": {r: s["first_attempt"] for r, s in stats.items()},
         "success": {r: s["success"] for r, s in stats.items()},
+        "truth_nominal_vs_observed": nominal_vs_observed(runs),
         "oracle": stats["oracle"], "proposed": CAMPAIGN_PROPOSED,
         "proposed_stats": stats[CAMPAIGN_PROPOSED],
         "config": {"seeds": a.seeds, "episodes": a.episodes, "n_uavs": a.n_uavs, "n_tasks": a.n_tasks,
