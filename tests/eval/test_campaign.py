@@ -156,3 +156,13 @@ def test_campaign_ledger_resumes_rep_and_refuses_tampered_or_foreign_ledgers(tmp
     path.write_text("\n".join(lines) + "\n")
     with pytest.raises(ValueError, match="line 2 .*edited"):
         run_campaigns(CFG, [3], 1, "random", ledger_dir=tmp_path, first_episode=4)
+
+
+def test_a_pool_of_another_size_is_refused_and_plain_episodes_are_unchanged():
+    from sim_world.core.scenario import sample_episode
+    pool = draw_pool(CFG, 1)
+    with pytest.raises(ValueError, match="^pool:"):
+        campaign_episode(CFG.replace(n_uavs=5), pool, 0)
+    plain = sample_episode(CFG, 1, 0)
+    assert plain.delivery_failure is None     # the world uses the config's value, as before
+    assert plain.uavs != pool.profiles
