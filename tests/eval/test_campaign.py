@@ -5,7 +5,7 @@ import pytest
 from sim_world.core.campaign import PoolOptions, campaign_episode, draw_pool
 from sim_world.core.config import ConfigError, ScenarioConfig
 from uav_crowd_eval.campaign import first_attempt, run_campaign, run_campaigns
-from uav_crowd_eval.methods import CAMPAIGN_METHODS, get_method
+from uav_crowd_eval.methods import CAMPAIGN_METHODS, campaign_method, get_method
 from uav_crowd_eval.runner import run_specs
 from uav_crowd_eval.stats import paired_permutation_test
 
@@ -78,7 +78,7 @@ def test_campaign_episode_zero_equals_a_fresh_facade():
     """Episode 0 on a campaign facade is the same episode as on a fresh facade."""
     c = run_campaign(CFG, 4, 1, "aco_rep")
     spec = campaign_episode(CFG, c.pool, 0)
-    fresh = run_specs([spec], get_method("aco_rep"))[0]
+    fresh = run_specs([spec], campaign_method("aco_rep"))[0]
     assert fresh.metrics == c.episodes[0].metrics
     assert fresh.events == c.episodes[0].events
 
@@ -95,7 +95,9 @@ def test_every_campaign_rule_redispatches_alike_and_only_the_oracle_knows_truth(
     for name, m in CAMPAIGN_METHODS.items():
         assert m.redispatch_failed and m.mode == "crowd" and m.policy == "ppo8"
         assert m.oracle == (name == "oracle")
-    assert get_method("random").orchestrator_config(CFG).dispatch.rule == "random"
+    assert campaign_method("random").orchestrator_config(CFG).dispatch.rule == "random"
+    with pytest.raises(ValueError, match="^method:"):   # the launcher's lookup refuses them
+        get_method("random")
 
 
 def test_first_attempt_counts_only_the_first_uav_sent():

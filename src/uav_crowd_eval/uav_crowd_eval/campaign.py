@@ -25,7 +25,7 @@ from sim_world.core.campaign import (ParticipantPool, PoolOptions, campaign_epis
 from sim_world.core.config import ScenarioConfig
 from uav_crowd_common.names import agent_name
 
-from .methods import get_method
+from .methods import campaign_method
 from .runner import resolve_policy, run_specs
 
 
@@ -87,7 +87,7 @@ def facade_config(method, scenario, seed: int, ledger_dir=None):
     ledger_dir) at <ledger_dir>/campaign_<seed>.jsonl."""
     cfg = scenario if isinstance(scenario, ScenarioConfig) else scenario.config
     path = None if ledger_dir is None else str(pathlib.Path(ledger_dir) / f"campaign_{int(seed)}.jsonl")
-    return dataclasses.replace(get_method(method).orchestrator_config(cfg), ledger_path=path,
+    return dataclasses.replace(campaign_method(method).orchestrator_config(cfg), ledger_path=path,
                                campaign_id=campaign_id(scenario, seed))
 
 
@@ -101,7 +101,7 @@ def run_campaigns(scenario, seeds, episodes: int, method, policy=None,
     first_episode: the campaign's episodes are first_episode .. first_episode + episodes - 1
     (a resumed campaign goes on where it stopped)."""
     seeds = _check(scenario, seeds, episodes, first_episode)
-    m = get_method(method)
+    m = campaign_method(method)
     policy = resolve_policy(policy if policy is not None else m.policy)
     cfg = scenario if isinstance(scenario, ScenarioConfig) else scenario.config
     pools = [draw_pool(scenario, s, options) for s in seeds]

@@ -115,12 +115,21 @@ CAMPAIGN_PROPOSED = "aco_rep_pheromone"
 
 
 def get_method(method) -> MethodConfig:
-    """A MethodConfig, or the METHODS (or CAMPAIGN_METHODS) entry of a name."""
+    """A MethodConfig, or the METHODS entry of a name."""
     if isinstance(method, MethodConfig):
         return method
-    if method in METHODS:
-        return METHODS[method]
+    if method not in METHODS:
+        raise ValueError(f"method: must be one of {sorted(METHODS)} or a MethodConfig, got {method!r}")
+    return METHODS[method]
+
+
+def campaign_method(method) -> MethodConfig:
+    """A MethodConfig, or the CAMPAIGN_METHODS (or METHODS) entry of a name. The campaign rules
+    are in-process only: the nodes' parameters carry no dispatch rule, so the launcher's
+    --method (get_method) does not take them."""
+    if isinstance(method, MethodConfig) or method in METHODS:
+        return get_method(method)
     if method not in CAMPAIGN_METHODS:
-        raise ValueError(f"method: must be one of {sorted(METHODS) + sorted(CAMPAIGN_METHODS)} "
+        raise ValueError(f"method: must be one of {sorted(CAMPAIGN_METHODS)}, {sorted(METHODS)} "
                          f"or a MethodConfig, got {method!r}")
     return CAMPAIGN_METHODS[method]
