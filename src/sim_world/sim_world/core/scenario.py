@@ -113,7 +113,6 @@ class EpisodeSpec:
     extra: dict = field(default_factory=dict)
     delivery_failure: np.ndarray | None = None   # (N,) per-UAV; None: the config's value
 
-
     @property
     def n_uavs(self) -> int:
         return len(self.starts)
