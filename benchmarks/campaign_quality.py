@@ -6,6 +6,7 @@
     python benchmarks/campaign_quality.py --sweep gate       # rep_threshold x gamma x eta
     python benchmarks/campaign_quality.py --sweep pheromone  # trail x rho_t x kappa_f x region_cells
     python benchmarks/campaign_quality.py --sweep oracle     # the oracle's own gate and gamma
+    python benchmarks/campaign_quality.py --sweep judge      # rep_threshold x gate_after
 
 Every dispatch rule of uav_crowd_eval.methods.CAMPAIGN_METHODS flies the same campaigns
 (same pools, maps, tasks and stressor draws per (seed, episode): common random numbers) and
@@ -52,7 +53,7 @@ def args_parser() -> argparse.ArgumentParser:
     p.add_argument("--failure", type=float, nargs=2, default=(0.2, 0.6),
                    help="range of an unreliable UAV's delivery-failure probability")
     p.add_argument("--over-declare", type=float, default=0.25, help="share of over-declaring owners")
-    p.add_argument("--sweep", choices=("gate", "pheromone", "oracle"))
+    p.add_argument("--sweep", choices=("gate", "pheromone", "oracle", "judge"))
     p.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "campaign_rep.png"))
     p.add_argument("--no-progress", action="store_true")
     return p
@@ -116,8 +117,12 @@ def summary(cs) -> dict:
 
 
 def sweep(kind, scenario, episodes, options, progress) -> None:
-    base = CAMPAIGN_METHODS[{"gate": "aco_rep", "pheromone": CAMPAIGN_PROPOSED, "oracle": "oracle"}[kind]]
-    if kind == "oracle":   # the reference configured as its best user would
+    base = CAMPAIGN_METHODS[{"gate": "aco_rep", "judge": "aco_rep", "pheromone": CAMPAIGN_PROPOSED,
+                             "oracle": "oracle"}[kind]]
+    if kind == "judge":     # when the gate starts to judge a UAV (DispatchParams.gate_after)
+        grid = [(("rep_threshold", th), ("gamma", 4.0), ("gate_after", n))
+                for th in (0.6, 0.7, 0.8) for n in (0, 2, 3, 5)]
+    elif kind == "oracle":   # the reference configured as its best user would
         grid = [(("rep_threshold", th), ("gamma", g)) for th in (0.0, 0.6, 0.9) for g in (4.0, 32.0)]
     elif kind == "gate":
         grid = [(("rep_threshold", th), ("gamma", g), ("eta", eta))
@@ -176,6 +181,7 @@ def main(argv=None) -> None:
         "p_proposed_vs_random": paired_permutation_test(fa[CAMPAIGN_PROPOSED], fa["random"]),
         "p_gating_on_vs_off": paired_permutation_test(fa["aco_rep"], fa["aco_norep"]),
         "p_pheromone_on_vs_off": paired_permutation_test(fa[CAMPAIGN_PROPOSED], fa["aco_rep"]),
+        "p_trail_alone_vs_no_rep": paired_permutation_test(fa["aco_pheromone"], fa["aco_norep"]),
         "p_per_seed_proposed_vs_random": paired_permutation_test(per_seed[CAMPAIGN_PROPOSED],
                                                                  per_seed["random"]),
         "gini": {r: s["gini"] for r, s in stats.items()},

@@ -142,6 +142,12 @@ def test_campaign_ledger_resumes_rep_and_refuses_tampered_or_foreign_ledgers(tmp
     first = run_campaign(CFG, 3, 3, "random", ledger_dir=tmp_path)
     path = tmp_path / "campaign_3.jsonl"
     assert path.exists() and len(path.read_text().splitlines()) > 0
+    from edge_orchestrator.core.ledger import Ledger, campaign_genesis
+    from sim_world.core.campaign import campaign_id
+    history = Ledger(str(path), campaign_genesis(campaign_id(CFG, 3))).reps()
+    assert sum(n for _, n in history.values()) == len(path.read_text().splitlines())
+    assert {u: r for u, (r, _) in history.items()} == {
+        f"uav_{i}": first.rep[-1][i] for i in range(CFG.n_uavs) if f"uav_{i}" in history}
     # a restart: a new facade on the same ledger starts from the reps where the ledger ends
     resumed = run_campaigns(CFG, [3], 1, "random", ledger_dir=tmp_path, first_episode=3)[0]
     assert np.allclose(resumed.rep[0], first.rep[-1])

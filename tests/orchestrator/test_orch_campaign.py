@@ -166,3 +166,26 @@ def test_oracle_replaces_rep_in_eq11_only():
         assert [x.uav_id for x in got] == ["uav1"]
         orch.report_outcome(parts["uav1"].outcome(f"t{k}", success=True), 2.0)
     assert orch.registry.uavs["uav0"].status.rep == 1.0    # learned rep untouched by the oracle
+
+
+def test_gate_after_judges_a_uav_only_once_it_has_outcomes():
+    cfg = OrchestratorConfig(dispatch=DispatchParams(rep_threshold=0.7, gate_after=2))
+    orch = Orchestrator(cfg, make_throwaway_secret(), 0)
+    part = _rejoin(orch, "uav0", prior=0.5)          # under-declared: below the gate
+    for k in range(2):   # untried, so not judged yet: it is sent, and fails twice
+        orch.submit_task(f"t{k}", (5, 5), 0.8, 0.0, 100, 1.0, 0.0)
+        (a,) = orch.dispatch_round(1.0)
+        orch.report_outcome(part.outcome(f"t{k}", success=False), 2.0)
+    assert orch.registry.uavs["uav0"].outcomes == 2
+    orch.new_episode(0.0)
+    part = _rejoin(orch, "uav0", prior=0.5)
+    assert orch.registry.uavs["uav0"].outcomes == 2   # carried across the rejoin
+    orch.submit_task("t9", (5, 5), 0.8, 0.0, 100, 1.0, 0.0)
+    assert orch.dispatch_round(1.0) == []             # judged now: rep 0.32 < 0.7
+    paper = Orchestrator(OrchestratorConfig(dispatch=DispatchParams(rep_threshold=0.7)),
+                         make_throwaway_secret(), 0)
+    _rejoin(paper, "uav0", prior=0.5)
+    paper.submit_task("t0", (5, 5), 0.8, 0.0, 100, 1.0, 0.0)
+    assert paper.dispatch_round(1.0) == []            # gate_after 0: the prior alone shuts it out
+    with pytest.raises(ValueError, match="gate_after"):
+        DispatchParams(gate_after=-1)

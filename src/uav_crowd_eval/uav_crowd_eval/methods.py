@@ -94,19 +94,22 @@ ALIASES = {"full": "proposed"}
 # same policy and planner, incentives, Eq. (3) learning) and follows the same re-dispatch
 # rules (one re-dispatch after a failed delivery or a dropout); only who is sent differs.
 # Gate and exponents: benchmarks/campaign_quality.py --sweep (docs/campaigns.md).
-CAMPAIGN_GATE = (("rep_threshold", 0.6), ("gamma", 4.0))
+CAMPAIGN_GATE = (("rep_threshold", 0.7), ("gamma", 4.0))
 CAMPAIGN_TRAIL = (("pheromone", "uav_region"),)
-ORACLE_DISPATCH = (("rep_threshold", 0.0), ("gamma", 32.0))
+ORACLE_DISPATCH = (("rep_threshold", 0.9), ("gamma", 4.0))
 _RULE = replace(_PROPOSED, name="aco_rep", label="Eqs. (11)-(14) with rep", dispatch=CAMPAIGN_GATE)
 CAMPAIGN_METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     replace(_RULE, name="random", label="Random feasible", gating=False, dispatch=(("rule", "random"),)),
     replace(_RULE, name="nearest", label="Nearest feasible", gating=False, dispatch=(("rule", "nearest"),)),
     replace(_RULE, name="aco_norep", label="Eqs. (11)-(14) without rep", gating=False, dispatch=()),
+    # the trail alone (no rep): does Eq. (14) on the (UAV, region) edge learn who fails?
+    replace(_RULE, name="aco_pheromone", label="Eqs. (11)-(14), pheromone trail, no rep",
+            gating=False, dispatch=CAMPAIGN_TRAIL),
     _RULE,
     replace(_RULE, name="aco_rep_pheromone", label="Eqs. (11)-(14), rep + region pheromone",
             dispatch=CAMPAIGN_GATE + CAMPAIGN_TRAIL),
-    # the ceiling: Eq. (11) on the true success probabilities with gamma so large that the
-    # most reliable feasible UAV is sent (distance breaks ties), no gate (never idles a task)
+    # the ceiling: Eqs. (11)-(12) on the true success probabilities, its gate and gamma the
+    # best of `campaign_quality.py --sweep oracle` (0.9 admits only the truly reliable UAVs)
     replace(_RULE, name="oracle", label="Oracle (true reliability)", oracle=True,
             dispatch=ORACLE_DISPATCH),
 )}

@@ -23,7 +23,10 @@ Done as an exponential (Gumbel) race over pairs (see `sample_pairs`). Pairs with
 A_ij = 0 are never drawn.
 
 Reliability gating: on -> UAVs with rep_i < rep_threshold are excluded and A uses
-rep_i^gamma; off -> gamma = 0 and no threshold (the ablation).
+rep_i^gamma; off -> gamma = 0 and no threshold (the ablation). A gate that judges a UAV
+by its declared prior alone shuts a reliable UAV whose owner under-declared out for good
+(it never flies, so its rep never moves): with gate_after = n the gate applies only to UAVs
+with at least n settled outcomes (`judged`); untried ones compete through rep_i^gamma.
 
 Pheromone (14): as written, tau_j lives on task T_j. A task is dispatched once (once more
 after a failure or dropout) and each episode brings new tasks at tau0, so tau_j is read at
@@ -53,6 +56,8 @@ class DispatchParams:
     b_min: float = 0.15       # battery reserve of (13), normalized
     gating: bool = True       # reliability gating on/off
     rep_threshold: float = 0.3  # gating: rep below this is excluded
+    gate_after: int = 0       # the gate judges a UAV once it has this many settled outcomes
+    #                           (0: from registration, as the paper); see the module doc
     rho_t: float = 0.1        # task pheromone decay in (14)
     kappa_s: float = 1.0      # (14) deposit on success
     kappa_f: float = 0.1      # (14) deposit on failure/collision/dropout (< kappa_s)
@@ -75,6 +80,8 @@ class DispatchParams:
             raise ValueError(f"b_min must be in [0, 1), got {self.b_min!r}")
         if not 0.0 <= self.rep_threshold <= 1.0:
             raise ValueError(f"rep_threshold must be in [0, 1], got {self.rep_threshold!r}")
+        if not (isinstance(self.gate_after, int) and self.gate_after >= 0):
+            raise ValueError(f"gate_after must be an int >= 0, got {self.gate_after!r}")
         if not 0.0 < self.rho_t <= 1.0:
             raise ValueError(f"rho_t must be in (0, 1], got {self.rho_t!r}")
         if not 0.0 < self.tau_min <= self.tau0 <= self.tau_max:
@@ -121,7 +128,8 @@ def heuristic_eta(dist: np.ndarray, battery: np.ndarray, energy_capacity: np.nda
 
 
 def attractiveness(tau: np.ndarray, eta: np.ndarray, rep: np.ndarray, urgency: np.ndarray,
-                   feasible: np.ndarray, params: DispatchParams) -> np.ndarray:
+                   feasible: np.ndarray, params: DispatchParams,
+                   judged: np.ndarray | None = None) -> np.ndarray:
     """Eq. (11): A_ij = tau_j^alpha * eta_ij^beta * rep_i^gamma * u_j^delta (0 where infeasible).
 
     tau is (m,) (tau_j) or (N, m) (a trail per (UAV, region) edge, tau_ij).
@@ -129,7 +137,8 @@ def attractiveness(tau: np.ndarray, eta: np.ndarray, rep: np.ndarray, urgency: n
     gamma = params.gamma if params.gating else 0.0
     row = rep ** gamma
     if params.gating:
-        row = np.where(rep >= params.rep_threshold, row, 0.0)
+        passed = rep >= params.rep_threshold
+        row = np.where(passed if judged is None else passed | ~judged, row, 0.0)
     col = np.asarray(tau) ** params.alpha * urgency ** params.delta
     a = (eta ** params.beta) * row[:, None] * (col if col.ndim == 2 else col[None, :])
     return np.where(feasible, a, 0.0)
@@ -236,10 +245,12 @@ def dispatch_decision(uav_cells: np.ndarray, battery: np.ndarray, payload_capaci
                       energy_capacity: np.ndarray, rep: np.ndarray, task_cells: np.ndarray,
                       payload_req: np.ndarray, urgency: np.ndarray, tau: np.ndarray,
                       zone_safe: np.ndarray, params: DispatchParams, rng: np.random.Generator,
-                      mode: str = "crowd", allowed: np.ndarray | None = None) -> np.ndarray:
+                      mode: str = "crowd", allowed: np.ndarray | None = None,
+                      judged: np.ndarray | None = None) -> np.ndarray:
     """One round of Algorithm 3 (mode "crowd") or the baseline (mode "centralized").
 
-    `allowed` is an optional (N, m) mask of pairs permitted (e.g. a UAV that dropped a task).
+    `allowed` is an optional (N, m) mask of pairs permitted (e.g. a UAV that dropped a task);
+    `judged` an optional (N,) mask of the UAVs the gate applies to (gate_after).
     Returns (N,) task column per UAV, NO_TASK for none."""
     dist = travel_distance(uav_cells, task_cells, params.action_set)
     feasible = feasibility_mask(battery, payload_capacity, payload_req, zone_safe, params.b_min)
@@ -252,4 +263,4 @@ def dispatch_decision(uav_cells: np.ndarray, battery: np.ndarray, payload_capaci
         return centralized_assign(dist, feasible & (eta > 0), urgency)
     if params.rule == "random":   # every reachable feasible pair alike: the no-skill reference
         return sample_conflict_free((feasible & (eta > 0)).astype(np.float64), rng)
-    return sample_conflict_free(attractiveness(tau, eta, rep, urgency, feasible, params), rng)
+    return sample_conflict_free(attractiveness(tau, eta, rep, urgency, feasible, params, judged), rng)

@@ -108,13 +108,14 @@ class Ledger:
                     self.count += 1
 
     def reps(self) -> dict:
-        """uav -> rep_i of its last entry (what a restarted orchestrator resumes from)."""
+        """uav -> (rep_i of its last entry, its number of entries): what a restarted
+        orchestrator resumes from."""
         out = {}
         if os.path.exists(self.path):
             with open(self.path, "r", encoding="utf-8") as fh:
                 for line in fh:
                     e = json.loads(line)
-                    out[e["uav"]] = float(e["rep"])
+                    out[e["uav"]] = (float(e["rep"]), out.get(e["uav"], (0.0, 0))[1] + 1)
         return out
 
     def append(self, *, uav: str, task: str, time: float, rep: float, contribution: float,

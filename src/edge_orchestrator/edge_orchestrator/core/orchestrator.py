@@ -123,7 +123,9 @@ class Orchestrator:
         self.ledger = (Ledger(config.ledger_path, genesis) if config.ledger_path and config.mode == "crowd"
                        else None)
         # a campaign resumed from its ledger: the first registration of a UAV takes its last rep
-        self.resumed_rep = self.ledger.reps() if self.ledger is not None and config.campaign_id else {}
+        resumed = self.ledger.reps() if self.ledger is not None and config.campaign_id else {}
+        self.resumed_rep = {u: rep for u, (rep, _) in resumed.items()}
+        self._resumed_outcomes = {u: n for u, (_, n) in resumed.items()}
         self.rejections: collections.Counter = collections.Counter()
         self.rejection_log: collections.deque = collections.deque(maxlen=config.rejection_log_size)
         self.new_episode(0.0)
@@ -155,7 +157,8 @@ class Orchestrator:
     @_counted
     def register(self, uav_id: str, profile: UavProfile, token: str, now: float) -> None:
         self.registry.register(uav_id, profile, token, now, rejoin=uav_id in self._rejoin,
-                               rep=self.resumed_rep.get(uav_id))
+                               rep=self.resumed_rep.get(uav_id),
+                               outcomes=self._resumed_outcomes.get(uav_id, 0))
         self._rejoin.discard(uav_id)
         self.monitor.watch(uav_id, float(now))
 
@@ -282,6 +285,8 @@ class Orchestrator:
         if any(t.excluded for t in tasks):
             allowed = np.array([[r.uav_id not in t.excluded for t in tasks] for r in uavs])
         rep = [s.rep for s in st] if self.oracle is None else [self.oracle[r.uav_id] for r in uavs]
+        after = self.config.dispatch.gate_after
+        judged = None if self.oracle is not None or after == 0 else np.array([r.outcomes >= after for r in uavs])
         tau = (np.array([t.pheromone for t in tasks]) if self.trail is None
                else self.trail.matrix([r.uav_id for r in uavs], [t.goal for t in tasks]))
         choice = dispatch_decision(
@@ -291,7 +296,7 @@ class Orchestrator:
             np.array([t.goal for t in tasks]), np.array([t.payload_req for t in tasks]),
             np.array([t.urgency for t in tasks]), tau,
             np.array([t.zone_safe for t in tasks]), self.config.dispatch, self.rng,
-            self.config.mode, allowed)
+            self.config.mode, allowed, judged)
         out = []
         for i in np.flatnonzero(choice != NO_TASK):
             rec, task = uavs[i], tasks[choice[i]]
@@ -379,6 +384,7 @@ class Orchestrator:
         if s.payment is not None:
             self.payments[rec.uav_id] = self.payments.get(rec.uav_id, 0.0) + s.payment
         rec.task_id = None
+        rec.outcomes += 1
         if rec.status.availability is Availability.BUSY:
             rec.status.availability = Availability.IDLE
         self.settlements.append(s)

@@ -72,6 +72,7 @@ class UavRecord:
     message_key: bytes = field(repr=False, default=b"")
     last_seq: int = -1
     task_id: Optional[str] = None
+    outcomes: int = 0    # settled outcomes over all its registrations (DispatchParams.gate_after)
 
 
 class Registry:
@@ -83,13 +84,14 @@ class Registry:
         self.uavs: dict[str, UavRecord] = {}
 
     def register(self, uav_id: str, profile: UavProfile, token: object, now: float,
-                 rejoin: bool = False, rep: Optional[float] = None) -> UavRecord:
+                 rejoin: bool = False, rep: Optional[float] = None, outcomes: int = 0) -> UavRecord:
         """Add a UAV whose token verifies for uav_id; rep starts at profile.rep_prior.
 
         rejoin: a UAV already registered may register again (a campaign's next episode): its
         new token's key, declared profile and a fresh status replace the old ones, but its
         learned rep is kept (the prior counts only on first registration). rep: the rep a new
-        record starts from instead of the prior (a campaign resumed from its ledger)."""
+        record starts from instead of the prior, outcomes: its settled outcomes so far (a campaign
+        resumed from its ledger)."""
         check_id("uav_id", uav_id)
         now = check_time("now", now)
         if not isinstance(profile, UavProfile):
@@ -102,10 +104,11 @@ class Registry:
             raise Rejected(CAPACITY, "uav_id", f"registry full ({self.max_uavs})")
         key = self.authority.verify_token(token, uav_id)
         if old is not None:
-            rep = old.status.rep
+            rep, outcomes = old.status.rep, old.outcomes
         elif rep is None:
             rep = profile.rep_prior
-        rec = UavRecord(uav_id, profile, UavStatus(rep=rep, last_heard=now), now, key)
+        rec = UavRecord(uav_id, profile, UavStatus(rep=rep, last_heard=now), now, key,
+                        outcomes=int(outcomes))
         self.uavs[uav_id] = rec
         return rec
 
