@@ -93,8 +93,10 @@ ALIASES = {"full": "proposed"}
 # Campaign dispatch rules (issue 13): every rule flies the proposed system (crowd mode, the
 # same policy and planner, incentives, Eq. (3) learning) and follows the same re-dispatch
 # rules (one re-dispatch after a failed delivery or a dropout); only who is sent differs.
-# Gate and exponents: benchmarks/campaign_quality.py --sweep (docs/campaigns.md).
-CAMPAIGN_GATE = (("rep_threshold", 0.7), ("gamma", 4.0))
+# Gate and exponents: benchmarks/campaign_quality.py --sweep gate / judge (docs/campaigns.md):
+# rep_threshold 0.8, gamma 4; gate_after 5 = the fewest successes that lift a reliable UAV
+# from the lowest declared prior (0.5) over 0.8 at eta 0.2 (1 - 0.5 * 0.8**5 = 0.84).
+CAMPAIGN_GATE = (("rep_threshold", 0.8), ("gamma", 4.0), ("gate_after", 5))
 CAMPAIGN_TRAIL = (("pheromone", "uav_region"),)
 ORACLE_DISPATCH = (("rep_threshold", 0.9), ("gamma", 4.0))
 _RULE = replace(_PROPOSED, name="aco_rep", label="Eqs. (11)-(14) with rep", dispatch=CAMPAIGN_GATE)
