@@ -3,7 +3,7 @@
 A campaign of (scenario, seed) draws its pool once (sim_world.core.campaign.draw_pool) and
 plays episodes k = 0..K-1 (campaign_episode: new map, starts and tasks each episode) on ONE
 orchestrator facade (lockstep.open_campaign; next_episode between episodes), so rep_i (Eq. 3),
-the region trail (Eq. 14 variant) and the registry carry over; each UAV registers again per
+the pheromone trail (Eq. 14 variant) and the registry carry over; each UAV registers again per
 episode and keeps its learned rep. The orchestrator never reads the pool's truth, except the
 `oracle` reference rule, which is handed it on purpose (MethodConfig.oracle).
 Several campaigns (seeds) are played episode by episode in one BatchWorld: episode k of every
@@ -11,10 +11,9 @@ seed is one batch, since a campaign's episodes are sequential.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import dataclasses
 import pathlib
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -32,7 +31,8 @@ from .runner import resolve_policy, run_specs
 @dataclass
 class CampaignResult:
     """episodes: EpisodeResult per episode; rep (K + 1, N): rep_i before episode 0 (the
-    declared priors) and after each episode; payments (K, N): R_i per episode (0: unpaid)."""
+    declared priors) and after each episode; payments (K, N): R_i per episode (0: unpaid);
+    first (K,): first-attempt success per episode (first_attempt)."""
 
     seed: int
     method: str
@@ -41,10 +41,6 @@ class CampaignResult:
     rep: np.ndarray = None
     payments: np.ndarray = None
     first: np.ndarray = None    # (K,) first_attempt per episode
-
-    def first_attempt_success(self) -> np.ndarray:
-        """(K,) per episode: the share of tasks delivered by the first UAV sent to them."""
-        return self.first
 
     def success(self) -> np.ndarray:
         return np.array([e.metrics.success for e in self.episodes])

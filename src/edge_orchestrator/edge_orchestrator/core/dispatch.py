@@ -69,7 +69,7 @@ class DispatchParams:
     #                           "nearest": the nearest-feasible baseline (campaign comparisons)
     pheromone: str = "task"   # "task": tau_j of Eq. (14) as written; "region" / "uav_region":
     #                           a trail per map region / per (UAV, region) edge (trail.py)
-    region_cells: int = 4     # side of a pheromone region in cells ("region" only)
+    region_cells: int = 4     # side of a pheromone region in cells (the trails only)
 
     def __post_init__(self):
         for name in ("alpha", "beta", "gamma", "delta", "kappa_s", "kappa_f"):
