@@ -189,3 +189,13 @@ def test_gate_after_judges_a_uav_only_once_it_has_outcomes():
     assert paper.dispatch_round(1.0) == []            # gate_after 0: the prior alone shuts it out
     with pytest.raises(ValueError, match="gate_after"):
         DispatchParams(gate_after=-1)
+
+
+def test_gate_fallback_sends_a_gated_uav_only_to_a_task_no_ungated_one_can_take():
+    rep = np.array([0.2, 0.9])
+    feasible = np.array([[True, True], [False, True]])    # task 0: only the gated UAV 0
+    args = (np.ones(2), np.ones((2, 2)), rep, np.ones(2), feasible)
+    strict = attractiveness(*args, DispatchParams(rep_threshold=0.5))
+    loose = attractiveness(*args, DispatchParams(rep_threshold=0.5, gate_fallback=True))
+    assert strict[0].tolist() == [0.0, 0.0]
+    assert loose[0, 0] == pytest.approx(0.2 ** 2) and loose[0, 1] == 0.0   # task 1 has UAV 1

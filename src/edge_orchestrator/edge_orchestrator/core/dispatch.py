@@ -58,6 +58,8 @@ class DispatchParams:
     rep_threshold: float = 0.3  # gating: rep below this is excluded
     gate_after: int = 0       # the gate judges a UAV once it has this many settled outcomes
     #                           (0: from registration, as the paper); see the module doc
+    gate_fallback: bool = False   # a task no ungated UAV can take this round may go to a
+    #                               gated one (rep^gamma still prefers the best of them)
     rho_t: float = 0.1        # task pheromone decay in (14)
     kappa_s: float = 1.0      # (14) deposit on success
     kappa_f: float = 0.1      # (14) deposit on failure/collision/dropout (< kappa_s)
@@ -135,13 +137,17 @@ def attractiveness(tau: np.ndarray, eta: np.ndarray, rep: np.ndarray, urgency: n
     tau is (m,) (tau_j) or (N, m) (a trail per (UAV, region) edge, tau_ij).
     Gating off uses gamma = 0 and no rep threshold."""
     gamma = params.gamma if params.gating else 0.0
-    row = rep ** gamma
-    if params.gating:
-        passed = rep >= params.rep_threshold
-        row = np.where(passed if judged is None else passed | ~judged, row, 0.0)
     col = np.asarray(tau) ** params.alpha * urgency ** params.delta
-    a = (eta ** params.beta) * row[:, None] * (col if col.ndim == 2 else col[None, :])
-    return np.where(feasible, a, 0.0)
+    a = np.where(feasible, (eta ** params.beta) * (rep ** gamma)[:, None]
+                 * (col if col.ndim == 2 else col[None, :]), 0.0)
+    if not params.gating:
+        return a
+    passed = rep >= params.rep_threshold
+    gated = np.where((passed if judged is None else passed | ~judged)[:, None], a, 0.0)
+    if params.gate_fallback:   # a task no ungated idle UAV can take goes to the gated ones
+        orphan = ~(gated > 0).any(axis=0)
+        gated[:, orphan] = a[:, orphan]
+    return gated
 
 
 def selection_probabilities(a: np.ndarray) -> np.ndarray:
