@@ -11,7 +11,7 @@
 Every dispatch rule of uav_crowd_eval.methods.CAMPAIGN_METHODS flies the same campaigns
 (same pools, maps, tasks and stressor draws per (seed, episode): common random numbers) and
 the same re-dispatch rules. Paired tests pair (seed, episode); the per-seed test pairs
-campaign means. The sweeps run on seeds 0..3, the comparison on held-out seeds 200..207
+campaign means. The sweeps run on seeds 0..3, the comparison on held-out seeds 200..215
 (seeds 100..107 showed the first gate choice failing: docs/campaigns.md).
 Metrics over the second half of the campaigns (episodes K/2..K-1):
   first-attempt success: share of tasks delivered by the first UAV sent to them;
@@ -44,7 +44,7 @@ SWEEP_SEEDS = (0, 1, 2, 3)
 
 def args_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--seeds", type=int, nargs="+", default=list(range(200, 208)))
+    p.add_argument("--seeds", type=int, nargs="+", default=list(range(200, 216)))
     p.add_argument("--episodes", type=int, default=50)
     p.add_argument("--n-uavs", type=int, default=10)
     p.add_argument("--n-tasks", type=int, default=5)
