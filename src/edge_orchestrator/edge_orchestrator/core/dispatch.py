@@ -23,7 +23,16 @@ Done as an exponential (Gumbel) race over pairs (see `sample_pairs`). Pairs with
 A_ij = 0 are never drawn.
 
 Reliability gating: on -> UAVs with rep_i < rep_threshold are excluded and A uses
-rep_i^gamma; off -> gamma = 0 and no threshold (the ablation).
+rep_i^gamma; off -> gamma = 0 and no threshold (the ablation). A gate that judges a UAV
+by its declared prior alone shuts a reliable UAV whose owner under-declared out for good
+(it never flies, so its rep never moves): with gate_after = n the gate applies only to UAVs
+with at least n settled outcomes (`judged`); untried ones compete through rep_i^gamma.
+
+Pheromone (14): as written, tau_j lives on task T_j. A task is dispatched once (once more
+after a failure or dropout) and each episode brings new tasks at tau0, so tau_j is read at
+most twice and cannot steer dispatch. `pheromone="region"` is the faithful variant for
+campaigns: the same update on a trail per map region, kept across episodes; "uav_region"
+keeps it per (UAV, region) edge, tau_ij, ACO's usual form (trail.py).
 """
 from __future__ import annotations
 
@@ -33,6 +42,8 @@ from dataclasses import dataclass
 import numpy as np
 
 NO_TASK = -1
+RULES = ("aco", "random", "nearest")
+PHEROMONES = ("task", "region", "uav_region")
 _SQRT2_M1 = math.sqrt(2.0) - 1.0
 
 
@@ -45,6 +56,10 @@ class DispatchParams:
     b_min: float = 0.15       # battery reserve of (13), normalized
     gating: bool = True       # reliability gating on/off
     rep_threshold: float = 0.3  # gating: rep below this is excluded
+    gate_after: int = 0       # the gate judges a UAV once it has this many settled outcomes
+    #                           (0: from registration, as the paper); see the module doc
+    gate_fallback: bool = False   # a task no ungated UAV can take this round may go to a
+    #                               gated one (rep^gamma still prefers the best of them)
     rho_t: float = 0.1        # task pheromone decay in (14)
     kappa_s: float = 1.0      # (14) deposit on success
     kappa_f: float = 0.1      # (14) deposit on failure/collision/dropout (< kappa_s)
@@ -52,6 +67,11 @@ class DispatchParams:
     tau_min: float = 1e-3     # floor: keep tau_j > 0 so a task never becomes unreachable
     tau_max: float = 10.0     # cap: keep one task from dominating
     action_set: int = 8       # 4 or 8: distance metric of eta
+    rule: str = "aco"         # "aco": Eqs. (11)-(12); "random": uniform over feasible pairs;
+    #                           "nearest": the nearest-feasible baseline (campaign comparisons)
+    pheromone: str = "task"   # "task": tau_j of Eq. (14) as written; "region" / "uav_region":
+    #                           a trail per map region / per (UAV, region) edge (trail.py)
+    region_cells: int = 4     # side of a pheromone region in cells (the trails only)
 
     def __post_init__(self):
         for name in ("alpha", "beta", "gamma", "delta", "kappa_s", "kappa_f"):
@@ -62,12 +82,20 @@ class DispatchParams:
             raise ValueError(f"b_min must be in [0, 1), got {self.b_min!r}")
         if not 0.0 <= self.rep_threshold <= 1.0:
             raise ValueError(f"rep_threshold must be in [0, 1], got {self.rep_threshold!r}")
+        if not (isinstance(self.gate_after, int) and self.gate_after >= 0):
+            raise ValueError(f"gate_after must be an int >= 0, got {self.gate_after!r}")
         if not 0.0 < self.rho_t <= 1.0:
             raise ValueError(f"rho_t must be in (0, 1], got {self.rho_t!r}")
         if not 0.0 < self.tau_min <= self.tau0 <= self.tau_max:
             raise ValueError("need 0 < tau_min <= tau0 <= tau_max")
         if self.action_set not in (4, 8):
             raise ValueError(f"action_set must be 4 or 8, got {self.action_set!r}")
+        if self.rule not in RULES:
+            raise ValueError(f"rule must be one of {RULES}, got {self.rule!r}")
+        if self.pheromone not in PHEROMONES:
+            raise ValueError(f"pheromone must be one of {PHEROMONES}, got {self.pheromone!r}")
+        if not (isinstance(self.region_cells, int) and self.region_cells >= 1):
+            raise ValueError(f"region_cells must be an int >= 1, got {self.region_cells!r}")
 
 
 def travel_distance(uav_cells: np.ndarray, task_cells: np.ndarray, action_set: int = 8) -> np.ndarray:
@@ -102,17 +130,24 @@ def heuristic_eta(dist: np.ndarray, battery: np.ndarray, energy_capacity: np.nda
 
 
 def attractiveness(tau: np.ndarray, eta: np.ndarray, rep: np.ndarray, urgency: np.ndarray,
-                   feasible: np.ndarray, params: DispatchParams) -> np.ndarray:
+                   feasible: np.ndarray, params: DispatchParams,
+                   judged: np.ndarray | None = None) -> np.ndarray:
     """Eq. (11): A_ij = tau_j^alpha * eta_ij^beta * rep_i^gamma * u_j^delta (0 where infeasible).
 
+    tau is (m,) (tau_j) or (N, m) (a trail per (UAV, region) edge, tau_ij).
     Gating off uses gamma = 0 and no rep threshold."""
     gamma = params.gamma if params.gating else 0.0
-    row = rep ** gamma
-    if params.gating:
-        row = np.where(rep >= params.rep_threshold, row, 0.0)
-    col = tau ** params.alpha * urgency ** params.delta
-    a = (eta ** params.beta) * row[:, None] * col[None, :]
-    return np.where(feasible, a, 0.0)
+    col = np.asarray(tau) ** params.alpha * urgency ** params.delta
+    a = np.where(feasible, (eta ** params.beta) * (rep ** gamma)[:, None]
+                 * (col if col.ndim == 2 else col[None, :]), 0.0)
+    if not params.gating:
+        return a
+    passed = rep >= params.rep_threshold
+    gated = np.where((passed if judged is None else passed | ~judged)[:, None], a, 0.0)
+    if params.gate_fallback:   # a task no ungated idle UAV can take goes to the gated ones
+        orphan = ~(gated > 0).any(axis=0)
+        gated[:, orphan] = a[:, orphan]
+    return gated
 
 
 def selection_probabilities(a: np.ndarray) -> np.ndarray:
@@ -216,18 +251,22 @@ def dispatch_decision(uav_cells: np.ndarray, battery: np.ndarray, payload_capaci
                       energy_capacity: np.ndarray, rep: np.ndarray, task_cells: np.ndarray,
                       payload_req: np.ndarray, urgency: np.ndarray, tau: np.ndarray,
                       zone_safe: np.ndarray, params: DispatchParams, rng: np.random.Generator,
-                      mode: str = "crowd", allowed: np.ndarray | None = None) -> np.ndarray:
+                      mode: str = "crowd", allowed: np.ndarray | None = None,
+                      judged: np.ndarray | None = None) -> np.ndarray:
     """One round of Algorithm 3 (mode "crowd") or the baseline (mode "centralized").
 
-    `allowed` is an optional (N, m) mask of pairs permitted (e.g. a UAV that dropped a task).
+    `allowed` is an optional (N, m) mask of pairs permitted (e.g. a UAV that dropped a task);
+    `judged` an optional (N,) mask of the UAVs the gate applies to (gate_after).
     Returns (N,) task column per UAV, NO_TASK for none."""
     dist = travel_distance(uav_cells, task_cells, params.action_set)
     feasible = feasibility_mask(battery, payload_capacity, payload_req, zone_safe, params.b_min)
     if allowed is not None:
         feasible &= allowed
     eta = heuristic_eta(dist, battery, energy_capacity, params.b_min)
-    if mode == "centralized":
-        return centralized_assign(dist, feasible & (eta > 0), urgency)
-    if mode != "crowd":
+    if mode not in ("crowd", "centralized"):
         raise ValueError(f"mode must be 'crowd' or 'centralized', got {mode!r}")
-    return sample_conflict_free(attractiveness(tau, eta, rep, urgency, feasible, params), rng)
+    if mode == "centralized" or params.rule == "nearest":
+        return centralized_assign(dist, feasible & (eta > 0), urgency)
+    if params.rule == "random":   # every reachable feasible pair alike: the no-skill reference
+        return sample_conflict_free((feasible & (eta > 0)).astype(np.float64), rng)
+    return sample_conflict_free(attractiveness(tau, eta, rep, urgency, feasible, params, judged), rng)

@@ -23,12 +23,13 @@ from .credentials import Credential, CredentialAuthority
 from .dispatch import NO_TASK, DispatchParams, dispatch_decision, pair_distance
 from .dropout import DropoutMonitor, DropoutParams
 from .incentives import IncentiveParams, reliability_update
-from .ledger import Ledger
+from .ledger import GENESIS, Ledger, campaign_genesis
 from .messages import SignedEnvelope
 from .metrics import EpisodeMetrics, compute_episode_metrics
 from .registry import Availability, Registry, UavProfile
 from .settlement import Settlement, settle
 from .task_pool import ACTIVE_STATES, TaskPool, TaskState
+from .trail import RegionTrail
 from .validation import (BAD_TYPE, NOT_ASSIGNED, Rejected, check_bool, check_cell, check_id,
                          check_int, check_keys, check_real, check_time)
 
@@ -54,6 +55,9 @@ class OrchestratorConfig:
     incentives: IncentiveParams = field(default_factory=IncentiveParams)
     dropout: DropoutParams = field(default_factory=DropoutParams)
     ledger_path: Optional[str] = None   # None: no record L
+    # a campaign's ledger starts from campaign_genesis(campaign_id); a restart resumes rep
+    # from it (ledger.Ledger.reps), and another campaign's ledger is refused
+    campaign_id: Optional[str] = None
     # a failed outcome re-queues the task within the dropout re-dispatch budget (Section 5.7)
     redispatch_failed: bool = False
     max_uavs: int = 1000
@@ -67,6 +71,8 @@ class OrchestratorConfig:
             raise ValueError(f"grid_size must be in [1, 4096], got {self.grid_size}")
         if self.t_max < 1:
             raise ValueError(f"t_max must be >= 1, got {self.t_max}")
+        if self.campaign_id is not None and not (isinstance(self.campaign_id, str) and self.campaign_id):
+            raise ValueError(f"campaign_id must be a non-empty string or None, got {self.campaign_id!r}")
 
 
 @dataclass(frozen=True)
@@ -101,20 +107,33 @@ def _counted(method):
 
 class Orchestrator:
     def __init__(self, config: OrchestratorConfig, secret: Union[bytes, CredentialAuthority],
-                 seed: Union[int, np.random.Generator] = 0):
+                 seed: Union[int, np.random.Generator] = 0, oracle: Optional[dict] = None):
+        """oracle: uav_id -> true success probability, used by Eq. (11) instead of rep_i. Only
+        the evaluation's oracle reference sets it (uav_crowd_eval); no node ever does."""
         self.config = config
+        self.oracle = dict(oracle) if oracle else None
+        # the region variant of Eq. (14) (trail.py); it persists across episodes, like rep
+        self.trail = RegionTrail(config.dispatch) if config.dispatch.pheromone != "task" else None
+        self._rejoin: set[str] = set()
         self.authority = secret if isinstance(secret, CredentialAuthority) else CredentialAuthority(secret)
         self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         self.registry = Registry(self.authority, config.max_uavs)
         self.monitor = DropoutMonitor(config.dropout.deadline)
-        self.ledger = Ledger(config.ledger_path) if config.ledger_path and config.mode == "crowd" else None
+        genesis = GENESIS if config.campaign_id is None else campaign_genesis(config.campaign_id)
+        self.ledger = (Ledger(config.ledger_path, genesis) if config.ledger_path and config.mode == "crowd"
+                       else None)
+        # a campaign resumed from its ledger: the first registration of a UAV takes its last rep
+        resumed = self.ledger.reps() if self.ledger is not None and config.campaign_id else {}
+        self.resumed_rep = {u: rep for u, (rep, _) in resumed.items()}
+        self._resumed_outcomes = {u: n for u, (_, n) in resumed.items()}
         self.rejections: collections.Counter = collections.Counter()
         self.rejection_log: collections.deque = collections.deque(maxlen=config.rejection_log_size)
         self.new_episode(0.0)
 
     # ---- episode -------------------------------------------------------------
     def new_episode(self, now: float) -> None:
-        """Fresh task pool, payments and counters; registry, rep and the ledger persist."""
+        """Fresh task pool, payments and counters; registry, rep, the region trail and the
+        ledger persist. Every registered UAV may register again once (it keeps its rep)."""
         self.pool = TaskPool(self.config.grid_size, self.config.dispatch.tau0, self.config.max_tasks)
         self.episode_start = float(now)
         self.payments: dict[str, float] = {}
@@ -124,6 +143,7 @@ class Orchestrator:
         self.uav_steps_reported = 0
         self._assign_info: dict[str, tuple[str, float, float]] = {}  # task -> (uav, d_i, b_i at start)
         self._episode_rejections: collections.Counter = collections.Counter()
+        self._rejoin = set(self.registry.uavs)
         for rec in self.registry.uavs.values():
             rec.task_id = None
             if rec.status.availability is Availability.BUSY:
@@ -136,7 +156,10 @@ class Orchestrator:
 
     @_counted
     def register(self, uav_id: str, profile: UavProfile, token: str, now: float) -> None:
-        self.registry.register(uav_id, profile, token, now)
+        self.registry.register(uav_id, profile, token, now, rejoin=uav_id in self._rejoin,
+                               rep=self.resumed_rep.get(uav_id),
+                               outcomes=self._resumed_outcomes.get(uav_id, 0))
+        self._rejoin.discard(uav_id)
         self.monitor.watch(uav_id, float(now))
 
     @_counted
@@ -261,14 +284,19 @@ class Orchestrator:
         allowed = None
         if any(t.excluded for t in tasks):
             allowed = np.array([[r.uav_id not in t.excluded for t in tasks] for r in uavs])
+        rep = [s.rep for s in st] if self.oracle is None else [self.oracle[r.uav_id] for r in uavs]
+        after = self.config.dispatch.gate_after
+        judged = None if self.oracle is not None or after == 0 else np.array([r.outcomes >= after for r in uavs])
+        tau = (np.array([t.pheromone for t in tasks]) if self.trail is None
+               else self.trail.matrix([r.uav_id for r in uavs], [t.goal for t in tasks]))
         choice = dispatch_decision(
             np.array([s.cell for s in st]), np.array([s.energy for s in st]),
             np.array([r.profile.payload_capacity for r in uavs]),
-            np.array([r.profile.energy_capacity for r in uavs]), np.array([s.rep for s in st]),
+            np.array([r.profile.energy_capacity for r in uavs]), np.array(rep, dtype=np.float64),
             np.array([t.goal for t in tasks]), np.array([t.payload_req for t in tasks]),
-            np.array([t.urgency for t in tasks]), np.array([t.pheromone for t in tasks]),
+            np.array([t.urgency for t in tasks]), tau,
             np.array([t.zone_safe for t in tasks]), self.config.dispatch, self.rng,
-            self.config.mode, allowed)
+            self.config.mode, allowed, judged)
         out = []
         for i in np.flatnonzero(choice != NO_TASK):
             rec, task = uavs[i], tasks[choice[i]]
@@ -351,9 +379,12 @@ class Orchestrator:
         s = settle(rec, task, now, d, max(b0 - rec.status.energy, 0.0), success, collision, dropout,
                    self.config.mode == "crowd", self.config.dispatch, self.config.incentives,
                    self.ledger)
+        if self.trail is not None:
+            self.trail.update(task.goal, rec.uav_id, success and not collision)
         if s.payment is not None:
             self.payments[rec.uav_id] = self.payments.get(rec.uav_id, 0.0) + s.payment
         rec.task_id = None
+        rec.outcomes += 1
         if rec.status.availability is Availability.BUSY:
             rec.status.availability = Availability.IDLE
         self.settlements.append(s)
