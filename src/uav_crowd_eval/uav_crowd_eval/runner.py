@@ -131,12 +131,12 @@ class _Episode:
         assigns = [(x.uav_id, x.task_id, pool[x.task_id].goal) for x in res.assignments]
         for x in res.assignments:
             self.log(t, "redispatch" if x.reassignment else "assign", x.uav_id, x.task_id)
-        withdrawn, assigned = dispatch_indices(assigns, res.withdrawals)
-        self.air = in_air([v.active for v in views], [v.alive for v in views], withdrawn, assigned)
+        indices = dispatch_indices(assigns, res.withdrawals)
+        self.air = in_air([v.active for v in views], [v.alive for v in views], *indices)
         for a in self.agents:
             if a.silent:
                 continue
-            req = a.on_assignments(assigns, res.withdrawals, False)
+            req = a.on_assignments(assigns, res.withdrawals, False, indices=indices)
             if req is not None:
                 route, why = self.plan(a, req, t)
                 a.on_route(req.token, route, why)
@@ -175,10 +175,10 @@ class _Episode:
     def advanced(self, info) -> None:
         self.stepper.advanced(info)
         b, t1 = self.b, self.stepper.tick
-        pos = self.stepper.world.positions_of(b)
+        cells = self.stepper.world.cells_of(b)
         for i in range(self.n):
             if info.acted[b, i]:
-                self.traj[i].append((int(pos[i, 0]), int(pos[i, 1])))
+                self.traj[i].append(cells[i])
             if info.dropped[b, i]:
                 self.log(t1 - 1, "dropout", agent_name(i), self.agents[i].mission.task_id)
 

@@ -218,10 +218,11 @@ class BatchWorld:
         local = self._gpos - self._boff
         return np.stack((local // self.P - 1, local % self.P - 1), axis=-1)
 
-    def positions_of(self, b: int) -> np.ndarray:
-        """(N, 2) cells of env b alone (a lockstep driver reads one row per episode)."""
-        local = self._gpos[b] - b * self.PP
-        return np.stack((local // self.P - 1, local % self.P - 1), axis=-1)
+    def cells_of(self, b: int) -> list:
+        """The (x, y) cells of env b alone, as Python ints (a lockstep driver reads one row per
+        episode and tick: a few UAVs, where numpy's per-call cost would dominate)."""
+        P, off = self.P, b * self.PP + self.P + 1   # a cell (x, y) sits at off + x P + y
+        return [divmod(g - off, P) for g in self._gpos[b].tolist()]
 
     def observed(self, targets: np.ndarray, present: np.ndarray):
         """What the observation builder reads of this world, with each UAV's local goal as its

@@ -100,9 +100,9 @@ class WorldStepper:
         present = alive & w.enabled[b, :n] & ~w.arrived[b, :n] & ~(reached | crashed | out_of_energy)
         contact = self.tick < self.spec.dropout_tick
         # one tolist() per array: Python scalars for every field at once
-        rows = zip(w.positions_of(b)[:n].tolist(), w.energy[b, :n].tolist(), contact.tolist(),
+        rows = zip(w.cells_of(b)[:n], w.energy[b, :n].tolist(), contact.tolist(),
                    alive.tolist(), present.tolist(), *flags.tolist())
-        return [UavView((c[0], c[1]), e, *rest) for c, e, *rest in rows]
+        return [UavView(*row) for row in rows]
 
     def totals(self) -> tuple[int, int]:
         """(UAV-steps flown, collision events) so far."""

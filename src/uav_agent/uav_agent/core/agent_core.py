@@ -142,7 +142,7 @@ class AgentEpisode:
             self._task_start = (e0, n + 1, d + math.dist(cell, self._last_cell))
         self._last_cell = cell
         held = self.mission.task_id
-        outcome = self.mission.after_step(flags_of(me))
+        outcome = self.mission.after_step(flags_of(me)) if held is not None else None
         out = []
         if outcome is not None:
             self.stats["outcomes"] += 1
@@ -176,10 +176,11 @@ class AgentEpisode:
                 self._fallback("the world moved on before the route came")
 
     # ---- AssignmentArray t ------------------------------------------------------------------
-    def on_assignments(self, assignments, withdrawals, done: bool,
-                       late: bool = False) -> Optional[RouteRequest]:
+    def on_assignments(self, assignments, withdrawals, done: bool, late: bool = False,
+                       indices: Optional[tuple] = None) -> Optional[RouteRequest]:
         """Withdrawals, then the new assignments ((uav_id, task_id, goal) each). late: the tick
-        was already answered (no route: the tick is gone; the next action tells the world)."""
+        was already answered (no route: the tick is gone; the next action tells the world).
+        indices: dispatch_indices of these, when the caller has them already (the runner)."""
         tick = self.tick
         tick.booked = True
         if late:
@@ -188,7 +189,7 @@ class AgentEpisode:
             self.done, self.pending = True, None
             tick.answered = True
             return None
-        tick.withdrawn, tick.assigned = dispatch_indices(assignments, withdrawals)
+        tick.withdrawn, tick.assigned = indices or dispatch_indices(assignments, withdrawals)
         for uav_id, task_id, *_ in withdrawals:
             if uav_id == self.uav_id and self.mission.task_id == task_id:
                 self.mission.withdraw()
