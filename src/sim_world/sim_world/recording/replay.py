@@ -126,11 +126,11 @@ def main(argv=None) -> None:
         sys.exit(report("bag_replay", err))
     rclpy.init(args=ros_args)
     node = rclpy.create_node("bag_replay")
-    code, live, executor = 0, None, None
+    code, live, executor, spinner = 0, None, None, None
     try:
         replayer = Replayer(node, args.path, rate=args.rate, topics=args.topics or None)
         if args.live:
-            live, executor = _serve(node, args.live)
+            live, executor, spinner = _serve(node, args.live)
         time.sleep(max(0.0, args.delay))
         if args.wait_subscribers > 0 and not replayer.wait_for_subscribers(args.wait_subscribers):
             print("warning: not every topic has a subscriber; replaying anyway", file=sys.stderr)
@@ -149,13 +149,17 @@ def main(argv=None) -> None:
         if live is not None:
             live.close()
             executor.shutdown()
+            # the spin thread must be out of rcl before the node goes: a daemon thread still
+            # in its wait at exit ended the process in std::terminate (SIGABRT) on CI
+            spinner.join(timeout=5.0)
         node.destroy_node()
         rclpy.try_shutdown()
     sys.exit(code)
 
 
 def _serve(node, address: str):
-    """A Foxglove server with `node`'s topics, its subscriptions spun in a thread of their own."""
+    """A Foxglove server with `node`'s topics, its subscriptions spun in a thread of their own:
+    (server, executor, the spinning thread)."""
     from rclpy.executors import SingleThreadedExecutor
 
     from sim_world.viz.live import LiveServer
@@ -163,9 +167,10 @@ def _serve(node, address: str):
     live = LiveServer(node, address)   # ValueError on a bad or busy address
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    threading.Thread(target=executor.spin, daemon=True).start()
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
     print(f"Foxglove WebSocket server on ws://{live.address}", flush=True)
-    return live, executor
+    return live, executor, spinner
 
 
 if __name__ == "__main__":
