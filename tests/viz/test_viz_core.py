@@ -48,6 +48,14 @@ def test_a_planner_response_is_the_route_of_the_uav_whose_request_it_answers():
     assert s.on_assignments(2, [("uav_0", (4, 4), [])], []) == [], "another episode's dispatch"
 
 
+def test_a_response_that_comes_before_its_assignment_is_claimed_by_it():
+    s = scene_with_two_uavs()   # topics are not ordered among themselves: the event came first
+    assert s.on_route([(5, 0), (5, 1), (4, 4)]) is None
+    assert s.on_assignments(3, [("uav_1", (4, 4), [])], []) == ["uav_1"]
+    assert s.routes == {"uav_1": [(5, 0), (5, 1), (4, 4)]}
+    assert s.on_assignments(3, [("uav_0", (4, 4), [])], []) == ["uav_0"] and "uav_0" not in s.routes
+
+
 def test_routes_end_when_the_uav_is_no_longer_in_the_air():
     s = scene_with_two_uavs()
     s.on_assignments(3, [("uav_0", (4, 4), [(0, 0), (4, 4)])], [])

@@ -80,12 +80,14 @@ class Scene:
         self.owner_kinds: Dict[str, str] = {}
         self.results: Dict[int, EpisodeResult] = {}
         self._pending: Dict[str, Tuple[Cell, Cell]] = {}   # uav_id -> (start, goal) awaiting a route
+        self._unclaimed: List[List[Cell]] = []   # responses that came before their assignment
 
     # ------------------------------------------------------------ inputs
     def set_map(self, episode: int, grid: GridView) -> None:
         """A new episode's map: everything of the last episode but its result goes."""
         self.episode, self.tick, self.grid = int(episode), None, grid
         self.uavs, self.tasks, self.routes, self._pending = {}, [], {}, {}
+        self._unclaimed = []
 
     def set_owner_kinds(self, kinds: Dict[str, str]) -> None:
         self.owner_kinds = dict(kinds)
@@ -141,8 +143,18 @@ class Scene:
                 self.routes.pop(uav_id, None)
                 if u is not None:
                     self._pending[uav_id] = (u.cell, goal)
+                    self._claim(uav_id)
             changed.append(uav_id)
         return changed
+
+    def _claim(self, uav_id: str) -> None:
+        """A response that came before this assignment (topics are not ordered among
+        themselves): it is this UAV's route if its ends are the assignment's."""
+        for k, waypoints in enumerate(self._unclaimed):
+            if (waypoints[0], waypoints[-1]) == self._pending[uav_id]:
+                del self._pending[uav_id]
+                self.routes[uav_id] = self._unclaimed.pop(k)
+                return
 
     def on_route(self, waypoints: Sequence[Cell]) -> Optional[str]:
         """A planner response: the UAV whose pending request it answers, or None."""
@@ -154,6 +166,7 @@ class Scene:
                 del self._pending[uav_id]
                 self.routes[uav_id] = [tuple(c) for c in waypoints]
                 return uav_id
+        self._unclaimed = self._unclaimed[-63:] + [[tuple(c) for c in waypoints]]   # bounded
         return None
 
     def end_routes(self) -> List[str]:
