@@ -6,7 +6,6 @@ import json
 import re
 import subprocess
 import sys
-import textwrap
 
 from service_msgs.msg import ServiceEventInfo
 from uav_crowd_msgs.srv import PlanRoute
@@ -14,23 +13,14 @@ from uav_crowd_msgs.srv import PlanRoute
 from sim_world.recording.bagio import iter_raw_messages
 from sim_world.recording.replay import iter_messages
 
+from stock_reader import stock_reader
+
 N_UAVS = 3
 PLAN, REGISTER, SUBMIT = ("/planner/plan_route/_service_event", "/orchestrator/register_uav/_service_event",
                           "/orchestrator/submit_task/_service_event")
 
-DECODE_WITHOUT_PROJECT = textwrap.dedent("""
-    import json, sys
-    from mcap.reader import make_reader
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
-    store, out = get_typestore(Stores.EMPTY), {}
-    with open(sys.argv[1], "rb") as f:
-        for schema, channel, message in make_reader(f).iter_messages(topics=sys.argv[2:]):
-            types = get_types_from_msg(schema.data.decode(), schema.name)
-            store.register({k: v for k, v in types.items() if k not in store.fielddefs})
-            event = store.deserialize_cdr(message.data, next(iter(types)))   # the top-level type
-            out.setdefault(channel.topic, []).append(
-                [int(event.info.event_type), len(event.request), len(event.response)])
-    print(json.dumps(out))
+DECODE_WITHOUT_PROJECT = stock_reader("""
+    out.setdefault(channel.topic, []).append([int(msg.info.event_type), len(msg.request), len(msg.response)])
 """)
 
 

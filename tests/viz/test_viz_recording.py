@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import textwrap
 import threading
 import time
 
@@ -17,6 +16,8 @@ from edge_orchestrator.conversions import metrics_from_msg
 from sim_world.recording.replay import iter_messages
 from uav_crowd_common import names
 
+from stock_reader import stock_reader
+
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 N_UAVS, EPISODES, SEED = 3, 2, 7
 STANDARD = {names.VIZ_MAP: "nav_msgs/msg/OccupancyGrid", names.VIZ_UAVS: "visualization_msgs/msg/MarkerArray",
@@ -24,24 +25,14 @@ STANDARD = {names.VIZ_MAP: "nav_msgs/msg/OccupancyGrid", names.VIZ_UAVS: "visual
             **{f"{names.VIZ_ROUTE_PREFIX}uav_{i}": "nav_msgs/msg/Path" for i in range(N_UAVS)}}
 
 # -I: neither this project's messages nor rclpy importable; the schemas alone decode them.
-STOCK_READER = textwrap.dedent("""
-    import json, sys
-    from mcap.reader import make_reader
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
-    store, out = get_typestore(Stores.EMPTY), {}
-    with open(sys.argv[1], "rb") as f:
-        for schema, channel, message in make_reader(f).iter_messages(topics=sys.argv[2:]):
-            types = get_types_from_msg(schema.data.decode(), schema.name)
-            store.register({k: v for k, v in types.items() if k not in store.fielddefs})
-            msg = store.deserialize_cdr(message.data, schema.name)
-            if schema.name == "nav_msgs/msg/OccupancyGrid":
-                row = [msg.header.frame_id, int(msg.info.width), float(msg.info.resolution), msg.data.tolist()]
-            elif schema.name == "visualization_msgs/msg/MarkerArray":
-                row = [[m.header.frame_id, m.ns, int(m.action), m.text] for m in msg.markers]
-            else:
-                row = [msg.header.frame_id, [[p.pose.position.x, p.pose.position.y] for p in msg.poses]]
-            out.setdefault(channel.topic, []).append([schema.name, row])
-    print(json.dumps(out))
+STOCK_READER = stock_reader("""
+    if schema.name == "nav_msgs/msg/OccupancyGrid":
+        row = [msg.header.frame_id, int(msg.info.width), float(msg.info.resolution), msg.data.tolist()]
+    elif schema.name == "visualization_msgs/msg/MarkerArray":
+        row = [[m.header.frame_id, m.ns, int(m.action), m.text] for m in msg.markers]
+    else:
+        row = [msg.header.frame_id, [[p.pose.position.x, p.pose.position.y] for p in msg.poses]]
+    out.setdefault(channel.topic, []).append([schema.name, row])
 """)
 
 

@@ -42,8 +42,9 @@ TASK_STATE_CODES = {
 def status_body(msg: UavStatus) -> dict:
     body = messages.status_body(uav_id=msg.uav_id, episode=msg.episode, tick=msg.tick,
                                 cell=(msg.cell.x, msg.cell.y), energy=msg.energy,
-                                payload=msg.payload_kg, available=False, task_id=msg.task_id)
-    body["available"], body["state"] = int(msg.state) == UavStatus.STATE_IDLE, int(msg.state)
+                                payload=msg.payload_kg, available=int(msg.state) == UavStatus.STATE_IDLE,
+                                task_id=msg.task_id)
+    body["state"] = int(msg.state)   # as sent: any state code, not only the two an agent uses
     return body
 
 

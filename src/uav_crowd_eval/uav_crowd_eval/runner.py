@@ -113,9 +113,8 @@ class _Episode:
                 continue
             for r in a.on_tick(t, views[i]):
                 ep.offer(t, a.uav_id, r.kind, r.envelope.seq, r.envelope)
-                if r.kind == "outcome":
-                    kind = "delivered" if r.body["success"] else self._failure(views[i])
-                    self.log(t, kind, a.uav_id, r.body["task_id"])
+                if r.outcome is not None:
+                    self.log(t, r.outcome.kind, a.uav_id, r.outcome.task_id)
         ep.offer_tick(t, [tick_uav(u, v) for u, v in zip(self.ids, views)], *self.stepper.totals())
         res = ep.apply()
         for uid in res.dropped:
@@ -140,12 +139,6 @@ class _Episode:
             if req is not None:
                 route, why = self.plan(a, req, t)
                 a.on_route(req.token, route, why)
-
-    @staticmethod
-    def _failure(view) -> str:
-        if view.reached:
-            return "delivery_failed"
-        return "crashed" if view.crashed else "out_of_energy"
 
     def plan(self, agent, req, t):
         """The planner service's answer to an agent's RouteRequest: (route or None, message)."""

@@ -22,7 +22,7 @@ from typing import Iterable, NamedTuple, Optional, Sequence
 
 from edge_orchestrator.core.messages import Participant, SignedEnvelope, outcome_body, status_body
 from sim_world.core.lockstep import Intent, UavView
-from uav_agent.core.mission import StepFlags, UavMission
+from uav_agent.core.mission import Outcome, StepFlags, UavMission
 from uav_crowd_common.names import agent_index, agent_name, task_name
 from uav_crowd_common.seeding import rng_for
 
@@ -33,11 +33,13 @@ STATS = ("registrations", "registration_failures", "ticks_answered", "outcomes",
 
 
 class Report(NamedTuple):
-    """A signed report to send: kind "status" | "outcome", its body and envelope."""
+    """A signed report to send: kind "status" | "outcome", its body and envelope (and, for an
+    outcome, the mission's Outcome: how the task ended)."""
 
     kind: str
     body: dict
     envelope: SignedEnvelope
+    outcome: Optional[Outcome] = None
 
 
 @dataclass(frozen=True)
@@ -152,7 +154,7 @@ class AgentEpisode:
                                 success=outcome.success, collision=outcome.collision, dropout=False,
                                 steps=n, energy_used=min(max(e0 - energy, 0.0), 1.0),
                                 distance=max(d, 0.0))
-            out.append(Report("outcome", body, self.participant.sign(body)))
+            out.append(Report("outcome", body, self.participant.sign(body), outcome))
             self._task_start = None
         out.append(self._status(t, cell, energy, self.mission.task_id))
         self.tick = _Tick(t, me)
