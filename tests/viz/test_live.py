@@ -19,6 +19,9 @@ from sim_world.recording.schema import schema_text
 from uav_crowd_common import names
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
+# long enough that the server has discovered every node's topics on a loaded machine too (with
+# 3 a clean-clone CI run ended before it had seen the orchestrator's)
+LIVE_EPISODES = 12
 EXPECTED = {names.VIZ_MAP: "nav_msgs/msg/OccupancyGrid", names.VIZ_UAVS: "visualization_msgs/msg/MarkerArray",
             names.VIZ_TASKS: "visualization_msgs/msg/MarkerArray", names.WORLD_TICK: "uav_crowd_msgs/msg/WorldTick",
             names.WORLD_MAP: "uav_crowd_msgs/msg/GridMap", names.ORCH_METRICS: "uav_crowd_msgs/msg/EpisodeMetrics"}
@@ -32,7 +35,7 @@ def _launch(*extra):
 
 
 def test_live_launch_serves_every_topic_to_a_foxglove_client():
-    run = Launched(_launch("--episodes", "3", "--live", "0"))
+    run = Launched(_launch("--episodes", str(LIVE_EPISODES), "--live", "0"))
     try:
         assert run.until(lambda: run.find(r"Foxglove WebSocket server on ws://127\.0\.0\.1:(\d+)"), 60), run.text()[-3000:]
         port = int(run.find(r"ws://127\.0\.0\.1:(\d+)")[0].group(1))
@@ -59,7 +62,7 @@ def test_live_launch_serves_every_topic_to_a_foxglove_client():
     assert len(grid.data) == grid.info.width * grid.info.height > 0
     uavs = decoded[names.VIZ_UAVS][-1]
     assert {m.text.split("\n")[0] for m in uavs.markers if m.text} == {"uav_0", "uav_1"}
-    assert {m.episode for m in decoded[names.ORCH_METRICS]} <= {0, 1, 2}
+    assert {m.episode for m in decoded[names.ORCH_METRICS]} <= set(range(LIVE_EPISODES))
 
 
 def test_live_port_in_use_is_one_line_and_exit_code_2():
