@@ -22,9 +22,14 @@ and end to end: the child bursts Int64 messages over DDS into a GraphRecorder he
 Views (the viz node, on in every launch above): viz_overhead_ratio_n10 = the median busy tick
 of N = 10 processes with the viz node ÷ without it (--no-viz), launches taken in turn off/on
 in the same run (target <= 1.2); `--viz-overhead` runs only that part, with --viz-repeats pairs.
+Security: security_overhead_ratio_n10 = the median busy tick of N = 10 processes with every
+message sealed and checked (a throwaway keystore, the default) ÷ without (the launcher's
+benchmark-only --unsigned-for-benchmark), launches in turn off/on, views off (target <= 1.15);
+`--security-overhead` runs only that part, with --viz-repeats pairs.
 Every process: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, ROS_DOMAIN_ID (default 101 + pid % 100).
 Usage: python benchmarks/system_ticks.py [--quick] [--uavs 3,10,50] [--modes processes,in_process]
        python benchmarks/system_ticks.py --viz-overhead [--viz-repeats 2]
+       python benchmarks/system_ticks.py --security-overhead [--viz-repeats 2]
 Last line: one JSON object.
 """
 from __future__ import annotations
@@ -209,7 +214,7 @@ def tick_figures(times: list) -> dict:
 
 
 def run_system(mode: str, n: int, idle_ticks: int, tmp: pathlib.Path, timeout_s: float,
-               busy: bool = True, viz: bool = True, tag: str = "") -> dict:
+               busy: bool = True, viz: bool = True, tag: str = "", signed: bool = True) -> dict:
     scen = write_scenarios(tmp / f"scen_{n}", n, idle_ticks)
     bag = tmp / f"{mode}_{n}{tag}.mcap"
     cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", str(n), "--episodes", "2" if busy else "1",
@@ -221,6 +226,8 @@ def run_system(mode: str, n: int, idle_ticks: int, tmp: pathlib.Path, timeout_s:
         cmd.append("--in-process")
     if not viz:
         cmd.append("--no-viz")
+    if not signed:   # the only user of this switch: security_overhead below
+        cmd.append("--unsigned-for-benchmark")
     t0 = time.perf_counter()
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, cwd=ROOT)
     wall = time.perf_counter() - t0
@@ -254,6 +261,24 @@ def viz_overhead(n: int, idle_ticks: int, tmp: pathlib.Path, repeats: int, on_ru
     return {"ratio": on / off, "on_ms": on, "off_ms": off, "ticks": {"on": len(gaps[True]), "off": len(gaps[False])}}
 
 
+def security_overhead(n: int, idle_ticks: int, tmp: pathlib.Path, repeats: int) -> dict:
+    """Median busy tick with seals made and checked ÷ without (no keystore), N agents as
+    processes, launches in turn off, on, views off in both."""
+    gaps = {True: [], False: []}
+    for k in range(repeats):
+        for signed in (False, True):
+            r = run_system("processes", n, idle_ticks, tmp, timeout_s=240, viz=False, signed=signed,
+                           tag=f"_sec{int(signed)}_{k}")
+            gaps[signed] += r.get("busy_gaps", [])
+    if not gaps[True] or not gaps[False]:
+        return {"ratio": None}
+    on, off = statistics.median(gaps[True]) * 1e3, statistics.median(gaps[False]) * 1e3
+    print(f"N={n} processes: busy tick median signed {on:.1f} ms, unsigned {off:.1f} ms: security "
+          f"overhead ratio {on / off:.3f} (target <= 1.15): {'met' if on / off <= 1.15 else 'NOT met'} "
+          f"[{len(gaps[True])} / {len(gaps[False])} ticks]", flush=True)
+    return {"ratio": on / off, "on_ms": on, "off_ms": off}
+
+
 def print_viz(v: dict, n: int) -> None:
     if v["ratio"] is not None:
         print(f"N={n} processes: busy tick median with views {v['on_ms']:.1f} ms, without {v['off_ms']:.1f} ms: "
@@ -270,6 +295,8 @@ def main() -> None:
     parser.add_argument("--trips", type=int, default=None, help="ping-pong round trips")
     parser.add_argument("--viz-overhead", action="store_true", help="only the viz node's cost (N = 10)")
     parser.add_argument("--viz-repeats", type=int, default=2, help="off/on launch pairs for --viz-overhead")
+    parser.add_argument("--security-overhead", action="store_true",
+                        help="only the cost of signing and checking (N = 10), --viz-repeats pairs")
     args = parser.parse_args()
     if args.pong:
         return pong_main()
@@ -279,6 +306,11 @@ def main() -> None:
         print_viz(v, 10)
         print(json.dumps({"viz_overhead_ratio_n10": None if v["ratio"] is None else round(v["ratio"], 3),
                           "viz_busy_tick_median_ms": {k: round(v[k], 2) for k in ("on_ms", "off_ms") if k in v}}))
+        return
+    if args.security_overhead:
+        with tempfile.TemporaryDirectory(prefix="system_ticks_") as tmpdir:
+            s = security_overhead(10, 60, pathlib.Path(tmpdir), args.viz_repeats)
+        print(json.dumps({"security_overhead_ratio_n10": None if s["ratio"] is None else round(s["ratio"], 3)}))
         return
     ns = [int(x) for x in (args.uavs or ("3,10" if args.quick else "3,10,50")).split(",")]
     modes = args.modes.split(",")
@@ -326,6 +358,9 @@ def main() -> None:
         if 10 in ns and "processes" in modes and "error" not in results["processes/10"]:
             viz = viz_overhead(10, 60 if args.quick else 150, tmp, 1, on_runs=[results["processes/10"]])
             print_viz(viz, 10)
+        sec = {"ratio": None}
+        if 10 in ns and "processes" in modes and "error" not in results["processes/10"]:
+            sec = security_overhead(10, 60 if args.quick else 150, tmp, 1)
 
     def fig(wl: str, key: str) -> dict:
         out: dict = {}
@@ -359,6 +394,7 @@ def main() -> None:
                                     "dds_recorded": dds["recorded"], "dds_published": dds["published"]},
         "loss_lines": {k: r.get("loss_lines") for k, r in results.items()},
         "viz_overhead_ratio_n10": None if viz["ratio"] is None else round(viz["ratio"], 3),
+        "security_overhead_ratio_n10": None if sec["ratio"] is None else round(sec["ratio"], 3),
     }))
 
 

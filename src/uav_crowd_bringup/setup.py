@@ -21,5 +21,6 @@ setup(
         "launch = uav_crowd_bringup.launcher:main",
         "demo = uav_crowd_bringup.demo:main",
         "params = uav_crowd_bringup.params_cli:main",
+        "keystore = uav_crowd_bringup.keystore_cli:main",
     ]},
 )

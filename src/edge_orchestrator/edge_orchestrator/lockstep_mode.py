@@ -21,6 +21,7 @@ from uav_crowd_msgs.msg import Cell, GridMap as GridMapMsg, TaskAssignment, Worl
 
 from edge_orchestrator import conversions as conv
 from edge_orchestrator.core.lockstep import LockstepEpisode, lockstep_config, open_episode, tick_uav
+from edge_orchestrator.secure_reports import admit_report
 from uav_crowd_common import names, qos
 
 _EARLY_LIMIT = 10_000   # messages held for an episode whose map has not come yet
@@ -46,6 +47,8 @@ class LockstepMixin:
 
     # ---- episodes -------------------------------------------------------------------------
     def _on_map(self, msg: GridMapMsg) -> None:
+        if not self.secure.admit(names.WORLD_MAP, msg):
+            return
         k = int(msg.episode)
         if k < self.episode:
             return self._count("stale", f"map of episode {k} (now {self.episode})")
@@ -115,9 +118,11 @@ class LockstepMixin:
         return self._on_submit(req, res)
 
     # ---- tick traffic -------------------------------------------------------------------------
-    def _on_world_tick(self, msg: WorldTick) -> None:
+    def _on_world_tick(self, msg: WorldTick, checked: bool = False) -> None:
+        if not (checked or self.secure.admit(names.WORLD_TICK, msg)):
+            return
         k = int(msg.episode)
-        if self._hold(k, self._on_world_tick, msg):
+        if self._hold(k, lambda m: self._on_world_tick(m, checked=True), msg):
             return
         if k != self.episode or self.ep is None:
             return self._count("stale", f"world tick {k}/{msg.tick} (now episode {self.episode})")
@@ -135,6 +140,9 @@ class LockstepMixin:
             return
         env = conv.status_envelope(msg) if kind == "status" else conv.outcome_envelope(msg)
         with self._lock:
+            if k == self.episode and self.ep is not None and not admit_report(
+                    self.secure, names.UAV_STATUS if kind == "status" else names.UAV_OUTCOME, self.orch.registry, env):
+                return
             if k != self.episode or self.ep is None or not self.ep.offer(
                     int(msg.tick), msg.uav_id, kind, int(msg.seq), env):
                 return self._count("stale", f"{kind} of {msg.uav_id[:64]} for {k}/{msg.tick} "
@@ -195,9 +203,9 @@ class LockstepMixin:
         out.withdrawals = [self._withdrawal(uid, tid, res.tick, stamp) for uid, tid in res.withdrawals]
         if res.done:
             self._publish_results(res.report, stamp)
-        self.pub_tasks.publish(conv.tasks_to_msg(orch.pool.tasks.values(), ep.episode, res.tick,
-                                                 stamp))
-        self.pub_assign.publish(out)
+        self.pub_tasks.publish(self.secure.seal(names.ORCH_TASKS, conv.tasks_to_msg(
+            orch.pool.tasks.values(), ep.episode, res.tick, stamp)))
+        self.pub_assign.publish(self.secure.seal(names.ORCH_ASSIGNMENTS, out))
         for a in res.assignments:
             self.get_logger().info(f"t {res.tick}: {a.task_id} -> {a.uav_id}"
                                    + (" (re-dispatch)" if a.reassignment else ""))
@@ -210,8 +218,9 @@ class LockstepMixin:
 
     def _publish_results(self, report, stamp) -> None:
         p, k = self.params, self.ep.episode
-        self.pub_pay.publish(conv.payments_to_msg(report, k, stamp))
-        self.pub_metrics.publish(conv.metrics_to_msg(report, k, p["seed"], p["method"], stamp))
+        self.pub_pay.publish(self.secure.seal(names.ORCH_PAYMENTS, conv.payments_to_msg(report, k, stamp)))
+        self.pub_metrics.publish(self.secure.seal(names.ORCH_METRICS, conv.metrics_to_msg(
+            report, k, p["seed"], p["method"], stamp)))
         self.last_report = report
         m = report.metrics
         self.get_logger().info(f"episode {k} ended at tick {self.ep.tick}: success {m.success:.2f}, "

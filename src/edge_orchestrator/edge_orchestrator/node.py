@@ -30,6 +30,7 @@ from uav_crowd_msgs.srv import RegisterUav, SubmitTask
 from edge_orchestrator import conversions as conv
 from edge_orchestrator.core.credentials import (CredentialAuthority, load_secret,
                                                 make_throwaway_secret)
+from edge_orchestrator.core import enrolment
 from edge_orchestrator.core.dispatch import DispatchParams
 from edge_orchestrator.core.dropout import DropoutParams
 from edge_orchestrator.core.orchestrator import Orchestrator, OrchestratorConfig
@@ -39,6 +40,7 @@ from edge_orchestrator.params import CORE_MODE, ORCHESTRATOR
 from uav_crowd_common import names, qos
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
+from uav_crowd_common.secure_node import SecureNode
 
 
 class OrchestratorNode(LockstepMixin, Node):
@@ -52,6 +54,8 @@ class OrchestratorNode(LockstepMixin, Node):
         self.internal_errors = 0
         self.last_report = None
         self._live_watch: set[str] = set()   # UAVs whose status node is named after them
+        self.secure = SecureNode(self, owned=(names.ORCH_ASSIGNMENTS, names.ORCH_TASKS, names.ORCH_PAYMENTS,
+                                              names.ORCH_METRICS, names.SRV_REGISTER_UAV, names.SRV_SUBMIT_TASK))
         self.authority = CredentialAuthority(self._load_secret(p))   # survives episodes
         self.lockstep = p["lockstep"]
         if not self.lockstep:
@@ -110,6 +114,8 @@ class OrchestratorNode(LockstepMixin, Node):
         return declare_all(self, ORCHESTRATOR)
 
     def _load_secret(self, p) -> bytes:
+        if self.secure.enabled and not p["secret_file"]:
+            return enrolment.secret_from(self.secure.keystore)
         try:
             return load_secret(p["secret_file"] or None)
         except OSError as err:
@@ -157,6 +163,9 @@ class OrchestratorNode(LockstepMixin, Node):
 
     # ---- services ------------------------------------------------------------------------
     def _on_register(self, req: RegisterUav.Request, res: RegisterUav.Response):
+        if not self.secure.admit_request(names.SRV_REGISTER_UAV, req):
+            res.accepted, res.message = False, "refused: not signed by a permitted identity"
+            return res
         uav_id, profile = conv.profile_from_msg(req.profile)
         ok, why = self._guard("register_uav", self.orch.register, uav_id, profile,
                               req.credential, self.now())
@@ -169,6 +178,9 @@ class OrchestratorNode(LockstepMixin, Node):
         return res
 
     def _on_submit(self, req: SubmitTask.Request, res: SubmitTask.Response):
+        if not self.secure.admit_request(names.SRV_SUBMIT_TASK, req):
+            res.accepted, res.message = False, "refused: not signed by a permitted identity"
+            return res
         now = self.now()
         args = conv.task_arguments(req.task, now - self.orch.episode_start)
         ok, why = self._guard("submit_task", lambda: self.orch.submit_task(now=now, **args))
@@ -231,10 +243,10 @@ class OrchestratorNode(LockstepMixin, Node):
             ok, out = self._guard("dispatch_round", self.orch.dispatch_round, self.now())
             out = out if ok else []
             stamp, tick = self.get_clock().now().to_msg(), self.tick()
-            self.pub_assign.publish(conv.assignments_to_msg(out, self.orch.pool, self.episode,
-                                                            tick, stamp))
-            self.pub_tasks.publish(conv.tasks_to_msg(self.orch.pool.tasks.values(), self.episode,
-                                                     tick, stamp))
+            self.pub_assign.publish(self.secure.seal(names.ORCH_ASSIGNMENTS, conv.assignments_to_msg(
+                out, self.orch.pool, self.episode, tick, stamp)))
+            self.pub_tasks.publish(self.secure.seal(names.ORCH_TASKS, conv.tasks_to_msg(
+                self.orch.pool.tasks.values(), self.episode, tick, stamp)))
         for a in out:
             self.get_logger().info(f"assigned {a.task_id} -> {a.uav_id}"
                                    + (" (re-dispatch)" if a.reassignment else ""))
@@ -247,9 +259,10 @@ class OrchestratorNode(LockstepMixin, Node):
             if not ok:
                 return None
             stamp = self.get_clock().now().to_msg()
-            self.pub_pay.publish(conv.payments_to_msg(report, self.episode, stamp))
-            self.pub_metrics.publish(conv.metrics_to_msg(report, self.episode, self.params["seed"],
-                                                         self.params["mode"], stamp))
+            self.pub_pay.publish(self.secure.seal(names.ORCH_PAYMENTS, conv.payments_to_msg(
+                report, self.episode, stamp)))
+            self.pub_metrics.publish(self.secure.seal(names.ORCH_METRICS, conv.metrics_to_msg(
+                report, self.episode, self.params["seed"], self.params["mode"], stamp)))
             self.get_logger().info(f"episode {self.episode} ended: success "
                                    f"{report.metrics.success:.2f}, payment {report.metrics.payment:.3f}, "
                                    f"{report.metrics.rejections} rejected inputs")

@@ -24,6 +24,7 @@ from uav_crowd_common import names, qos
 from planner_node.params import PLANNER
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
+from uav_crowd_common.secure_node import SecureNode
 
 
 class PlannerNode(Node):
@@ -36,6 +37,7 @@ class PlannerNode(Node):
         self._map = None
         self._action_set = 8
         self.requests_served = 0
+        self.secure = SecureNode(self, owned=(names.SRV_PLAN_ROUTE,))
         self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP,
                                  callback_group=MutuallyExclusiveCallbackGroup())
         qos.introspect(self, self.create_service(PlanRoute, names.SRV_PLAN_ROUTE, self._on_plan,
@@ -45,6 +47,8 @@ class PlannerNode(Node):
                                f"on {names.SRV_PLAN_ROUTE}")
 
     def _on_map(self, msg: GridMapMsg) -> None:
+        if not self.secure.admit(names.WORLD_MAP, msg):
+            return
         try:
             grid_map = grid_map_from_msg(msg)
         except ValueError as err:
@@ -56,12 +60,15 @@ class PlannerNode(Node):
                                f"{int(grid_map.obstacles.sum())} obstacles")
 
     def _on_plan(self, req: PlanRoute.Request, res: PlanRoute.Response) -> PlanRoute.Response:
+        if not self.secure.admit_request(names.SRV_PLAN_ROUTE, req):
+            res.success, res.message = False, "refused: not signed by a permitted identity"
+            return self.secure.seal_reply(names.SRV_PLAN_ROUTE, res, req)
         try:
-            return self._plan(req, res)
+            return self.secure.seal_reply(names.SRV_PLAN_ROUTE, self._plan(req, res), req)
         except Exception as exc:  # a bad request must never take the service down
             self.get_logger().error(f"PlanRoute failed: {type(exc).__name__}: {exc}")
             res.success, res.message = False, f"internal error: {type(exc).__name__}: {exc}"
-            return res
+            return self.secure.seal_reply(names.SRV_PLAN_ROUTE, res, req)
 
     def _plan(self, req: PlanRoute.Request, res: PlanRoute.Response) -> PlanRoute.Response:
         with self._lock:

@@ -28,6 +28,7 @@ from uav_crowd_common import names, qos
 from uav_crowd_common.graph import REPORT_EVERY_S, missing_endpoints, missing_peers
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
+from uav_crowd_common.secure_node import RefusalBoard, SecureNode
 
 
 SETTLE_S = 0.5  # after the world sees every endpoint, time for the peers to match each other
@@ -57,6 +58,8 @@ class WorldNode(Node):
             names.NODE_VIZ] * v["wait_for_viz"] + [
             names.agent_name(i) for i in range(self.n_uavs)]
         self.recorder = self._make_recorder() if self.record else None
+        self.secure = SecureNode(self, owned=(names.WORLD_TICK, names.WORLD_MAP))
+        self.refusals = RefusalBoard(self, self.secure)
         self.pub_clock = self.create_publisher(Clock, names.CLOCK, 10, event_callbacks=qos.QUIET_PUB)
         self.pub_map = self.create_publisher(GridMapMsg, names.WORLD_MAP, qos.MAP)
         self.pub_tick = self.create_publisher(WorldTick, names.WORLD_TICK, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
@@ -171,8 +174,8 @@ class WorldNode(Node):
         spec.grid.version = self.episode + 1
         self.stepper = WorldStepper(spec)
         cfg = spec.config
-        self.pub_map.publish(grid_map_to_msg(spec.grid, episode=self.episode, t_max=cfg.t_max,
-                                             action_set=cfg.action_set))
+        self.pub_map.publish(self.secure.seal(names.WORLD_MAP, grid_map_to_msg(
+            spec.grid, episode=self.episode, t_max=cfg.t_max, action_set=cfg.action_set)))
         self._to_submit, self._submitting = list(spec.tasks), None
         self._enter("submitting")
 
@@ -192,8 +195,8 @@ class WorldNode(Node):
                 self._to_submit = []
             return
         task = self._to_submit.pop(0)
-        self._submitting = self.submit.call_async(
-            SubmitTask.Request(episode=self.episode, task=task_msg(task)))
+        self._submitting = self.submit.call_async(self.secure.seal(
+            names.SRV_SUBMIT_TASK, SubmitTask.Request(episode=self.episode, task=task_msg(task))))
         self._phase_since = time.monotonic()
 
     def _begin_tick(self) -> None:
@@ -201,10 +204,13 @@ class WorldNode(Node):
         st = self.stepper
         now = self.global_tick * self.tick_period_s
         self._publish(self.pub_clock, Clock(clock=_time_msg(now)), self._record_clock)
-        self._publish(self.pub_tick, tick_msg(st, self.episode, self.get_clock().now().to_msg()), self._record_tick)
+        tick = self.secure.seal(names.WORLD_TICK, tick_msg(st, self.episode, self.get_clock().now().to_msg()))
+        self._publish(self.pub_tick, tick, self._record_tick)
         self._enter("tick")
 
     def _on_action(self, msg: UavAction) -> None:
+        if not self.secure.admit(names.UAV_ACTION, msg):
+            return
         st = self.stepper
         if self._phase != "tick" or msg.episode != self.episode or msg.tick != st.tick:
             return
@@ -219,6 +225,8 @@ class WorldNode(Node):
         self._maybe_step()
 
     def _on_assignments(self, msg: AssignmentArray) -> None:
+        if not self.secure.admit(names.ORCH_ASSIGNMENTS, msg):
+            return
         if self._phase != "tick" or msg.episode != self.episode or msg.tick != self.stepper.tick:
             return
         self._assignments = msg
@@ -248,6 +256,8 @@ class WorldNode(Node):
         self._enter("metrics")
 
     def _on_metrics(self, msg: EpisodeMetrics) -> None:
+        if not self.secure.admit(names.ORCH_METRICS, msg):
+            return
         if msg.episode == self.episode and len(self.metrics) == self._episodes_done:
             self.metrics.append(msg)
 
@@ -257,6 +267,7 @@ class WorldNode(Node):
             self.get_logger().warning(f"episode {self.episode}: {losses} answers lost")
         if self._episodes_done + 1 >= self.episodes:
             print(format_table([metrics_from_msg(m) for m in self.metrics]), flush=True)
+            print(self.refusals.table(), flush=True)
             if self.recorder is not None:
                 print(f"recording: {self.record}", flush=True)
             return self._finish(self.exit_code)

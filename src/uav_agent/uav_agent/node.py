@@ -24,6 +24,7 @@ from uav_crowd_msgs.msg import AssignmentArray, GridMap as GridMapMsg, TaskOutco
 from uav_crowd_msgs.srv import PlanRoute, RegisterUav
 
 from edge_orchestrator import conversions as orch_conv
+from edge_orchestrator.core import enrolment
 from edge_orchestrator.core.credentials import CredentialAuthority, load_secret
 from edge_orchestrator.core.messages import Participant
 from sim_world.core.distance import distance_field
@@ -37,6 +38,7 @@ from uav_crowd_common import names, qos
 from uav_crowd_common.oneshots import OneShots
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
+from uav_crowd_common.secure_node import SecureNode
 
 
 class AgentNode(Node):
@@ -61,7 +63,10 @@ class AgentNode(Node):
             if action_set != int(self.policy.action_set):
                 raise ValueError(f"policy: {self.policy_name} flies A{self.policy.action_set}, "
                                  f"the scenario's action set is A{action_set}")
-        self.participant = Participant(CredentialAuthority(load_secret()).issue(self.uav_id, 0.0))
+        self.secure = SecureNode(self, owned=(names.UAV_ACTION,))
+        self.participant = (enrolment.TimedParticipant(enrolment.credential_from(self.secure.keystore))
+                            if self.secure.enabled else
+                            Participant(CredentialAuthority(load_secret()).issue(self.uav_id, 0.0)))
         self.stats = collections.Counter(dict.fromkeys(STATS, 0))
         self.last_obs: Optional[np.ndarray] = None
         self.ep: Optional[AgentEpisode] = None
@@ -113,6 +118,8 @@ class AgentNode(Node):
 
     # ------------------------------------------------------------ episodes
     def _on_map(self, msg: GridMapMsg) -> None:
+        if not self.secure.admit(names.WORLD_MAP, msg):
+            return
         k = int(msg.episode)
         if self.ep is not None and k <= self.ep.k:
             return
@@ -145,7 +152,8 @@ class AgentNode(Node):
             self._after("register_poll", 0.02, lambda: self._register() if ep is self.ep and not ep.registered else None)
             return
         self._cancel("register_poll")
-        req = conv.register_request(ep.k, self.uav_id, ep.profile, self.participant.credential.token)
+        req = self.secure.seal(names.SRV_REGISTER_UAV, conv.register_request(
+            ep.k, self.uav_id, ep.profile, self.participant.credential.token))
         future = self.register_client.call_async(req)
         self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None, future))
         future.add_done_callback(lambda f: self._registered(ep, f))
@@ -163,10 +171,12 @@ class AgentNode(Node):
         self._drain()
         queued, self._queue = self._queue, []
         for msg in queued:
-            self._on_tick(msg)
+            self._on_tick(msg, checked=True)
 
     # ------------------------------------------------------------ ticks
-    def _on_tick(self, msg: WorldTick) -> None:
+    def _on_tick(self, msg: WorldTick, checked: bool = False) -> None:
+        if not (checked or self.secure.admit(names.WORLD_TICK, msg)):
+            return
         ep = self.ep
         if ep is None or int(msg.episode) > ep.k:
             self._early = self._early[-999:] + [msg]   # bounded: the map is normally just behind
@@ -207,6 +217,8 @@ class AgentNode(Node):
         return self.get_clock().now().to_msg()
 
     def _on_assignments(self, msg: AssignmentArray) -> None:
+        if not self.secure.admit(names.ORCH_ASSIGNMENTS, msg):
+            return
         ep = self.ep
         if ep is None or int(msg.episode) != ep.k or ep.silent or ep.done:
             return
@@ -240,8 +252,8 @@ class AgentNode(Node):
         """Ask for a route; the action waits for it up to planner_timeout_s, the wait for the
         service to be matched (an agent may be up before its client has found the planner)
         included."""
-        req = conv.plan_request(self._map_version, request.start, request.goal, self.planner,
-                                self.planner_budget_s, request.seed)
+        req = self.secure.seal(names.SRV_PLAN_ROUTE, conv.plan_request(
+            self._map_version, request.start, request.goal, self.planner, self.planner_budget_s, request.seed))
         self._plan_future = (request.token, None)
         self._after("plan", self.planner_timeout_s, lambda: self._plan_timed_out(request.token))
         self._send_plan(request.token, req)
@@ -255,16 +267,18 @@ class AgentNode(Node):
         future = self.plan_client.call_async(req)
         self._plan_future = (token, future)
         self.stats["plans"] += 1
-        future.add_done_callback(lambda f: self._planned(token, f))
+        future.add_done_callback(lambda f: self._planned(token, f, req))
 
-    def _planned(self, token: int, future) -> None:
+    def _planned(self, token: int, future, req) -> None:
         if self._plan_future is None or self._plan_future[0] != token:
             return
         self._plan_future = None
         self._cancel("plan")
         res = None if future.cancelled() else future.result()
-        route = conv.route_of(res) if res is not None else None
-        go = self.ep.on_route(token, route, res.message if res is not None else "request cancelled")
+        trusted = res is not None and self.secure.admit_reply(names.SRV_PLAN_ROUTE, res, req)
+        route = conv.route_of(res) if trusted else None   # an unsigned route is never flown
+        go = self.ep.on_route(token, route, "request cancelled" if res is None else
+                              res.message if trusted else "reply refused (not signed by the planner)")
         self._drain()
         if go:
             self._act()
@@ -297,7 +311,8 @@ class AgentNode(Node):
             self.last_obs = obs
             action = int(np.asarray(self.policy.act(obs[None]))[0])
         intent = ep.act(action)
-        self.pub_action.publish(conv.action_msg(self.uav_id, ep.k, ep.tick.t, intent, self._stamp()))
+        self.pub_action.publish(self.secure.seal(names.UAV_ACTION, conv.action_msg(
+            self.uav_id, ep.k, ep.tick.t, intent, self._stamp())))
 
     def close(self) -> None:
         """On shutdown: what went wrong how often (the counters of `stats`)."""

@@ -310,7 +310,7 @@ def prepare(args, prog: str = "launch"):
         Path(args.record).parent.mkdir(parents=True, exist_ok=True)
     if args.debug:
         env["UAV_CROWD_DEBUG"] = "1"
-    return specs, system_environment(env)
+    return specs, system_environment(env, args)
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from collections import defaultdict
 
 from uav_crowd_common import names
@@ -34,6 +35,11 @@ def add_system_arguments(parser: argparse.ArgumentParser) -> None:
                              "recording (RECORD.ledger.jsonl), none without a recording")
     parser.add_argument("--no-viz", dest="viz", action="store_false",
                         help="do not start the viz node (standard-type views of the run: /viz/*)")
+    parser.add_argument("--keystore", default="", metavar="DIR",
+                        help="keystore of `keystore create` (each node reads its enclave); default: "
+                             "a throwaway one for this launch (README: Keys and policy)")
+    parser.add_argument("--unsigned-for-benchmark", dest="signed", action="store_false",
+                        help=argparse.SUPPRESS)   # benchmarks/system_ticks.py only: no keystore
     parser.add_argument("--live", default="", metavar="[HOST:]PORT",
                         help="serve every topic to Foxglove (WebSocket) on HOST:PORT, 127.0.0.1 if no HOST")
 
@@ -154,9 +160,16 @@ def method_parameters(name: str) -> dict:
                       "lookahead": m.lookahead, "planner_budget_s": m.planner_budget_s}}
 
 
-def system_environment(env: dict) -> dict:
-    """The operator secret every node shares (HMAC credentials): the caller's, or a
-    throwaway one for this launch, which the launcher says it made."""
+def system_environment(env: dict, args=None) -> dict:
+    """The keys of a launch: the keystore (--keystore, else a throwaway one for this launch,
+    which the launcher says it made; none only with the benchmark's switch), and for nodes
+    without one the operator secret (the caller's or a throwaway one)."""
+    if args is not None and args.keystore and not os.path.isdir(os.path.join(args.keystore, "enclaves")):
+        raise SystemExit(f"--keystore: {args.keystore} is not a keystore (make one: keystore create DIR)")
+    if args is not None:
+        env = {**env, "UAV_CROWD_KEYSTORE": _keystore(env, args)}
+        if not env["UAV_CROWD_KEYSTORE"]:
+            del env["UAV_CROWD_KEYSTORE"]
     if not (env.get("UAV_CROWD_SECRET") or env.get("UAV_CROWD_SECRET_FILE")):
         import secrets
 
@@ -164,3 +177,19 @@ def system_environment(env: dict) -> dict:
         print("[launch] no UAV_CROWD_SECRET(_FILE) set: made a throwaway operator secret "
               "for this launch", flush=True)
     return env
+
+
+def _keystore(env: dict, args) -> str:
+    """--keystore, else $UAV_CROWD_KEYSTORE, else a throwaway one when this launch runs every
+    node (a split launch's parts must share one: unsigned otherwise, as the launcher says)."""
+    if not args.signed:
+        return ""
+    path = args.keystore or env.get("UAV_CROWD_KEYSTORE", "")
+    if path or set(args.nodes.split(",")) < {"world", "orchestrator", "planner", "agents"}:
+        if not path:
+            print("[launch] a split launch without --keystore: unsigned (give every part the "
+                  "same --keystore DIR to sign it)", flush=True)
+        return path
+    from uav_crowd_bringup.keystore_cli import throwaway_keystore
+
+    return throwaway_keystore(args.uavs)

@@ -91,6 +91,8 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
             close = getattr(node, "close", None)
             if close is not None:
                 close()
+            if getattr(node, "secure", None) is not None:   # uav_crowd_common.secure_node
+                node.secure.report()
         failing = sys.exc_info()[1] is not None
         result = 1 if failing else (getattr(nodes[0], "exit_code", code) if nodes and code == 0 else code)
         _tear_down(nodes, prog, result)

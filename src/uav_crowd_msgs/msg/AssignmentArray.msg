@@ -5,3 +5,4 @@ uint32 tick
 bool episode_done           # every task settled or t_max: the world ends the episode
 TaskAssignment[] assignments
 TaskAssignment[] withdrawals  # tasks taken back from a UAV (dropout, deadline)
+Seal seal                   # signer, sequence, signature (Seal.msg)

@@ -14,3 +14,4 @@ float64 energy_left         # EnergyLeft: mean normalized energy left of UAVs th
 float64 v_task              # V_task of eq. (1)
 float64 c_col               # C_col of eq. (1): collision events
 uint32 rejected_inputs      # inputs the orchestrator rejected in this episode
+Seal seal                   # signer, sequence, signature (Seal.msg)

@@ -13,3 +13,4 @@ Cell region_center          # disaster region: cells within region_radius of reg
 float64 region_radius       # cells, >= 0 (0: a single goal cell)
 uint32 t_max                # episode horizon in steps
 uint8 action_set            # 4 or 8
+Seal seal                   # signer, sequence, signature (Seal.msg)

@@ -4,3 +4,4 @@ uint32 episode
 PaymentRecord[] records
 float64 total_payment       # P, eq. (5)
 float64 gini                # G, eq. (6), 0..1
+Seal seal                   # signer, sequence, signature (Seal.msg)

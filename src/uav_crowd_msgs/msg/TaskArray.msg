@@ -3,3 +3,4 @@ builtin_interfaces/Time stamp
 uint32 episode
 uint32 tick
 Task[] tasks
+Seal seal                   # signer, sequence, signature (Seal.msg)

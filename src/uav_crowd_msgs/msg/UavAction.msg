@@ -9,3 +9,4 @@ bool new_target             # took a new task this tick: the world sets its targ
 Cell target                 # the task goal
 float64 target_radius       # cells
 bool used_planner           # following a planner route (false: the policy alone)
+Seal seal                   # signer, sequence, signature (Seal.msg)

@@ -7,3 +7,4 @@ uint32 map_version
 uint64 uav_steps            # UAV-steps flown so far this episode
 uint32 collision_events     # collision events so far this episode
 UavObservation[] uavs       # in UAV index order
+Seal seal                   # signer, sequence, signature (Seal.msg)

@@ -1,0 +1,159 @@
+"""The ROS side of the control plane guard (uav_crowd_common.security): one per node.
+
+    self.secure = SecureNode(self)                     # reads $UAV_CROWD_KEYSTORE
+    pub.publish(self.secure.seal(names.WORLD_TICK, msg))
+    if not self.secure.admit(names.WORLD_TICK, msg): return     # first line of a handler
+It also publishes the node's refusal counters on /security/refusals (SecurityCounters, when
+they change) and watches the graph: any node not permitted by the policy that publishes or
+serves one of `owned` names is warned about (naming it) and counted as foreign_endpoint.
+Without a keystore the node runs unsecured (SROS2 without ROS_SECURITY_ENABLE) and says so.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+from typing import Iterable, Optional
+
+from uav_crowd_msgs.msg import Seal, SecurityCounters
+
+from uav_crowd_common import qos
+from uav_crowd_common.security.framing import canonical
+from uav_crowd_common.security.guard import FOREIGN_ENDPOINT, PUBLISH, REASONS, REQUEST, SERVE, Guard
+from uav_crowd_common.security.keystore import KEYSTORE_ENV, Keystore
+from uav_crowd_common.security.policy import REFUSALS
+
+WATCH_PERIOD_S = 1.0
+_LOGGED_PER_REASON = 20   # warnings per (name, reason); the counters keep counting
+
+
+def request_digest(req) -> bytes:
+    """What a reply's seal also covers: its request (a reply cannot be moved to another)."""
+    return hashlib.sha256(canonical(req, finite=False)).digest()
+
+
+class SecureNode:
+    def __init__(self, node, owned: Iterable[str] = (), keystore: Optional[str] = None):
+        self.node = node
+        path = keystore or os.environ.get(KEYSTORE_ENV, "")
+        self.keystore = Keystore(path, node.get_name()) if path else None
+        self.guard: Optional[Guard] = None
+        self._owned, self._foreign, self._sent = tuple(owned), set(), None
+        if self.keystore is None:
+            node.get_logger().warning(f"no keystore ({KEYSTORE_ENV} unset): running unsecured, "
+                                      "any participant on this domain may speak for any other")
+            return
+        ks = self.keystore
+        self.guard = Guard(ks.identity(), ks.directory(), ks.policy())
+        self._pub = node.create_publisher(SecurityCounters, REFUSALS, qos.EPISODE_RESULTS)
+        node.create_timer(WATCH_PERIOD_S, self._on_timer)
+
+    @property
+    def enabled(self) -> bool:
+        return self.guard is not None
+
+    def seal(self, name: str, msg, bound: bytes = b""):
+        """msg with its seal filled (in place); returned for publish(...)."""
+        if self.guard is not None:
+            signer, seq, sig = self.guard.seal(name, msg, bound)
+            msg.seal = Seal(signer=signer, seq=seq, signature=sig)
+        return msg
+
+    def admit(self, name: str, msg, side: str = PUBLISH, bound: bytes = b"") -> bool:
+        """True when msg may have effect; a refusal is counted and logged (bounded)."""
+        if self.guard is None:
+            return True
+        s = msg.seal
+        refusal = self.guard.check(name, msg, s.signer, s.seq, s.signature, side, bound)
+        if refusal is None:
+            return True
+        if self.guard.by_name[(name, refusal.reason)] <= _LOGGED_PER_REASON:
+            self.node.get_logger().warning(f"refused ({refusal.reason}): {refusal.text}")
+        return False
+
+    def admit_request(self, name: str, req) -> bool:
+        return self.admit(name, req, REQUEST)
+
+    def seal_reply(self, name: str, res, req):
+        return self.seal(name, res, request_digest(req))
+
+    def admit_reply(self, name: str, res, req) -> bool:
+        return self.admit(name, res, SERVE, request_digest(req))
+
+    def count(self, name: str, reason: str, text: str) -> None:
+        """A refusal decided outside the guard (the orchestrator's credential check)."""
+        if self.guard is None:
+            return
+        self.guard.count(name, reason)
+        if self.guard.by_name[(name, reason)] <= _LOGGED_PER_REASON:
+            self.node.get_logger().warning(f"refused ({reason}): {text}")
+
+    def counts(self) -> dict:
+        return {k: v for k, v in self.guard.counts.items() if v} if self.guard else {}
+
+    def report(self) -> None:
+        """On shutdown: the node's refusals, one line (parsed by tests/system/test_rogue.py)."""
+        if self.guard is not None:
+            counts = ", ".join(f"{r} {n}" for r, n in self.counts().items())
+            print(f"{self.node.get_name()} refused messages: {counts or 'none'}", flush=True)
+
+    # ---- graph watch and counters ---------------------------------------------------------------
+    def _on_timer(self) -> None:
+        try:
+            self._watch()
+        except Exception as exc:   # a graph query of a node going away: next time
+            self.node.get_logger().debug(f"graph watch: {exc}")
+        counts = tuple(self.guard.counts[r] for r in REASONS)
+        if counts != self._sent:
+            self._sent = counts
+            msg = SecurityCounters(stamp=self.node.get_clock().now().to_msg(),
+                                   node=self.node.get_name(), reasons=list(REASONS), counts=list(counts))
+            self._pub.publish(self.seal(REFUSALS, msg))
+
+    def _permitted(self, node_name: str, entries) -> bool:
+        role = self.guard.directory.roles.get(node_name)
+        return role is not None and self.guard.policy.matches(entries, node_name, role)
+
+    def _watch(self) -> None:
+        node, policy = self.node, self.guard.policy
+        topics = [n for n in self._owned if policy.rule(n) and policy.rule(n).publish]
+        services = [n for n in self._owned if policy.rule(n) and policy.rule(n).serve]
+        for name in topics:
+            for info in node.get_publishers_info_by_topic(name):
+                self._foreign_if(info.node_name, name, policy.rule(name).publish)
+        if services:
+            for other, ns in node.get_node_names_and_namespaces():
+                served = {n for n, _ in node.get_service_names_and_types_by_node(other, ns)}
+                for name in services:
+                    if name in served:
+                        self._foreign_if(other, name, policy.rule(name).serve)
+
+    def _foreign_if(self, other: str, name: str, entries) -> None:
+        if self._permitted(other, entries) or (other, name) in self._foreign:
+            return
+        self._foreign.add((other, name))
+        self.guard.count(name, FOREIGN_ENDPOINT)
+        self.node.get_logger().warning(f"node {other!r} is publishing or serving {name} "
+                                       "without the policy's permission: its messages are refused")
+
+
+class RefusalBoard:
+    """The world's view of every node's refusal counters (its own included), as a table."""
+
+    def __init__(self, node, secure: SecureNode):
+        self.secure, self.latest = secure, {}
+        if secure.enabled:
+            node.create_subscription(SecurityCounters, REFUSALS, self._on_counters, qos.EPISODE_RESULTS)
+
+    def _on_counters(self, msg) -> None:
+        if self.secure.admit(REFUSALS, msg):
+            self.latest[msg.node] = dict(zip(msg.reasons, msg.counts))
+
+    def table(self) -> str:
+        if not self.secure.enabled:
+            return "refused messages: not checked (no keystore)"
+        rows = {**self.latest, self.secure.node.get_name(): dict(self.secure.guard.counts)}
+        w = max(map(len, REASONS)) + 2
+        head = f"{'refused messages':18s}" + "".join(f"{r:>{w}s}" for r in REASONS)
+        lines = [head] + [f"{n:18s}" + "".join(f"{c.get(r, 0):{w}d}" for r in REASONS)
+                          for n, c in sorted(rows.items())]
+        return "\n".join(lines)

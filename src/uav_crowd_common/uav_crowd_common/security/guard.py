@@ -1,0 +1,141 @@
+"""Seal and check messages: the one decision every receiver makes before a message has effect.
+
+Check order (the first failing one is the reason, counted): unsigned, unknown_signer,
+not_permitted (policy rule and binding), bad_field (non-finite/oversized, framing.canonical),
+bad_signature, replayed (seq not above the last accepted of that signer on that name),
+stale (sealed before this guard was made, or more than the rule's max_age_s ago: a sequence
+is the wall clock's microseconds at sealing, or one more than the last when that is later;
+so a recording of an earlier launch under the same keystore is refused from the first message),
+rate_limited (token bucket per signer and name, after the signature so a forger cannot spend
+an honest sender's budget). A check never raises.
+"""
+from __future__ import annotations
+
+import collections
+import threading
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+from uav_crowd_common.security import keys
+from uav_crowd_common.security.framing import BadField, canonical, first_seq, signed_bytes
+from uav_crowd_common.security.keystore import Directory, Identity
+from uav_crowd_common.security.policy import Policy
+
+UNSIGNED, UNKNOWN_SIGNER, NOT_PERMITTED = "unsigned", "unknown_signer", "not_permitted"
+BAD_FIELD, BAD_SIGNATURE, REPLAYED = "bad_field", "bad_signature", "replayed"
+STALE, RATE_LIMITED, FOREIGN_ENDPOINT = "stale", "rate_limited", "foreign_endpoint"
+REASONS = (UNSIGNED, UNKNOWN_SIGNER, NOT_PERMITTED, BAD_FIELD, BAD_SIGNATURE, REPLAYED, STALE,
+           RATE_LIMITED, FOREIGN_ENDPOINT)
+# which list of a rule names who may send it
+PUBLISH, REQUEST, SERVE = "publish", "request", "serve"
+
+
+@dataclass(frozen=True)
+class Refusal:
+    reason: str
+    text: str
+
+
+def _field(msg, path: str):
+    for part in path.split("."):
+        msg = getattr(msg, part)
+    return msg
+
+
+class Guard:
+    """One participant's signer and verifier. `identity` None: it can check but not seal."""
+
+    def __init__(self, identity: Optional[Identity], directory: Directory, policy: Policy,
+                 clock=time.monotonic):
+        self.identity, self.directory, self.policy, self._clock = identity, directory, policy, clock
+        self.counts = collections.Counter(dict.fromkeys(REASONS, 0))
+        self.by_name = collections.Counter()          # (name, reason) -> n
+        self._next = collections.Counter()            # name -> last seq sealed
+        self._last: dict = {}                         # (signer, name) -> last accepted seq
+        self._born = first_seq()                      # nothing sealed before this is fresh
+        self._bucket: dict = {}                       # (signer, name) -> (tokens, time)
+        self._lock = threading.Lock()                 # a multi-threaded executor (the planner)
+
+    # ---- sending ----------------------------------------------------------------------------
+    def seal(self, name: str, msg, bound: bytes = b"") -> tuple:
+        """(signer, seq, signature) for msg on `name`; `bound`: bytes the signature also
+        covers (a reply's request)."""
+        with self._lock:
+            seq = max(self._next[name] + 1, first_seq())
+            self._next[name] = seq
+        data = signed_bytes(self.identity.id, seq, self._payload(name, msg, bound, finite=False))
+        return self.identity.id, seq, keys.sign(self.identity.key, data)
+
+    @staticmethod
+    def _payload(name: str, msg, bound: bytes, finite: bool) -> bytes:
+        return name.encode() + b"\n" + canonical(msg, finite) + bound
+
+    # ---- receiving --------------------------------------------------------------------------
+    def check(self, name: str, msg, signer, seq, signature, side: str = PUBLISH,
+              bound: bytes = b"") -> Optional[Refusal]:
+        """None when msg may have effect; else the counted Refusal."""
+        try:
+            with self._lock:
+                refusal = self._check(name, msg, signer, seq, signature, side, bound)
+        except Exception as exc:   # a malformed message object: refused, never raised
+            refusal = Refusal(BAD_FIELD, f"{type(exc).__name__}: {exc}")
+        if refusal is not None:
+            self.count(name, refusal.reason)
+        return refusal
+
+    def count(self, name: str, reason: str) -> None:
+        with self._lock:
+            self.counts[reason] += 1
+            self.by_name[(name, reason)] += 1
+
+    def _check(self, name, msg, signer, seq, signature, side, bound) -> Optional[Refusal]:
+        if not signer or not signature:
+            return Refusal(UNSIGNED, f"{name}: no seal")
+        public = self.directory.public.get(signer)
+        if public is None:
+            return Refusal(UNKNOWN_SIGNER, f"{name}: signer {str(signer)[:64]!r} is not in the keystore")
+        rule = self.policy.rule(name)
+        role = self.directory.roles.get(signer, "")
+        if rule is None or not self.policy.matches(getattr(rule, side), signer, role):
+            return Refusal(NOT_PERMITTED, f"{name}: {signer} may not {side}")
+        if rule.bind and _field(msg, rule.bind) != signer:
+            return Refusal(NOT_PERMITTED, f"{name}: {signer} signed for {rule.bind} "
+                                          f"{str(_field(msg, rule.bind))[:64]!r}")
+        try:
+            payload = self._payload(name, msg, bound, rule.finite)
+        except BadField as err:
+            return Refusal(BAD_FIELD, f"{name}: {err}")
+        if not keys.verify(public, signature, signed_bytes(signer, int(seq), payload)):
+            return Refusal(BAD_SIGNATURE, f"{name}: signature of {signer} does not verify")
+        return self._fresh(name, signer, int(seq), rule, limit=True)
+
+    def _fresh(self, name: str, signer: str, seq: int, rule, limit: bool) -> Optional[Refusal]:
+        key = (signer, name)
+        if seq <= self._last.get(key, 0):
+            return Refusal(REPLAYED, f"{name}: seq {seq} of {signer} <= {self._last[key]}")
+        if seq < max(self._born, first_seq() - int(rule.max_age_s * 1e6)):
+            return Refusal(STALE, f"{name}: sent by {signer} {(first_seq() - seq) / 1e6:.1f} s ago")
+        if limit and not self._take(key, rule):
+            return Refusal(RATE_LIMITED, f"{name}: {signer} above {rule.rate_hz:g}/s")
+        self._last[key] = seq
+        return None
+
+    def fresh(self, name: str, signer: str, seq: int) -> Optional[Refusal]:
+        """The replayed/stale checks of a message authenticated elsewhere (a UAV's HMAC
+        report, its sequence time-based as a seal's); None records seq as the latest."""
+        with self._lock:
+            refusal = self._fresh(name, signer, int(seq), self.policy.rule(name), limit=False)
+        if refusal is not None:
+            self.count(name, refusal.reason)
+        return refusal
+
+    def _take(self, key, rule) -> bool:
+        now = self._clock()
+        tokens, then = self._bucket.get(key, (rule.burst, now))
+        tokens = min(rule.burst, tokens + (now - then) * rule.rate_hz)
+        if tokens < 1.0:
+            self._bucket[key] = (tokens, now)
+            return False
+        self._bucket[key] = (tokens - 1.0, now)
+        return True

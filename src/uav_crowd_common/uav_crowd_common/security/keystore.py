@@ -1,0 +1,130 @@
+"""A keystore directory in SROS2's shape: an operator root and one enclave per participant.
+
+    DIR/policy.json                 who may publish/request/serve what (policy.py)
+    DIR/public/identities.json      id -> role, Ed25519 public key; signed by the root:
+    DIR/public/identities.sig       hex Ed25519 signature of the root over identities.json
+    DIR/operator/root.key           the root's private key: the operator's only, never a node's
+    DIR/enclaves/<id>/key.pem       the enclave's private key (0600)
+    DIR/enclaves/<id>/root.pub      the root public key the enclave trusts
+    DIR/enclaves/<id>/...           files an enrolment adds (a UAV's credential, the
+                                    orchestrator's operator secret)
+A node given DIR and its enclave id reads only its own enclave, the public part and the
+policy. Copying just those to a machine is a real deployment; a launch on one machine
+shares one directory, as SROS2's demos do.
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from typing import Callable, Mapping, Optional
+
+from uav_crowd_common import names
+from uav_crowd_common.security import keys
+from uav_crowd_common.security.policy import Policy, default_policy
+
+KEYSTORE_ENV = "UAV_CROWD_KEYSTORE"    # as ROS_SECURITY_KEYSTORE
+ROLES = {names.NODE_WORLD: "world", names.NODE_ORCHESTRATOR: "orchestrator",
+         names.NODE_PLANNER: "planner"}
+
+
+def role_of(identity: str) -> str:
+    return ROLES.get(identity) or ("uav" if names.agent_index(identity) is not None else "observer")
+
+
+@dataclass(frozen=True)
+class Identity:
+    """An enclave as its node holds it: id, role and the private key (never printed)."""
+    id: str
+    role: str
+    key: object
+
+    def __repr__(self) -> str:
+        return f"Identity({self.id!r}, role {self.role!r})"
+
+
+@dataclass(frozen=True)
+class Directory:
+    """Every identity's role and public key, checked against the root's signature."""
+    roles: Mapping[str, str]
+    public: Mapping[str, object]
+
+
+def _identities_bytes(doc: dict) -> bytes:
+    return json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()
+
+
+def create_keystore(path: str, identities: list, policy: Optional[Policy] = None,
+                    enrol: Optional[Callable[[str], Mapping[str, bytes]]] = None) -> None:
+    """Make the keystore at `path` (absent or empty) for `identities` (enclave ids);
+    `enrol(id)` returns extra files {name: bytes} for that enclave (written 0600)."""
+    if os.path.exists(path) and os.listdir(path):
+        raise ValueError(f"keystore: {path} exists and is not empty")
+    for sub in ("public", "operator", "enclaves"):
+        os.makedirs(os.path.join(path, sub), exist_ok=True)
+    os.chmod(os.path.join(path, "operator"), 0o700)
+    root = keys.generate()
+    keys.write_private(os.path.join(path, "operator", "root.key"), root)
+    doc = {"version": 1, "root": keys.public_hex(root), "identities": {}}
+    for ident in identities:
+        enclave = os.path.join(path, "enclaves", ident)
+        os.makedirs(enclave, mode=0o700)
+        key = keys.generate()
+        keys.write_private(os.path.join(enclave, "key.pem"), key)
+        with open(os.path.join(enclave, "root.pub"), "w") as fh:
+            fh.write(doc["root"] + "\n")
+        for name, data in (enrol(ident) if enrol else {}).items():
+            fd = os.open(os.path.join(enclave, name), os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+        doc["identities"][ident] = {"role": role_of(ident), "public_key": keys.public_hex(key)}
+    with open(os.path.join(path, "public", "identities.json"), "wb") as fh:
+        fh.write(_identities_bytes(doc))
+    with open(os.path.join(path, "public", "identities.sig"), "w") as fh:
+        fh.write(keys.sign(root, _identities_bytes(doc)) + "\n")
+    (policy or default_policy()).save(os.path.join(path, "policy.json"))
+
+
+def system_identities(n_uavs: int) -> list:
+    return [names.NODE_WORLD, names.NODE_ORCHESTRATOR, names.NODE_PLANNER] + [
+        names.agent_name(i) for i in range(n_uavs)]
+
+
+class Keystore:
+    """Read side of a keystore directory, for one enclave."""
+
+    def __init__(self, path: str, enclave: str):
+        self.path, self.enclave = path, enclave
+        self.enclave_dir = os.path.join(path, "enclaves", enclave)
+        if not os.path.isdir(self.enclave_dir):
+            raise ValueError(f"keystore: {path} has no enclave {enclave!r}")
+
+    def identity(self) -> Identity:
+        key = keys.read_private(os.path.join(self.enclave_dir, "key.pem"))
+        return Identity(self.enclave, role_of(self.enclave), key)
+
+    def directory(self) -> Directory:
+        with open(os.path.join(self.enclave_dir, "root.pub")) as fh:
+            root = keys.public_from_hex(fh.read().strip())
+        with open(os.path.join(self.path, "public", "identities.json"), "rb") as fh:
+            raw = fh.read()
+        with open(os.path.join(self.path, "public", "identities.sig")) as fh:
+            sig = fh.read().strip()
+        doc = json.loads(raw)
+        if not keys.verify(root, sig, _identities_bytes(doc)):
+            raise ValueError(f"keystore: {self.path}/public/identities.json is not signed by "
+                             "the root this enclave trusts")
+        ids = doc["identities"]
+        return Directory({i: d["role"] for i, d in ids.items()},
+                         {i: keys.public_from_hex(d["public_key"]) for i, d in ids.items()})
+
+    def policy(self) -> Policy:
+        return Policy.load(os.path.join(self.path, "policy.json"))
+
+    def read(self, name: str) -> Optional[bytes]:
+        """An enrolment file of this enclave, None if absent."""
+        p = os.path.join(self.enclave_dir, name)
+        if not os.path.exists(p):
+            return None
+        with open(p, "rb") as fh:
+            return fh.read()
