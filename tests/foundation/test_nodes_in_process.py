@@ -55,6 +55,10 @@ def _filled(msg_type, depth=0):
             value = seed
         elif kind.startswith("sequence<float"):
             value = [0.5, 1.5, float(seed)]
+        elif kind.startswith("sequence<string"):
+            value = [f"{field}-{seed}", "b"]
+        elif kind.startswith(("sequence<int", "sequence<uint")):
+            value = [seed, seed + 1]
         elif kind.startswith("sequence<"):
             inner = kind[len("sequence<"):-1]
             value = [_filled(_resolve(inner), depth + 1) for _ in range(2)]
