@@ -209,7 +209,8 @@ def _files(args, specs) -> list[str]:
         out.append(f"--record {args.record}: exists; kept (another name, or --force replaces it)")
     groups = set(args.nodes.split(","))
     if (("orchestrator" in groups) != ("agents" in groups)
-            and not (os.environ.get("UAV_CROWD_SECRET") or os.environ.get("UAV_CROWD_SECRET_FILE"))):
+            and not (os.environ.get("UAV_CROWD_SECRET") or os.environ.get("UAV_CROWD_SECRET_FILE"))
+            and not (getattr(args, "keystore", "") or os.environ.get("UAV_CROWD_KEYSTORE"))):   # enclaves hold the keys
         out.append("--nodes: the orchestrator and the agents run in different launches: set "
                    "UAV_CROWD_SECRET or UAV_CROWD_SECRET_FILE, the same for both (a throwaway "
                    "secret is one launch's only; docs/running.md)")
