@@ -79,3 +79,25 @@ def test_cli_create_list_and_errors(tmp_path, capsys):
     assert main(["create", path, "--uavs", "1"]) == 2      # not empty
     assert main(["create", str(tmp_path / "x"), "--uavs", "0"]) == 2
     assert "--uavs: must be >= 1" in capsys.readouterr().err
+
+
+def _args(**kw):
+    import argparse
+
+    base = dict(keystore="", signed=True, nodes="world,orchestrator,planner,agents", uavs=2)
+    return argparse.Namespace(**{**base, **kw})
+
+
+def test_a_launch_is_signed_by_default_with_a_throwaway_keystore(capsys):
+    from uav_crowd_bringup.system import system_environment
+
+    env = system_environment({"UAV_CROWD_SECRET": "s" * 32}, _args())
+    path = env["UAV_CROWD_KEYSTORE"]
+    assert sorted(os.listdir(os.path.join(path, "enclaves")))[-2:] == ["uav_1", "world"]
+    assert "throwaway keystore" in capsys.readouterr().out
+    assert "UAV_CROWD_KEYSTORE" not in system_environment({}, _args(signed=False))   # the benchmark's switch
+    split = system_environment({}, _args(nodes="agents"))
+    assert "UAV_CROWD_KEYSTORE" not in split and "unsigned" in capsys.readouterr().out
+    assert system_environment({}, _args(keystore=path, nodes="agents"))["UAV_CROWD_KEYSTORE"] == path
+    with pytest.raises(SystemExit, match="is not a keystore"):
+        system_environment({}, _args(keystore=str(os.path.dirname(path) + "/nowhere")))
