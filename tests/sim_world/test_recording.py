@@ -59,8 +59,8 @@ def test_schema_is_the_definition_then_each_dependency_once():
     assert parts[0][0] is None and "UavObservation[] uavs" in parts[0][1]
     deps = [name for name, _ in parts[1:]]
     assert sorted(deps) == ["builtin_interfaces/msg/Time", "uav_crowd_msgs/msg/Cell",
-                            "uav_crowd_msgs/msg/UavObservation"]
-    assert text.count(SEPARATOR + "\nMSG: ") == 3 and not text.startswith(SEPARATOR)
+                            "uav_crowd_msgs/msg/Seal", "uav_crowd_msgs/msg/UavObservation"]
+    assert text.count(SEPARATOR + "\nMSG: ") == 4 and not text.startswith(SEPARATOR)
     assert schema_text("uav_crowd_msgs/UavStatus") == schema_text(STATUS)
     with pytest.raises(FileNotFoundError, match="NoSuchType"):
         schema_text("uav_crowd_msgs/msg/NoSuchType")
