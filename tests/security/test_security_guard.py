@@ -93,9 +93,9 @@ def test_non_finite_fields_are_refused(g, value):
     assert check(g["world"], names.UAV_ACTION, msg) == "bad_field"
 
 
-def test_oversized_strings_are_refused(g):
+def test_oversized_messages_are_refused(g):
     msg = tick()
-    msg.uavs[0].uav_id = "u" * 300
+    msg.uavs[0].uav_id = "u" * (1 << 20)
     msg.seal = Seal(signer="world", seq=10**15, signature="0" * 128)
     assert check(g["uav_1"], names.WORLD_TICK, msg) == "bad_field"
 

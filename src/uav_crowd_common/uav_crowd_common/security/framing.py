@@ -4,18 +4,16 @@
 (edge_orchestrator.core.credentials) and the Ed25519 seals sign. `canonical(msg)` is the
 payload of a sealed ROS message: compact JSON of every field but the seal, in declaration
 order, walked generically (any rosidl message object: `get_fields_and_field_types`), with the
-checks every inbound field gets on the way (finite floats, bounded strings and sequences).
+checks every inbound message gets on the way (finite floats, bounded size).
 """
 from __future__ import annotations
 
 import json
-import math
 import struct
 import time
 
 SEAL_FIELD = "seal"
-MAX_STRING = 256          # chars of any string field of a sealed message
-MAX_ITEMS = 65536         # elements of any sequence field
+MAX_BYTES = 1 << 20       # canonical encoding of any one sealed message
 
 
 class BadField(ValueError):
@@ -50,31 +48,27 @@ def _fields(cls) -> tuple:
     return names
 
 
-def _plain(value, path: str, finite: bool):
+def _plain(value):
+    """json's hook for what it cannot encode itself (called from its C encoder: fast)."""
     if hasattr(value, "get_fields_and_field_types"):
-        return [_plain(getattr(value, f), f"{path}.{f}", finite) for f in _fields(type(value))]
-    if isinstance(value, float):
-        if finite and not math.isfinite(value):
-            raise BadField(path, f"{value} is not finite")
-        return value
-    if isinstance(value, (bool, int)):
-        return value
-    if isinstance(value, str):
-        if len(value) > MAX_STRING:
-            raise BadField(path, f"{len(value)} chars exceeds {MAX_STRING}")
-        return value
+        return [getattr(value, f) for f in _fields(type(value))]
+    if hasattr(value, "tolist"):   # numpy (fixed arrays) and array.array (numeric sequences)
+        return value.tolist()
     if isinstance(value, (bytes, bytearray)):
         return value.hex()
-    if hasattr(value, "tolist"):   # numpy (fixed arrays) and array.array (numeric sequences)
-        value = value.tolist()
-    if isinstance(value, (list, tuple)):
-        if len(value) > MAX_ITEMS:
-            raise BadField(path, f"{len(value)} items exceeds {MAX_ITEMS}")
-        return [_plain(v, f"{path}[]", finite) for v in value]
-    raise BadField(path, f"unexpected type {type(value).__name__}")
+    raise TypeError(f"unexpected type {type(value).__name__}")
 
 
 def canonical(msg, finite: bool = True) -> bytes:
     """The bytes a sealed message is signed over (its seal excluded); raises BadField."""
-    body = [type(msg).__name__, _plain(msg, type(msg).__name__, finite)]
-    return json.dumps(body, separators=(",", ":"), allow_nan=True).encode()
+    name = type(msg).__name__
+    try:
+        text = json.dumps([name, msg], default=_plain, separators=(",", ":"), allow_nan=not finite,
+                          check_circular=False)
+    except ValueError:
+        raise BadField(name, "a float field is NaN or inf") from None
+    except TypeError as err:
+        raise BadField(name, str(err)) from None
+    if len(text) > MAX_BYTES:
+        raise BadField(name, f"{len(text)} bytes exceeds {MAX_BYTES}")
+    return text.encode()
