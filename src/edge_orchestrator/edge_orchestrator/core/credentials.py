@@ -20,9 +20,10 @@ import hashlib
 import hmac
 import os
 import secrets
-import struct
 from dataclasses import dataclass
 from typing import Mapping, Optional
+
+from uav_crowd_common.security.framing import signed_bytes
 
 from .validation import (BAD_SIGNATURE, BAD_TOKEN, ID_MISMATCH, REPLAYED, UNSIGNED,
                          Rejected, check_bytes, check_id, check_int)
@@ -69,15 +70,10 @@ def _mac(key: bytes, data: bytes) -> str:
     return hmac.new(key, data, hashlib.sha256).hexdigest()
 
 
-def _message_bytes(uav_id: str, seq: int, payload: bytes) -> bytes:
-    uid = uav_id.encode()
-    # length-prefix the id so (id, payload) boundaries cannot be shifted
-    return struct.pack(">I", len(uid)) + uid + struct.pack(">Q", seq) + payload
-
-
 def sign_message(message_key: bytes, uav_id: str, seq: int, payload: bytes) -> str:
-    """Signature of a report: HMAC-SHA256(key, uav_id | seq | payload), hex."""
-    return _mac(message_key, _message_bytes(uav_id, seq, payload))
+    """Signature of a report: HMAC-SHA256(key, uav_id | seq | payload), hex; the framing is
+    the seals' (uav_crowd_common.security.framing.signed_bytes)."""
+    return _mac(message_key, signed_bytes(uav_id, seq, payload))
 
 
 class CredentialAuthority:
