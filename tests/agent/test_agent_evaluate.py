@@ -42,6 +42,16 @@ def test_evaluate_cli_prints_json(capsys):
     assert out["episodes"] == 3 and len(out["success"]) == 2
 
 
+def test_evaluate_cli_refuses_a_checkpoint_of_another_observation(capsys):
+    assert evaluate_cli.main(["--policy", "ppo8_local", "--obs-mode", "local", "--obs-radius", "3",
+                              "--maps", "2", "--json"]) == 0
+    assert evaluate_cli.main(["--policy", "ppo8_local", "--obs-radius", "2", "--maps", "2"]) != 0
+    err = capsys.readouterr().err
+    assert "radius=3" in err and "radius=2" in err and "radius, obs_dim differ" in err
+    assert evaluate_cli.main(["--policy", "ppo8", "--obs-mode", "local", "--maps", "2"]) != 0
+    assert "mode=edge_context" in capsys.readouterr().err
+
+
 def test_train_cli_writes_checkpoint_csv_and_png(tmp_path):
     assert train_cli.main(["--algo", "ppo", "--action-set", "4", "--grid", "8", "--steps", "1024",
                            "--n-envs", "16", "--pool-size", "16", "--eval-maps", "2", "--quiet",

@@ -17,7 +17,7 @@ from edge_orchestrator.conversions import outcome_envelope, status_envelope
 from edge_orchestrator.core.credentials import CredentialAuthority, verify_message
 from sim_world.conversions import grid_map_to_msg, tick_msg
 from sim_world.core.lockstep import Intent, WorldStepper
-from sim_world.core.observation import build_observations, observe_one
+from sim_world.core.observation import ObservationSpec, build_observations, observe, observe_one
 from sim_world.core.distance import distance_field
 from sim_world.core.scenario import rng_for, sample_episode
 from sim_world.core.scenario_io import default_scenario, save_scenario
@@ -32,6 +32,7 @@ from uav_crowd_msgs.srv import PlanRoute, RegisterUav
 SECRET = "agent-node-test-secret-0123456789"
 N, SEED, ME = 3, 0, 1
 CFG = default_scenario().replace(n_uavs=N)
+EDGE, LOCAL = ObservationSpec("edge_context"), ObservationSpec("local", 3)
 
 
 class Rig:
@@ -334,11 +335,14 @@ def test_goes_silent_for_good_at_its_dropout_tick(rig, spin_until, tmp_path):
     assert len(rig.got) == n   # no status, no action
 
 
-def test_observation_equals_the_runner_row(rig, spin_until):
+@pytest.mark.parametrize("policy", ["ppo8", "ppo8_local"])
+def test_observation_equals_the_runner_row(rig, spin_until, policy):
     """Tick 1 of a real world stepper: UAV 0 loses its task, UAV 2 takes one; the agent's
-    observation is the build_observations row of the world after the runner's calls."""
+    observation, in its checkpoint's mode, is the runner's observe() row of the world after
+    the runner's calls."""
     rig.serve_register()
-    agent = rig.start_agent()
+    agent = rig.start_agent(policy=policy)
+    assert agent.obs_spec == ObservationSpec(*{"ppo8": ("edge_context", None), "ppo8_local": ("local", 3)}[policy], 8)
     rig.connect(spin_until)
     spec = sample_episode(CFG, SEED, 0)
     stepper = WorldStepper(spec)
@@ -355,11 +359,12 @@ def test_observation_equals_the_runner_row(rig, spin_until):
     w.deactivate([0], [0])
     w.set_targets(np.array([spec.tasks[2].goal]), 0.0, env_ids=[0], uav_ids=[2])
     w.activate([0], [2])
-    row = build_observations(w)[0, ME]
+    row = observe(w, agent.obs_spec)[0, ME]
     np.testing.assert_array_equal(agent.last_obs, row)
+    if policy != "ppo8":
+        return
     blocked = spec.grid.blocked()
-    field = distance_field(~blocked, g1, 8)
-    stale = conv.observation(blocked, views, ME, g1, field)   # the tick's dispatch ignored
+    stale = conv.observation(spec.grid, views, ME, g1, EDGE, lambda g: distance_field(~blocked, g, 8))  # the tick's dispatch ignored
     assert stale[14:22].sum() > 0 and not np.array_equal(stale, row)
 
 
@@ -379,11 +384,14 @@ def test_observation_function_matches_build_observations_on_random_states():
         for j in assigned:
             w.set_targets(np.array([spec.tasks[j % 3].goal]), 0.0, env_ids=[0], uav_ids=[j])
             w.activate([0], [j])
-        rows = build_observations(w)
+        rows, local_rows = build_observations(w), observe(w, LOCAL)
         for i in range(5):
             goal = tuple(int(v) for v in w.targets[0, i])
-            o = conv.observation(blocked, views, i, goal, distance_field(~blocked, goal, 8), withdrawn, assigned)
+            o = conv.observation(spec.grid, views, i, goal, EDGE, lambda g: distance_field(~blocked, g, 8),
+                                 withdrawn, assigned)
             np.testing.assert_array_equal(o, rows[0, i])
+            local = conv.observation(spec.grid, views, i, goal, LOCAL, None, withdrawn, assigned)
+            np.testing.assert_array_equal(local, local_rows[0, i])
         acts = {j: Intent(int(rng.integers(0, 8)), bool(w.enabled[0, j])) for j in range(5)}
         stepper.step(acts)
 
@@ -395,5 +403,5 @@ def test_parameters_are_checked(ros_context, monkeypatch):
     with pytest.raises(ValueError, match="uav_index"):
         AgentNode("uav_7", context=ros_context, parameter_overrides=[Parameter("uav_index", value=7),
                                                                       Parameter("n_uavs", value=5)])
-    with pytest.raises(ValueError, match="policy"):
+    with pytest.raises(ValueError, match=r"policy: ppo4: .*checkpoint \(mode=edge_context.*A4\).*wanted .*A8.*action_set differ"):
         AgentNode("uav_0", context=ros_context, parameter_overrides=[Parameter("policy", value="ppo4")])

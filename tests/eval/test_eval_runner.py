@@ -96,10 +96,30 @@ def test_full_is_proposed_and_bad_names_refused():
                             "rl_aco", "gating_off", "full"}
     with pytest.raises(ValueError, match="method"):
         get_method("nope")
-    with pytest.raises(ValueError, match="action set"):
+    with pytest.raises(ValueError, match=r"checkpoint \(.*A4\) does not fit the wanted \(.*A8\): action_set differ"):
         class Four(GeodesicGreedy):
             action_set = 4
         run_episode(cfg, 0, 0, "proposed", Four())
+
+
+def test_a_local_mode_policy_reads_its_own_window():
+    """proposed_local: the runner feeds ppo8_local the `local` o_t (its recorded mode and R);
+    a batch equals its single episodes there too."""
+    from uav_agent.core.policy import load_policy
+    pol, widths = load_policy("ppo8_local"), []
+
+    class Spy:
+        action_set, obs_spec = pol.action_set, pol.obs_spec
+
+        def act(self, obs):
+            widths.append(obs.shape[-1])
+            return pol.act(obs)
+
+    cfg = default_scenario()
+    batch = run_batch(cfg, 2, range(3), "proposed_local", Spy())
+    assert widths and set(widths) == {pol.obs_spec.obs_dim} == {156}
+    assert [r.metrics for r in batch] == [run_episode(cfg, 2, k, "proposed_local").metrics for k in range(3)]
+    assert any(e["kind"] == "delivered" for r in batch for e in r.events)
 
 
 def test_doubles_shared():

@@ -3,7 +3,7 @@
 The signed status and outcome messages are edge_orchestrator.conversions' (one signing
 definition); this module converts the rest: WorldTick entries to the core's UavView, the
 AssignmentArray entries, the action, registration and route requests and replies, and the
-observation from observe_one with the UAVs in the air as agent_core.in_air has them.
+observation (observe_uav, the policy's mode) with the UAVs in the air as agent_core.in_air has them.
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from uav_crowd_msgs.msg import Cell, UavAction, UavProfile as UavProfileMsg
 from uav_crowd_msgs.srv import PlanRoute, RegisterUav
 
 from sim_world.core.lockstep import UavView
-from sim_world.core.observation import observe_one
+from sim_world.core.observation import ObservationSpec, observe_uav
 from uav_agent.core.agent_core import in_air
 
 OWNER_CODES = {"individual": UavProfileMsg.OWNER_INDIVIDUAL, "enterprise": UavProfileMsg.OWNER_ENTERPRISE,
@@ -60,13 +60,14 @@ def assignments_of(entries) -> list:
     return [(e.uav_id, e.task_id, cell_of(e.goal)) for e in entries]
 
 
-def observation(blocked: np.ndarray, views, me: int, goal, field: np.ndarray,
+def observation(grid, views, me: int, goal, spec: ObservationSpec, field_of=None,
                 withdrawn: Iterable[int] = (), assigned: Iterable[int] = ()) -> np.ndarray:
-    """This UAV's o_t (OBS_DIM,) float32: the runner's build_observations row (rep None -> 1.0)."""
+    """This UAV's o_t in the policy's mode: the runner's observe() row (rep None -> 1.0).
+    field_of(goal): the BFS distance field to goal (edge_context only)."""
     air = in_air([v.active for v in views], [v.alive for v in views], withdrawn, assigned)
     others = [cell_of(views[j].cell) for j, up in enumerate(air) if up and j != me]
     v = views[me]
-    return observe_one(blocked, cell_of(v.cell), goal, float(v.energy), None, others, field)
+    return observe_uav(spec, grid, cell_of(v.cell), goal, float(v.energy), None, others, field_of)
 
 
 def profile_msg(uav_id: str, profile) -> UavProfileMsg:

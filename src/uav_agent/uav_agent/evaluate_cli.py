@@ -4,6 +4,7 @@
   evaluate --policy runs/ppo4.pt --grid 20 --density 0.25
   evaluate --policy ppo8 --scenario src/sim_world/sim_world/data/scenarios/   # FILE or FOLDER
   evaluate --policy dqn8 --guidance GA_ACO               # steer by the planner's waypoints
+  evaluate --policy ppo8_local --obs-mode local --obs-radius 3   # refused unless the checkpoint reads that
 Held-out seeds: EVAL_SEED = 1000003 (default) and VAL_SEED = 1000001; training seeds are
 0..999999, so no evaluated map is ever a training map. A fixed-map scenario file is flown
 --maps times (only its stressor draws change).
@@ -21,7 +22,7 @@ import zipfile
 from uav_crowd_common.cli import USER_ERRORS, add_debug, guarded
 
 from .core.evaluation import EVAL_SEED, MAX_TRAIN_SEED, evaluate_policy, specs_from_source
-from .core.policy import load_policy
+from .core.policy import fit_spec, load_policy
 
 
 def _scenario_specs(path: str, policy, n_maps: int, seed: int) -> list:
@@ -52,6 +53,9 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=EVAL_SEED, help=f"held-out seed (> {MAX_TRAIN_SEED})")
     p.add_argument("--guidance", default=None, help="planner algorithm for waypoints (GA_ACO, ASTAR, ...)")
     p.add_argument("--lookahead", type=int, default=3, help="waypoint cells ahead on the route")
+    p.add_argument("--obs-mode", choices=("edge_context", "local"), default=None,
+                   help="the observation wanted (default: the checkpoint's); another is refused")
+    p.add_argument("--obs-radius", type=int, default=None, help="the local window radius R wanted")
     p.add_argument("--json", action="store_true", help="print only the JSON line")
     add_debug(p)
     a = p.parse_args(argv)
@@ -64,6 +68,7 @@ def main(argv=None) -> int:
 
 def _run(a) -> int:
     policy = load_policy(a.policy)
+    fit_spec(policy, policy.action_set, a.obs_mode, a.obs_radius)   # a checkpoint that does not fit: refused
     if a.scenario:
         res = evaluate_policy(policy, specs=_scenario_specs(a.scenario, policy, a.maps, a.seed),
                               guidance=a.guidance, lookahead=a.lookahead)

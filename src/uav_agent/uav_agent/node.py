@@ -26,12 +26,13 @@ from uav_crowd_msgs.srv import PlanRoute, RegisterUav
 from edge_orchestrator import conversions as orch_conv
 from edge_orchestrator.core.credentials import CredentialAuthority, load_secret
 from edge_orchestrator.core.messages import Participant
+from sim_world.conversions import grid_map_from_msg
 from sim_world.core.distance import distance_field
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import resolve_scenarios
 from uav_agent import conversions as conv
 from uav_agent.core.agent_core import STATS, AgentEpisode
-from uav_agent.core.policy import load_policy
+from uav_agent.core.policy import fit_spec, load_policy
 from uav_agent.params import AGENT
 from uav_crowd_common import names, qos
 from uav_crowd_common.oneshots import OneShots
@@ -56,11 +57,8 @@ class AgentNode(Node):
             raise ValueError(f"uav_index: must be in [0, {self.n_uavs - 1}] (n_uavs = {self.n_uavs}), got {self.uav_index}")
         self.scenarios = resolve_scenarios(self.scenario_path or None, n_uavs=self.n_uavs)
         self.policy = load_policy(self.policy_name)
-        for src in self.scenarios:
-            action_set = int(getattr(src, "config", src).action_set)
-            if action_set != int(self.policy.action_set):
-                raise ValueError(f"policy: {self.policy_name} flies A{self.policy.action_set}, "
-                                 f"the scenario's action set is A{action_set}")
+        for src in self.scenarios:   # the checkpoint's mode and R, or refused naming both
+            self.obs_spec = fit_spec(self.policy, int(getattr(src, "config", src).action_set))
         self.participant = Participant(CredentialAuthority(load_secret()).issue(self.uav_id, 0.0))
         self.stats = collections.Counter(dict.fromkeys(STATS, 0))
         self.last_obs: Optional[np.ndarray] = None
@@ -114,6 +112,9 @@ class AgentNode(Node):
     # ------------------------------------------------------------ episodes
     def _on_map(self, msg: GridMapMsg) -> None:
         k = int(msg.episode)
+        if self.ep is not None and k == self.ep.k and int(msg.version) != self._map_version:
+            self._map_version = int(msg.version)   # the map changed: its old routes are re-planned
+            self.ep.on_map_version(self._map_version, grid_map_from_msg(msg).blocked())
         if self.ep is not None and k <= self.ep.k:
             return
         spec = sample_episode(self.scenarios[k % len(self.scenarios)], self.seed, k)
@@ -124,7 +125,8 @@ class AgentNode(Node):
             self._drain()
         self._cancel("assignments", "register", "register_poll")
         planner = None if self.planner == "none" else self.planner
-        self.ep = AgentEpisode(spec, self.uav_index, self.participant, self.lookahead, planner, self.stats)
+        self.ep = AgentEpisode(spec, self.uav_index, self.participant, self.lookahead, planner, self.stats,
+                               map_version=int(msg.version))
         self._map_version, self._fields = int(msg.version), {}
         self._tick_msg, self._early_assignments = None, {}
         self._queue = [m for m in self._early if int(m.episode) == k]
@@ -240,7 +242,7 @@ class AgentNode(Node):
         """Ask for a route; the action waits for it up to planner_timeout_s, the wait for the
         service to be matched (an agent may be up before its client has found the planner)
         included."""
-        req = conv.plan_request(self._map_version, request.start, request.goal, self.planner,
+        req = conv.plan_request(request.map_version, request.start, request.goal, self.planner,
                                 self.planner_budget_s, request.seed)
         self._plan_future = (request.token, None)
         self._after("plan", self.planner_timeout_s, lambda: self._plan_timed_out(request.token))
@@ -292,7 +294,7 @@ class AgentNode(Node):
         action = 0
         if goal is not None:
             tick = ep.tick
-            obs = conv.observation(ep.spec.grid.blocked(), msg.uavs, self.uav_index, goal, self._field(goal),
+            obs = conv.observation(ep.spec.grid, msg.uavs, self.uav_index, goal, self.obs_spec, self._field,
                                    tick.withdrawn, tick.assigned)
             self.last_obs = obs
             action = int(np.asarray(self.policy.act(obs[None]))[0])

@@ -3,7 +3,7 @@ docs/parameters.md print it)."""
 from __future__ import annotations
 
 from uav_agent.conversions import PLANNERS
-from uav_agent.core.policy import SHIPPED
+from uav_agent.core.policy import LOCAL_SHIPPED, SHIPPED
 from uav_crowd_common.params import NodeParams, Param
 
 AGENT = NodeParams("uav_agent", "agent", "One UAV of the lockstep system (node and uav_id "
@@ -12,7 +12,7 @@ AGENT = NodeParams("uav_agent", "agent", "One UAV of the lockstep system (node a
     Param("scenario", "", "scenario file or folder (as the world's); empty: the paper default", read_only=True),
     Param("seed", 0, "base seed of every random draw (as the world's)", low=0, high=2**31 - 1, read_only=True),
     Param("n_uavs", 5, "UAVs of the scenario (as the world's)", low=1, high=200, read_only=True),
-    Param("policy", "ppo8", "navigation policy checkpoint", choices=SHIPPED, read_only=True),
+    Param("policy", "ppo8", "navigation policy checkpoint", choices=SHIPPED + LOCAL_SHIPPED, read_only=True),
     Param("planner", "GA_ACO", "route planner the policy follows; none: fly to the task goal", choices=PLANNERS, read_only=True),
     Param("lookahead", 3, "local goal = the route cell this many cells past the furthest reached", low=1, high=1000, read_only=True),
     Param("planner_budget_s", 5.0, "time budget of each route request", low=0.001, high=3600.0, read_only=True),

@@ -8,6 +8,7 @@ flies, and whether the planner guides it:
         following its waypoints, one re-dispatch after a dropout or a failed delivery,
         incentives (Eqs. 2-6).
   rl_only, rl_ga, rl_aco, gating_off, full  the ablation of Section 5.8 (full == proposed).
+  proposed_local  proposed with ppo8_local (the `local` observation mode).
 Name a method by its key in METHODS (e.g. run_episode(..., method="proposed")) or pass a
 MethodConfig.
 """
@@ -81,6 +82,8 @@ METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     replace(_PROPOSED, name="rl_aco", label="RL+ACO", planner="ACO"),
     replace(_PROPOSED, name="gating_off", label="Gating off", gating=False),
     replace(_PROPOSED, name="full", label="Full system"),
+    # the paper's o_t (observation mode `local`): the policy sees a window, the route the rest
+    replace(_PROPOSED, name="proposed_local", label="Proposed, local o_t", policy="ppo8_local"),
 )}
 
 MAIN_METHODS = ("centralized_ppo", "centralized_dqn", "proposed")

@@ -27,10 +27,11 @@ from edge_orchestrator.core.registry import OwnerKind, UavProfile
 from sim_world.core.batch import BatchWorld
 from sim_world.core.distance import distance_fields
 from sim_world.core.lockstep import WorldStepper, submission
-from sim_world.core.observation import OBS_DIM, build_observations
+from sim_world.core.observation import observe, observer_for
 from sim_world.core.scenario import sample_episode
 
 from uav_agent.core.agent_core import AgentEpisode, dispatch_indices, in_air
+from uav_agent.core.policy import fit_spec
 from uav_crowd_common.names import agent_name
 
 from .methods import MethodConfig, get_method
@@ -207,11 +208,11 @@ def run_specs(specs, method, policy=None, campaigns=None) -> list:
     method = get_method(method)
     policy = resolve_policy(policy if policy is not None else method.policy)
     world = BatchWorld(specs)
-    if int(policy.action_set) != world.action_set:
-        raise ValueError(f"policy: action set {policy.action_set} != the scenario's {world.action_set}")
+    obs_spec = fit_spec(policy, world.action_set)   # the checkpoint's mode and R, or refused
+    observer = observer_for(obs_spec)
     campaigns = campaigns or [None] * len(specs)
     eps = [_Episode(s, method, world, b, c) for b, (s, c) in enumerate(zip(specs, campaigns))]
-    cache = _FieldCache(world)
+    cache = _FieldCache(world) if obs_spec.mode == "edge_context" else None
     for t in range(world.T + 1):   # an episode ends at the latest at its tick t_max
         for e in eps:
             if not e.done:
@@ -226,8 +227,8 @@ def run_specs(specs, method, policy=None, campaigns=None) -> list:
             e.steer(goals, present, flying)
         actions = np.zeros((world.B, world.N), dtype=np.int64)
         if flying.any():   # the policy sees only the UAVs that fly this tick
-            obs = build_observations(world.observed(goals, present), cache.fields(goals))
-            actions[flying] = np.asarray(policy.act(obs[flying].reshape(-1, OBS_DIM)), dtype=np.int64)
+            obs = observe(world.observed(goals, present), obs_spec, cache and cache.fields(goals), observer=observer)
+            actions[flying] = np.asarray(policy.act(obs[flying]), dtype=np.int64)
         for e in live:
             actions[e.b] = e.answer(actions[e.b])
         info = world.step(actions)

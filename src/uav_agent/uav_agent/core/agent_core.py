@@ -6,7 +6,9 @@ with the same events in the same order; each rule of the agent's tick lives here
   on_tick(t, me)               its WorldTick t entry -> the signed reports to send: a finished
                                task's status and outcome, then the tick status
   on_assignments(t, ...)       AssignmentArray t -> a RouteRequest when the action must wait
-                               for a route, else None (act now)
+                               for a route (a new task's, or a re-plan: UavMission.replan_reason),
+                               else None (act now)
+  on_map_version(v, blocked)   the map changed: the route of the old version is not followed
   on_route(token, route, why)  the planner's answer (None: no route, fly to the task goal)
   route_failed(token, why)     no answer in time: the policy alone (counted)
   steer()                      the local goal the policy steers to this tick (None: not flying)
@@ -29,7 +31,7 @@ from uav_crowd_common.seeding import rng_for
 Cell = tuple[int, int]
 STATS = ("registrations", "registration_failures", "ticks_answered", "outcomes", "plans",
          "planner_fallbacks", "assignment_timeouts", "late_assignments", "abandoned_ticks",
-         "map_mismatches")
+         "map_mismatches", "replans", "stale_routes")
 
 
 class Report(NamedTuple):
@@ -49,6 +51,7 @@ class RouteRequest:
     goal: Cell
     seed: int
     task_id: str
+    map_version: int = 0
 
 
 def dispatch_indices(assignments, withdrawals) -> tuple[set, set]:
@@ -96,7 +99,9 @@ class AgentEpisode:
     """UAV `index` in episode spec; planner: None (fly to the task goal) or an algorithm name."""
 
     def __init__(self, spec, index: int, participant: Participant, lookahead: int = 3,
-                 planner: Optional[str] = None, stats: Optional[collections.Counter] = None):
+                 planner: Optional[str] = None, stats: Optional[collections.Counter] = None,
+                 map_version: Optional[int] = None, off_route: int = 2):
+        """map_version: of the map flown (default the spec's grid's); off_route: UavMission's k."""
         self.spec, self.index, self.k = spec, int(index), int(spec.episode_index)
         self.uav_id = agent_name(index)
         self.participant = participant
@@ -104,7 +109,9 @@ class AgentEpisode:
         self.profile = spec.uavs[index]
         self.dropout = int(spec.dropout_tick[index])
         self.tasks = {task_name(t.task_id): t for t in spec.tasks}
-        self.mission = UavMission(lookahead)
+        self.mission = UavMission(lookahead, off_route)
+        self.mission.map_version = int(spec.grid.version if map_version is None else map_version)
+        self.blocked = spec.grid.blocked()
         self.plan_rng = rng_for(spec.seed, spec.episode_index, "planner", index)
         self.stats = stats if stats is not None else collections.Counter()
         self.warnings: list[str] = []   # for the driver to log
@@ -207,17 +214,32 @@ class AgentEpisode:
             self._new_target, self._used_planner, self.pending = True, False, None
             self._task_start, self._flew = (float(tick.me.energy), 0, 0.0), False
             if self.planner is not None:
-                seed = int(self.plan_rng.integers(0, 2**31 - 1))   # one draw per plan
-                if late:
-                    self._fallback(f"assignment of {task_id} came after the tick")
-                else:
-                    self._tokens += 1
-                    start = (int(tick.me.cell[0]), int(tick.me.cell[1]))
-                    request = RouteRequest(self._tokens, start, self.mission.goal, seed, task_id)
+                request = self._request(task_id, late, f"assignment of {task_id} came after the tick")
+        if request is None and self.pending is None and self.planner is not None and not late:
+            why = self.mission.replan_reason(tick.me.cell, self.blocked)
+            if why is not None:   # a re-plan from here
+                self.stats["replans"] += 1
+                self.warnings.append(f"{self.uav_id} {self.mission.task_id}: re-plan: {why}")
+                request = self._request(self.mission.task_id, late, "")
         self.pending = request
         if request is not None:
             tick.plan_token = request.token
         return request
+
+    def _request(self, task_id: str, late: bool, why_late: str) -> Optional[RouteRequest]:
+        """A route request from this tick's cell to the task goal (None, counted, when late)."""
+        seed = int(self.plan_rng.integers(0, 2**31 - 1))   # one draw per plan
+        if late:
+            self._fallback(why_late)
+            return None
+        self._tokens += 1
+        start = (int(self.tick.me.cell[0]), int(self.tick.me.cell[1]))
+        return RouteRequest(self._tokens, start, self.mission.goal, seed, task_id, self.mission.map_version)
+
+    def on_map_version(self, version: int, blocked) -> None:
+        """The world's map is now `version` (blocked: its (G, G) cells a UAV may not enter):
+        a route planned on another version is re-planned, never followed."""
+        self.mission.map_version, self.blocked = int(version), blocked
 
     def assignments_timed_out(self, waited_s: float) -> bool:
         """No AssignmentArray in time: True when the tick is to be answered on the current mission."""
@@ -234,13 +256,17 @@ class AgentEpisode:
         """The planner's answer; True when the tick's action may now be taken."""
         if self.pending is None or self.pending.token != token:
             return False   # too late: the UAV already flies on the policy alone
-        task_id, self.pending = self.pending.task_id, None
+        task_id, version, self.pending = self.pending.task_id, self.pending.map_version, None
         mission = self.mission
-        if mission.task_id == task_id:
+        if mission.task_id == task_id and version != mission.map_version:
+            self.stats["stale_routes"] += 1   # never followed: re-planned at the next tick
+            self.warnings.append(f"{task_id}: route for map version {version}, the map is {mission.map_version}")
+            mission.set_route(None, planned=True)
+        elif mission.task_id == task_id:
             ok = bool(route)
             if not ok:
                 self.warnings.append(f"{task_id}: no route ({why}); flying to the task goal")
-            mission.assign(task_id, mission.goal, route if ok else [mission.goal])
+            mission.set_route(route if ok else [mission.goal], planned=ok)
             self._used_planner = ok
         return self._resume(token)
 

@@ -19,7 +19,7 @@ import numpy as np
 from sim_world.core.batch import BatchWorld
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.distance import distance_field
-from sim_world.core.observation import ObservationSpec, observe, observer_for
+from sim_world.core.observation import observe, observer_for
 from sim_world.core.scenario import FixedMap, sample_episode
 from uav_agent.core.mission import UavMission
 
@@ -33,71 +33,111 @@ def held_out_specs(config: ScenarioConfig, n: int, seed: int = EVAL_SEED, start:
     return [sample_episode(config, seed, start + i) for i in range(n)]
 
 
+STUCK_WINDOW, STUCK_CELLS = 20, 4   # a failure that ended in <= 4 cells over its last 20 steps
+FAILURES = ("dead_end", "timeout", "out_of_energy", "crashed")
+
+
 class _Guide:
-    """Each UAV flies its planner route as a mission does (UavMission.local_goal)."""
+    """Each UAV flies its planner route as a mission does (UavMission.local_goal), planned
+    again from where it is when UavMission.replan_reason says so (off route, blocked)."""
 
     def __init__(self, specs, world, algorithm, time_budget_s, lookahead, seed):
         from planner_node.core.plan import plan_route  # the planner core, no ROS
+
+        def plan(b, start, goal):
+            return plan_route(specs[b].grid, start, goal, algorithm=algorithm, action_set=world.action_set,
+                              time_budget_s=time_budget_s, seed=seed)
+        self._plan, self.replans = plan, np.zeros((world.B, world.N), np.int64)
         self.missions, self._fields = [], {}
         self.blocked, self.action_set = world.blocked, world.action_set
         for b, s in enumerate(specs):
             row = []
             for n in range(s.n_uavs):
-                goal = tuple(int(v) for v in world.targets[b, n])
-                res = plan_route(s.grid, tuple(int(v) for v in s.starts[n]), goal,
-                                 algorithm=algorithm, action_set=world.action_set,
-                                 time_budget_s=time_budget_s, seed=seed)
                 mission = UavMission(lookahead)
-                mission.assign("guided", goal, [tuple(c) for c in res.path] if res.success and res.path
-                               else [goal])
+                mission.assign("guided", tuple(int(v) for v in world.targets[b, n]))
+                self._route(b, mission, tuple(int(v) for v in s.starts[n]))
                 row.append(mission)
             self.missions.append(row)
 
-    def goals_and_fields(self, world):
-        pos = world.positions
+    def _route(self, b, mission, start) -> None:
+        res = self._plan(b, start, mission.goal)
+        ok = bool(res.success and res.path)
+        mission.set_route([tuple(c) for c in res.path] if ok else [mission.goal], planned=ok)
+
+    def goals_and_fields(self, world, with_fields: bool = True):
+        pos, active = world.positions, world.active
         goals = np.zeros((world.B, world.N, 2), np.int32)
-        fields = np.zeros((world.B, world.N, world.G, world.G), np.int32)
+        fields = np.zeros((world.B, world.N, world.G, world.G), np.int32) if with_fields else None
         for b, row in enumerate(self.missions):
             for n, mission in enumerate(row):
-                g = mission.local_goal((int(pos[b, n, 0]), int(pos[b, n, 1])))
-                if (b, g) not in self._fields:
-                    self._fields[(b, g)] = distance_field(~self.blocked[b], g, self.action_set)
-                goals[b, n], fields[b, n] = g, self._fields[(b, g)]
+                cell = (int(pos[b, n, 0]), int(pos[b, n, 1]))
+                if active[b, n] and mission.replan_reason(cell, self.blocked[b]) is not None:
+                    self.replans[b, n] += 1
+                    self._route(b, mission, cell)
+                g = goals[b, n] = mission.local_goal(cell)
+                if with_fields:
+                    if (b, g) not in self._fields:
+                        self._fields[(b, g)] = distance_field(~self.blocked[b], g, self.action_set)
+                    fields[b, n] = self._fields[(b, g)]
         return goals, fields
+
+
+def failure_kinds(arrived, alive, energy, recent_cells) -> np.ndarray:
+    """Why each UAV episode failed ("" when it succeeded), from what the world recorded:
+    crashed, out_of_energy, dead_end (it ended oscillating in <= STUCK_CELLS cells over its
+    last STUCK_WINDOW steps: a trap the policy cannot see out of), else timeout (still moving)."""
+    kinds = np.full(arrived.shape, "", dtype=object)
+    fail = ~arrived
+    stuck = recent_cells <= STUCK_CELLS
+    kinds[fail & stuck] = "dead_end"
+    kinds[fail & ~stuck] = "timeout"
+    kinds[fail & (energy <= 0)] = "out_of_energy"
+    kinds[fail & ~alive & (energy > 0)] = "crashed"
+    return kinds
 
 
 def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
                  time_budget_s: float = 0.2, seed: int = 0) -> dict:
     """Fly every spec to the end (one BatchWorld); per-UAV-episode metric arrays."""
+    from .policy import fit_spec
     world = BatchWorld(specs)
-    if world.action_set != policy.action_set:
-        raise ValueError(f"specs: action_set {world.action_set} != policy's {policy.action_set}")
+    spec = fit_spec(policy, world.action_set)  # what the policy reads, or refused
     full = world.distance_fields().copy()
     b_idx, n_idx = np.arange(world.B)[:, None], np.arange(world.N)[None, :]
     pos0 = world.positions
     shortest = full[b_idx, n_idx, pos0[..., 0], pos0[..., 1]].astype(np.float64)
     guide = _Guide(specs, world, guidance, time_budget_s, lookahead, seed) if guidance else None
-    spec = getattr(policy, "obs_spec", ObservationSpec())  # what the policy reads
     observer = observer_for(spec)
+    conflicts = np.zeros((world.B, world.N), np.int64)
+    recent = []   # the cells of the last STUCK_WINDOW steps
     for _ in range(world.T):
         if not world.active.any():
             break
         if guide is None:
             obs = observe(world, spec, full, observer=observer)
         else:
-            goals, fields = guide.goals_and_fields(world)
+            goals, fields = guide.goals_and_fields(world, spec.mode == "edge_context")
             obs = observe(world.observed(goals, world.alive & world.enabled & ~world.arrived), spec,
                           fields, observer=observer)
         a = policy.act(obs.reshape(-1, obs.shape[-1])).reshape(world.B, world.N)
-        world.step(a)
+        info = world.step(a)
+        conflicts += info.conflict
+        recent = recent[-(STUCK_WINDOW - 1):] + [world.positions[..., 0] * world.G + world.positions[..., 1]]
     success = world.arrived.reshape(-1).astype(np.float64)
     steps = world.steps.reshape(-1).astype(np.float64)
     reach = np.where(success > 0, steps, np.nan)
+    cells = np.sort(np.stack(recent), axis=0) if recent else np.zeros((1, world.B, world.N))
+    distinct = (1 + (np.diff(cells, axis=0) != 0).sum(axis=0)).reshape(-1)
     return {"success": success, "reach_steps": reach,
             "reach_ratio": reach / np.maximum(shortest.reshape(-1), 1.0),
             "coll": world.collisions.reshape(-1) / np.maximum(steps, 1.0),
             "energy_left": world.energy.reshape(-1).astype(np.float64),
-            "shortest": shortest.reshape(-1)}
+            "shortest": shortest.reshape(-1), "steps": steps,
+            "collisions": world.collisions.reshape(-1).astype(np.float64),
+            "conflicts": conflicts.reshape(-1).astype(np.float64),
+            "replans": (guide.replans if guide else np.zeros_like(conflicts)).reshape(-1).astype(np.float64),
+            "failure": failure_kinds(world.arrived.reshape(-1), world.alive.reshape(-1),
+                                     world.energy.reshape(-1), distinct)}
 
 
 def summarize(per_episode: dict) -> dict:

@@ -33,19 +33,28 @@ class StepFlags:
 
 
 class UavMission:
-    """The task a UAV holds and how it flies it.
+    """The task a UAV holds and how it flies it (guidance a myopic policy can follow).
 
-    lookahead: the local goal is the route cell this many cells past the furthest route cell
+    lookahead L: the local goal is the route cell L cells past the furthest route cell
     reached (the planner's next waypoint); without a route it is the task goal.
+    off_route k: a planned route is planned again (replan_reason) when the UAV is more than
+    k cells (Chebyshev) from the rest of it, or a cell of it up to the local goal is blocked,
+    or it was planned for another map version; a route of an old map version is never
+    followed (the local goal is then the task goal until the new route comes).
     """
 
-    def __init__(self, lookahead: int = 3):
+    def __init__(self, lookahead: int = 3, off_route: int = 2):
         if lookahead < 1:
             raise ValueError(f"lookahead: must be >= 1, got {lookahead!r}")
-        self.lookahead = lookahead
+        if off_route < 1:
+            raise ValueError(f"off_route: must be >= 1, got {off_route!r}")
+        self.lookahead, self.off_route = lookahead, off_route
         self.task_id: Optional[str] = None
         self.goal: Optional[Cell] = None
         self.route: Optional[list[Cell]] = None
+        self.planned = False    # the route is a planner's (not the task goal alone)
+        self.route_version = 0  # the map version it was planned on
+        self.map_version = 0    # the map version flown now
         self.progress = 0
         self.hit = False        # a collision event on the current task
         self.grounded = False   # crashed or out of energy: never available again
@@ -54,20 +63,52 @@ class UavMission:
     def flying(self) -> bool:
         return self.task_id is not None
 
-    def assign(self, task_id: str, goal: Cell, route: Optional[list[Cell]] = None) -> None:
+    def assign(self, task_id: str, goal: Cell, route: Optional[list[Cell]] = None,
+               map_version: Optional[int] = None) -> None:
         self.task_id, self.goal = task_id, (int(goal[0]), int(goal[1]))
+        self.hit = False
+        self.set_route(route, map_version, planned=bool(route))
+
+    def set_route(self, route: Optional[list[Cell]], map_version: Optional[int] = None,
+                  planned: bool = True) -> None:
+        """A (new) route for the task held, planned on map_version (default: the current).
+        planned: flown on a planner's route (route None: one is wanted: replan_reason says so)."""
         self.route = [tuple(map(int, c)) for c in route] if route else None
-        self.progress, self.hit = 0, False
+        self.planned = bool(planned)
+        self.route_version = self.map_version if map_version is None else int(map_version)
+        self.progress = 0
 
     def withdraw(self) -> Optional[str]:
         """The orchestrator took the task back; returns its id."""
-        task, self.task_id, self.goal, self.route = self.task_id, None, None, None
+        task, self.task_id, self.goal, self.route, self.planned = self.task_id, None, None, None, False
         return task
+
+    def _stale(self) -> bool:
+        return self.route is not None and self.route_version != self.map_version
+
+    def replan_reason(self, cell: Cell, blocked) -> Optional[str]:
+        """Why the planned route must be planned again from `cell`, or None. blocked: (G, G)
+        bool of the current map (obstacles, hard zones)."""
+        if not self.planned or self.task_id is None:
+            return None
+        if self.route is None:
+            return f"no route for map version {self.map_version}"
+        if self._stale():
+            return f"the route is for map version {self.route_version}, the map is version {self.map_version}"
+        x, y = int(cell[0]), int(cell[1])
+        ahead = self.route[self.progress:]
+        off = min(max(abs(cx - x), abs(cy - y)) for cx, cy in ahead)
+        if off > self.off_route:
+            return f"{off} cells off the route (more than {self.off_route})"
+        for c in ahead[1:self.lookahead + 1]:
+            if blocked[c[0], c[1]]:
+                return f"waypoint {c} is blocked"
+        return None
 
     def local_goal(self, cell: Cell) -> Optional[Cell]:
         """The cell the policy steers to: the route cell `lookahead` past the furthest
-        route cell reached, or the task goal."""
-        if self.route is None:
+        route cell reached, or the task goal (no route, or one of an old map version)."""
+        if self.route is None or self._stale():
             return self.goal
         here = (int(cell[0]), int(cell[1]))
         for j in range(len(self.route) - 1, self.progress, -1):

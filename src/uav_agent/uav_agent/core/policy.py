@@ -18,7 +18,7 @@ import pathlib
 
 import numpy as np
 
-from sim_world.core.observation import DEFAULT_RADIUS, ObservationSpec
+from sim_world.core.observation import DEFAULT_RADIUS, ObservationSpec, check_compatible
 
 from .baselines import BASELINES, make_baseline
 
@@ -111,6 +111,20 @@ def _resolve(name_or_path) -> pathlib.Path:
     if not p.exists():
         raise ValueError(f"policy: {s!r} is neither a name {POLICY_NAMES} nor a checkpoint path")
     return p
+
+
+def fit_spec(policy, action_set: int, mode: str | None = None, radius: int | None = None) -> ObservationSpec:
+    """The ObservationSpec to feed `policy` where the scenario flies `action_set` (and, when
+    given, the wanted mode and radius): its checkpoint's own, once check_compatible has
+    refused a checkpoint that does not fit (naming both). The agent node, the runner and
+    `evaluate` all ask here before flying a policy (one with no obs_spec reads edge_context)."""
+    own = getattr(policy, "obs_spec", ObservationSpec())
+    wanted = ObservationSpec(mode or own.mode, radius if mode or radius else own.radius, int(action_set))
+    try:
+        check_compatible(ObservationSpec(own.mode, own.radius, int(policy.action_set)), wanted)
+    except ValueError as err:
+        raise ValueError(f"policy: {getattr(policy, 'name', '') or 'the checkpoint'}: {err}") from None
+    return wanted
 
 
 META_KEYS = ("algo", "action_set", "obs_dim", "hidden", "activation")

@@ -20,7 +20,7 @@ MODES = ("edge_context", "local")
 
 __all__ = ["MODES", "OBS_DIM", "DEFAULT_RADIUS", "ObservationSpec", "LocalObserver", "build_observations",
            "check_compatible", "fields_of", "local_fields", "local_obs_dim", "obs_fields", "observe", "observer_for",
-           "observe_local_one", "observe_one"]
+           "observe_local_one", "observe_one", "observe_uav"]
 
 
 @dataclass(frozen=True)
@@ -98,3 +98,13 @@ def observe(world, spec: ObservationSpec, distance_fields=None, rep=None, observ
     elif observer.radius != spec.radius:
         raise ValueError(f"observer: radius {observer.radius} != the spec's {spec.radius}")
     return observer(world, rep)
+
+
+def observe_uav(spec: ObservationSpec, grid, pos, goal, energy: float, rep, others, field_of=None):
+    """One UAV's o_t in the spec's mode (the agent node's path; its row of observe()).
+
+    grid: the episode's GridMap; others: cells of the other UAVs in the air; field_of(goal):
+    the BFS distance field to goal (edge_context only, called only there)."""
+    if spec.mode == "edge_context":
+        return observe_one(grid.blocked(), pos, goal, energy, rep, others, field_of(goal))
+    return observe_local_one(grid.blocked(), grid.penalty(), pos, goal, energy, rep, others, spec.radius)
