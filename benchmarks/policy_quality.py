@@ -1,17 +1,32 @@
-"""Quality of the shipped navigation policies (issue 4).
+"""What learning and what planning each contribute to navigation (issue 12, item 6).
 
-The four shipped checkpoints (ppo4, ppo8, dqn4, dqn8) on held-out random maps (EVAL_SEED,
-never used in training), T_max = 200, one UAV per map, goal = the disaster region:
-  main    500 maps, 16x16, density 0.15, the policy alone (no route guidance)
-          targets: success >= 0.97, mean ReachSteps <= 1.15 x BFS shortest path,
-          Coll <= 0.005 event/step
-  sweeps  G = 12, G = 20, density 0.25 (no retraining), policy alone and guided by the
-          planner's GA_ACO waypoints (local goal = the path cell `lookahead` ahead)
-Also the p50 latency of one act() on one observation (target < 0.2 ms).
-Last line: JSON {"success", "reach_ratio", "coll"} keyed by policy (main setting), plus
-"sweeps" and "act_p50_ms".
+Map family x observation mode x method, N UAVs sharing each map (default 5, from the depot),
+on held-out maps (seed EVAL_SEED > MAX_TRAIN_SEED: never a training map); every method flies
+the same maps (the runs share their random numbers, so every test is paired, per map):
+  rl_only                   the mode's policy alone, steering to the task goal
+  rl_ga, rl_aco, rl_ga_aco, rl_astar
+                            the policy steering to the planner route's waypoint `lookahead`
+                            cells ahead, re-planned when it strays (UavMission)
+  greedy_direction          the free move nearest (Euclidean) the goal, from the local window
+  greedy_geodesic           argmax of edge_context's BFS progress: the oracle that mode holds
+  random                    a uniform action
+Modes: `local` (the paper's o_t: a (2R+1)^2 window, nothing beyond it; policy ppo8_local) and
+`edge_context` (the edge's BFS progress features; policy ppo8).
+Per cell: Success, ReachSteps, reach ratio (steps / BFS shortest path), Coll (collision
+events per step), UAV-UAV conflicts per UAV-step (two UAVs that acted share a cell), each with
+a 95% bootstrap CI over maps; "why": the shares of failed UAV episodes that ended in a dead
+end (the last 20 moves within 4 cells), ran out of energy still moving, timed out or crashed
+(uav_agent.core.evaluation.failure_kinds). Paired sign-flip permutation tests over maps:
+rl_ga_aco vs rl_only (the planner's gain) and rl_only vs greedy_direction (what is learned).
+Also a lookahead sweep (rl_astar, L = 1, 2, 3) behind the default L, and every shipped
+`local` checkpoint (LOCAL_SHIPPED, A4 ones on A4 maps) alone and with A* beside
+greedy_direction on the first two families.
+Last line: JSON with success.MODE.FAMILY.METHOD, reach_ratio.…, reach_steps.…, coll.…,
+conflicts_per_step.…, why.…, p_planner_gain.MODE.FAMILY, planner_gain.…, p_rl_vs_greedy.…,
+rl_vs_greedy.…, lookahead_sweep, checkpoints, targets.
 
-  python benchmarks/policy_quality.py [--maps 500] [--sweep-maps 200] [--quick]
+  python benchmarks/policy_quality.py [--maps 100] [--families random maze rooms serpentine u_trap]
+                                      [--modes local edge_context] [--lookahead 2] [--quick]
 """
 from __future__ import annotations
 
@@ -22,76 +37,189 @@ import sys
 import time
 
 _ROOT = pathlib.Path(__file__).resolve().parents[1]
-for pkg in ("sim_world", "planner_node", "uav_agent"):
+for pkg in ("sim_world", "planner_node", "uav_agent", "uav_crowd_common", "uav_crowd_eval"):
     sys.path.insert(0, str(_ROOT / "src" / pkg))
 
 import numpy as np  # noqa: E402
+from tqdm import tqdm  # noqa: E402
 
-from sim_world.core.config import ScenarioConfig  # noqa: E402
-from uav_agent.core.evaluation import EVAL_SEED, evaluate_policy, held_out_specs  # noqa: E402
-from uav_agent.core.policy import SHIPPED, load_policy  # noqa: E402
+from sim_world.core.scenario_io import family_scenario  # noqa: E402
+from uav_agent.core.evaluation import (DEPARTURE, EVAL_SEED, FAILURES, MAX_TRAIN_SEED, held_out_specs,  # noqa: E402
+                                       run_episodes)
+from uav_agent.core.policy import LOCAL_SHIPPED, load_policy  # noqa: E402
+from uav_crowd_eval.stats import bootstrap_ci, paired_permutation_test  # noqa: E402
 
-TARGETS = {"success": 0.97, "reach_ratio": 1.15, "coll": 0.005}
+FAMILIES = {"random": "uniform", "maze": "maze", "rooms": "rooms", "serpentine": "serpentine",
+            "u_trap": "u_trap"}   # benchmark key -> map family file (data/scenarios/families/)
+MODE_POLICY = {"local": "ppo8_local", "edge_context": "ppo8"}
+GUIDED = {"rl_ga": "GA", "rl_aco": "ACO", "rl_ga_aco": "GA_ACO", "rl_astar": "ASTAR"}
+BASELINE_METHODS = ("greedy_direction", "greedy_geodesic", "random")
+METHODS = ("rl_only", *GUIDED, *BASELINE_METHODS)
+TARGETS = {  # (key, comparison, threshold): the issue's targets
+    "success.local.random.rl_ga_aco": (">=", 0.97), "success.local.maze.rl_ga_aco": (">=", 0.95),
+    "conflicts_per_step.local.random.rl_ga_aco": ("<=", 0.01), "planner_gain.local.maze": (">=", 0.3),
+    "p_planner_gain.local.maze": ("<", 0.01), "rl_vs_greedy.local.random": (">=", 0.05)}
 
 
-def act_latency_ms(policy, n: int = 5000) -> float:
-    obs = np.random.default_rng(0).uniform(-1, 1, (n, policy.obs_dim)).astype(np.float32)
-    times = np.empty(n)
-    for i in range(n):
-        t = time.perf_counter()
-        policy.act(obs[i])
-        times[i] = time.perf_counter() - t
-    return float(np.median(times) * 1e3)
+def per_map(values: np.ndarray, n_uavs: int, reduce=np.nanmean) -> np.ndarray:
+    """(maps,) per-map statistic of (maps * N,) per-UAV values (NaN-aware)."""
+    v = values.reshape(-1, n_uavs)
+    with np.errstate(all="ignore"):
+        return np.array([reduce(row) if np.isfinite(row).any() else np.nan for row in v])
 
 
-def fmt(res: dict) -> str:
-    s = [f"{k}={res[k][0]:.4f}±{res[k][1]:.4f}" for k in ("success", "reach_steps", "reach_ratio",
-                                                           "coll", "energy_left")]
-    return " ".join(s)
+def cell(res: dict, n_uavs: int) -> dict:
+    """The figures of one (family, mode, method) run: means, per-map CIs, failure shares."""
+    succ = per_map(res["success"], n_uavs)
+    steps = res["steps"].sum()
+    fails = res["failure"][res["failure"] != ""]
+    out = {"success": float(res["success"].mean()), "success_ci": bootstrap_ci(succ),
+           "reach_steps": float(np.nanmean(res["reach_steps"])) if np.isfinite(res["reach_steps"]).any() else None,
+           "reach_ratio": float(np.nanmean(res["reach_ratio"])) if np.isfinite(res["reach_ratio"]).any() else None,
+           "coll": float(res["collisions"].sum() / max(steps, 1)),
+           "conflicts_per_step": float(res["conflicts"].sum() / max(steps, 1)),
+           "replans_per_uav": float(res["replans"].mean()), "failures": int(len(fails)),
+           "departure_share": float(res["conflicts_departure"].sum() / max(res["conflicts"].sum(), 1)),
+           "why": {k: round(float((fails == k).mean()), 3) for k in FAILURES} if len(fails) else {},
+           "per_map_success": succ}
+    conf = per_map(res["conflicts"], n_uavs, np.nansum) / np.maximum(per_map(res["steps"], n_uavs, np.nansum), 1)
+    out["conflicts_ci"] = bootstrap_ci(conf)
+    return out
+
+
+def policy_for(method: str, mode: str):
+    if method in BASELINE_METHODS:
+        return load_policy(method, action_set=8)
+    return load_policy(MODE_POLICY[mode])
+
+
+def fmt_ci(v, ci) -> str:
+    return f"{v:.3f} [{ci[0]:.3f}, {ci[1]:.3f}]"
+
+
+def why_text(c: dict) -> str:
+    if not c["failures"]:
+        return "no failures"
+    return ", ".join(f"{k} {v:.0%}" for k, v in c["why"].items() if v) + f" of {c['failures']} failed"
+
+
+def why_missed(key: str, cells: dict) -> str:
+    """What the data say about a missed target (the figures behind it, not a canned reason)."""
+    mode, f = key.split(".")[1:3]
+    get = lambda m: cells[f, mode, m]  # noqa: E731
+    if key.startswith("success."):
+        return f"rl_ga_aco failures: {why_text(get('rl_ga_aco'))}"
+    if key.startswith("conflicts"):
+        c, geo = get("rl_ga_aco"), get("greedy_geodesic")
+        return (f"{c['departure_share']:.0%} of its conflicts fall in the UAVs' first {DEPARTURE} moves "
+                f"(all N start on the depot cell); shortest paths (greedy_geodesic) have "
+                f"{geo['conflicts_per_step']:.3f} per UAV-step")
+    if "planner_gain" in key:
+        return (f"rl_only {get('rl_only')['success']:.3f} ({why_text(get('rl_only'))}), "
+                f"rl_ga_aco {get('rl_ga_aco')['success']:.3f}, {len(get('rl_only')['per_map_success'])} maps")
+    return (f"rl_only {get('rl_only')['success']:.3f} vs greedy_direction {get('greedy_direction')['success']:.3f}: "
+            f"greedy's failures: {why_text(get('greedy_direction'))}")
+
+
+def check(key: str, value, cmp: str, threshold: float) -> bool:
+    if value is None or (isinstance(value, float) and np.isnan(value)):
+        return False
+    return value >= threshold if cmp == ">=" else (value <= threshold if cmp == "<=" else value < threshold)
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--maps", type=int, default=500)
-    p.add_argument("--sweep-maps", type=int, default=200)
-    p.add_argument("--lookahead", type=int, default=3)
-    p.add_argument("--quick", action="store_true", help="100 main maps, 30 per sweep")
+    p.add_argument("--maps", type=int, default=100, help="held-out maps per family")
+    p.add_argument("--n-uavs", type=int, default=5)
+    p.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
+    p.add_argument("--modes", nargs="+", default=list(MODE_POLICY), choices=list(MODE_POLICY))
+    p.add_argument("--lookahead", type=int, default=2, help="waypoint cells ahead (see the sweep)")
+    p.add_argument("--budget-s", type=float, default=0.2, help="planner time budget per plan")
+    p.add_argument("--seed", type=int, default=EVAL_SEED)
+    p.add_argument("--quick", action="store_true", help="20 maps, families random and maze")
     a = p.parse_args(argv)
+    if a.seed <= MAX_TRAIN_SEED:
+        p.error(f"--seed must be > {MAX_TRAIN_SEED} (training seeds)")
     if a.quick:
-        a.maps, a.sweep_maps = 100, 30
-    policies = {name: load_policy(name) for name in SHIPPED}
-    out = {"success": {}, "reach_ratio": {}, "coll": {}, "act_p50_ms": {}, "sweeps": {}}
-    print(f"main: {a.maps} held-out maps (seed {EVAL_SEED}), G=16, density 0.15, T_max=200, no guidance")
-    ok = True
-    for name, pol in policies.items():
-        cfg = ScenarioConfig(grid_size=16, obstacle_density=0.15, n_uavs=1, t_max=200)
-        t = time.perf_counter()
-        r = evaluate_policy(pol, cfg, n_maps=a.maps)
-        for k in TARGETS:
-            out[k][name] = round(r[k][0], 5)
-        passed = (r["success"][0] >= TARGETS["success"] and r["reach_ratio"][0] <= TARGETS["reach_ratio"]
-                  and r["coll"][0] <= TARGETS["coll"])
-        ok &= passed
-        print(f"  {name}: {fmt(r)}  [{'PASS' if passed else 'FAIL'}] ({time.perf_counter() - t:.1f}s)")
-    sweeps = {"G12": dict(grid_size=12), "G20": dict(grid_size=20), "density0.25": dict(obstacle_density=0.25)}
-    for label, change in sweeps.items():
-        cfg = ScenarioConfig(**{**dict(grid_size=16, obstacle_density=0.15, n_uavs=1, t_max=200), **change})
-        for a_set in (4, 8):
-            specs = held_out_specs(cfg.replace(action_set=a_set), a.sweep_maps)
-            for name, pol in policies.items():
-                if pol.action_set != a_set:
-                    continue
-                for guide in (None, "GA_ACO"):
-                    r = evaluate_policy(pol, specs=specs, guidance=guide, lookahead=a.lookahead)
-                    key = f"{label}/{'guided' if guide else 'alone'}"
-                    out["sweeps"].setdefault(key, {})[name] = {k: round(r[k][0], 4) for k in TARGETS}
-                    print(f"  {key:22s} {name}: {fmt(r)}")
-    print("act() latency, one observation (numpy MLP):")
-    for name, pol in policies.items():
-        out["act_p50_ms"][name] = round(act_latency_ms(pol), 4)
-        print(f"  {name}: p50 {out['act_p50_ms'][name]:.4f} ms")
-    out["all_targets_met"] = bool(ok)
-    print(json.dumps(out))
+        a.maps, a.families = 20, ["random", "maze"]
+    specs = {f: held_out_specs(family_scenario(FAMILIES[f]).replace(n_uavs=a.n_uavs, action_set=8), a.maps, a.seed)
+             for f in a.families}
+    print(f"{a.maps} held-out maps per family (seed {a.seed}), N = {a.n_uavs} UAVs from the depot, A8, "
+          f"lookahead {a.lookahead}, planner budget {a.budget_s} s")
+    out = {k: {} for k in ("success", "reach_ratio", "reach_steps", "coll", "conflicts_per_step", "why",
+                           "p_planner_gain", "planner_gain", "p_rl_vs_greedy", "rl_vs_greedy")}
+    cells = {}
+    jobs = [(f, m, x) for f in a.families for m in a.modes for x in METHODS]
+    bar = tqdm(jobs, desc="policy_quality", unit="run", file=sys.stderr, dynamic_ncols=True)
+    t0 = time.perf_counter()
+    for f, mode, method in bar:
+        bar.set_postfix_str(f"{f}/{mode}/{method}")
+        res = run_episodes(policy_for(method, mode), specs[f], GUIDED.get(method), a.lookahead, a.budget_s)
+        c = cells[f, mode, method] = cell(res, a.n_uavs)
+        key = f"{mode}.{f}.{method}"
+        for k in ("success", "reach_ratio", "reach_steps", "coll", "conflicts_per_step"):
+            v = c[k]
+            out[k][key] = None if v is None else round(v, 5)
+        out["why"][key] = c["why"]
+    bar.close()
+    for f in a.families:
+        print(f"\n{f} ({FAMILIES[f]} family)")
+        for mode in a.modes:
+            print(f"  {mode} (policy {MODE_POLICY[mode]})")
+            print(f"    {'method':17s} {'Success [95% CI]':24s} {'ReachSteps':>10s} {'ratio':>6s} {'Coll':>7s} "
+                  f"{'conflicts/UAV-step [CI]':>28s} replans  why (failures)")
+            for method in METHODS:
+                c = cells[f, mode, method]
+                rs = "-" if c["reach_steps"] is None else f"{c['reach_steps']:.1f}"
+                rr = "-" if c["reach_ratio"] is None else f"{c['reach_ratio']:.3f}"
+                print(f"    {method:17s} {fmt_ci(c['success'], c['success_ci']):24s} {rs:>10s} {rr:>6s} "
+                      f"{c['coll']:7.4f} {fmt_ci(c['conflicts_per_step'], c['conflicts_ci']):>28s} "
+                      f"{c['replans_per_uav']:7.2f}  {why_text(c)}")
+            key = f"{mode}.{f}"
+            guided, alone = cells[f, mode, "rl_ga_aco"], cells[f, mode, "rl_only"]
+            greedy = cells[f, mode, "greedy_direction"]
+            out["planner_gain"][key] = round(guided["success"] - alone["success"], 5)
+            out["p_planner_gain"][key] = paired_permutation_test(guided["per_map_success"], alone["per_map_success"])
+            out["rl_vs_greedy"][key] = round(alone["success"] - greedy["success"], 5)
+            out["p_rl_vs_greedy"][key] = paired_permutation_test(alone["per_map_success"], greedy["per_map_success"])
+            print(f"    planner gain (rl_ga_aco - rl_only) {out['planner_gain'][key]:+.3f}, paired p = "
+                  f"{out['p_planner_gain'][key]:.4f}; learned (rl_only - greedy_direction) "
+                  f"{out['rl_vs_greedy'][key]:+.3f}, paired p = {out['p_rl_vs_greedy'][key]:.4f}")
+    sweep_family = "maze" if "maze" in a.families else a.families[0]
+    if "local" in a.modes:
+        out["lookahead_sweep"] = {}
+        for lookahead in (1, 2, 3):
+            res = run_episodes(load_policy(MODE_POLICY["local"]), specs[sweep_family], "ASTAR", lookahead, a.budget_s)
+            c = cell(res, a.n_uavs)
+            out["lookahead_sweep"][f"local.{sweep_family}.rl_astar.L{lookahead}"] = round(c["success"], 4)
+            print(f"  lookahead sweep, local {sweep_family} rl_astar L={lookahead}: success "
+                  f"{fmt_ci(c['success'], c['success_ci'])}, {why_text(c)}")
+    out["checkpoints"] = {}
+    for f in a.families[:2]:
+        for name in (*LOCAL_SHIPPED, "greedy_direction"):
+            for action_set in ((4, 8) if name == "greedy_direction" else (4 if "4" in name else 8,)):
+                pol = load_policy(name, action_set=action_set)
+                sp = held_out_specs(family_scenario(FAMILIES[f]).replace(n_uavs=a.n_uavs, action_set=action_set),
+                                    a.maps, a.seed)
+                row = {}
+                for label, guide in (("rl_only", None), ("rl_astar", "ASTAR")):
+                    c = cell(run_episodes(pol, sp, guide, a.lookahead, a.budget_s), a.n_uavs)
+                    row[label] = round(c["success"], 4)
+                    row[f"{label}_why"] = c["why"]
+                out["checkpoints"][f"{f}.A{action_set}.{name}"] = row
+                print(f"  checkpoint {name:16s} {f:8s} A{action_set}: success alone {row['rl_only']:.3f}, "
+                      f"with A* {row['rl_astar']:.3f}")
+    print(f"\ntargets ({time.perf_counter() - t0:.0f} s):")
+    flat = {f"{k}.{sub}": v for k, d in out.items() if isinstance(d, dict) for sub, v in d.items()}
+    out["targets"] = {}
+    for key, (cmp, threshold) in TARGETS.items():
+        if key not in flat:
+            continue
+        met = check(key, flat[key], cmp, threshold)
+        out["targets"][key] = {"value": flat[key], "target": f"{cmp} {threshold}", "met": met}
+        hint = "" if met else f"  (why, from the data: {why_missed(key, cells)})"
+        print(f"  {key} = {flat[key]} (target {cmp} {threshold}): {'MET' if met else 'MISSED'}{hint}")
+    print(json.dumps(out, default=float))
     return 0
 
 

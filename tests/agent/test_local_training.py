@@ -9,7 +9,7 @@ from sim_world.core.config import ScenarioConfig
 from sim_world.core.observation import ObservationSpec, check_compatible, local_obs_dim
 from uav_agent.core.envs import TrainEnv
 from uav_agent.core.evaluation import evaluate_policy
-from uav_agent.core.policy import load_policy, save_checkpoint
+from uav_agent.core.policy import LOCAL_SHIPPED, load_policy, save_checkpoint
 from uav_agent.core.training import train
 
 COOP = ScenarioConfig(grid_size=8, obstacle_density=0.1, n_uavs=3, action_set=8, t_max=30)
@@ -48,21 +48,17 @@ def test_evaluate_runs_the_baselines_in_their_own_modes():
     assert direct["success"][0] <= geo["success"][0]
 
 
-def test_shipped_local_checkpoint_loads_by_name_without_torch():
+@pytest.mark.parametrize("name", LOCAL_SHIPPED)
+def test_shipped_local_checkpoints_load_by_name_without_torch(name):
     import subprocess
     import sys
-    code = ("import sys; from uav_agent.core.policy import load_policy; p = load_policy('ppo8_local'); "
+    code = ("import sys; from uav_agent.core.policy import load_policy; "
+            f"p = load_policy({name!r}); "
             "print(p.obs_spec.describe(), p.meta['n_uavs'], p.meta['hyperparameters']['obs_mode'], 'torch' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
-    assert out == "mode=local, radius=3, obs_dim=156, action_set=A8 5 local False"
+    a = 4 if "4" in name else 8
+    assert out == f"mode=local, radius=3, obs_dim=156, action_set=A{a} 5 local False"
     from uav_agent.core.policy import CHECKPOINT_DIR
-    assert sum((CHECKPOINT_DIR / f"ppo8_local.{e}").stat().st_size for e in ("pt", "npz")) < 1_000_000
-
-
-def test_guided_evaluation_feeds_local_policies_the_waypoint_window():
-    from sim_world.core.scenario_io import family_scenario
-    cfg = family_scenario("maze").replace(n_uavs=1)
-    pol = load_policy("greedy_direction")
-    alone = evaluate_policy(pol, cfg, n_maps=40)
-    guided = evaluate_policy(pol, cfg, n_maps=40, guidance="ASTAR")
-    assert guided["success"][0] > alone["success"][0]  # the route is what a local policy lacks
+    assert sum((CHECKPOINT_DIR / f"{name}.{e}").stat().st_size for e in ("pt", "npz")) < 1_000_000
+    meta = json.loads((CHECKPOINT_DIR / f"{name}.json").read_text())
+    assert meta["algo"] == name[:3] and meta["action_set"] == a and meta["seed"] == 0

@@ -22,6 +22,7 @@ from sim_world.core.distance import distance_field
 from sim_world.core.observation import observe, observer_for
 from sim_world.core.scenario import FixedMap, sample_episode
 from uav_agent.core.mission import UavMission
+from uav_crowd_common.seeding import rng_for
 
 VAL_SEED = 1_000_001
 EVAL_SEED = 1_000_003
@@ -33,20 +34,23 @@ def held_out_specs(config: ScenarioConfig, n: int, seed: int = EVAL_SEED, start:
     return [sample_episode(config, seed, start + i) for i in range(n)]
 
 
-STUCK_WINDOW, STUCK_CELLS = 20, 4   # a failure that ended in <= 4 cells over its last 20 steps
-FAILURES = ("dead_end", "timeout", "out_of_energy", "crashed")
+STUCK_WINDOW, STUCK_CELLS = 20, 4   # a failure whose last 20 moves stayed within 4 cells
+FAILURES = ("dead_end", "out_of_energy", "timeout", "crashed")
+DEPARTURE = 10   # conflicts within a UAV's first 10 moves: leaving a shared start cell
 
 
 class _Guide:
     """Each UAV flies its planner route as a mission does (UavMission.local_goal), planned
-    again from where it is when UavMission.replan_reason says so (off route, blocked)."""
+    again from where it is when UavMission.replan_reason says so (off route, blocked). Each
+    plan draws its seed from the UAV's own "planner" stream, as AgentEpisode does."""
 
-    def __init__(self, specs, world, algorithm, time_budget_s, lookahead, seed):
+    def __init__(self, specs, world, algorithm, time_budget_s, lookahead):
         from planner_node.core.plan import plan_route  # the planner core, no ROS
+        rngs = [[rng_for(s.seed, s.episode_index, "planner", n) for n in range(s.n_uavs)] for s in specs]
 
-        def plan(b, start, goal):
+        def plan(b, n, start, goal):
             return plan_route(specs[b].grid, start, goal, algorithm=algorithm, action_set=world.action_set,
-                              time_budget_s=time_budget_s, seed=seed)
+                              time_budget_s=time_budget_s, seed=int(rngs[b][n].integers(0, 2**31 - 1)))
         self._plan, self.replans = plan, np.zeros((world.B, world.N), np.int64)
         self.missions, self._fields = [], {}
         self.blocked, self.action_set = world.blocked, world.action_set
@@ -55,12 +59,12 @@ class _Guide:
             for n in range(s.n_uavs):
                 mission = UavMission(lookahead)
                 mission.assign("guided", tuple(int(v) for v in world.targets[b, n]))
-                self._route(b, mission, tuple(int(v) for v in s.starts[n]))
+                self._route(b, n, mission, tuple(int(v) for v in s.starts[n]))
                 row.append(mission)
             self.missions.append(row)
 
-    def _route(self, b, mission, start) -> None:
-        res = self._plan(b, start, mission.goal)
+    def _route(self, b, n, mission, start) -> None:
+        res = self._plan(b, n, start, mission.goal)
         ok = bool(res.success and res.path)
         mission.set_route([tuple(c) for c in res.path] if ok else [mission.goal], planned=ok)
 
@@ -73,7 +77,7 @@ class _Guide:
                 cell = (int(pos[b, n, 0]), int(pos[b, n, 1]))
                 if active[b, n] and mission.replan_reason(cell, self.blocked[b]) is not None:
                     self.replans[b, n] += 1
-                    self._route(b, mission, cell)
+                    self._route(b, n, mission, cell)
                 g = goals[b, n] = mission.local_goal(cell)
                 if with_fields:
                     if (b, g) not in self._fields:
@@ -82,22 +86,40 @@ class _Guide:
         return goals, fields
 
 
+class _Recent:
+    """The cells of each UAV's last STUCK_WINDOW moves (a ring per UAV, written when it acts)."""
+
+    def __init__(self, world):
+        self.cells = np.full((STUCK_WINDOW, world.B, world.N), -1, np.int64)
+        self.k = np.zeros((world.B, world.N), np.int64)
+        self.b, self.n = np.indices((world.B, world.N))
+
+    def add(self, world, acted) -> None:
+        pos = world.positions
+        self.cells[self.k[acted] % STUCK_WINDOW, self.b[acted], self.n[acted]] = (pos[..., 0] * world.G + pos[..., 1])[acted]
+        self.k += acted
+
+    def distinct(self) -> np.ndarray:
+        """(B * N,) distinct cells among each UAV's last moves (unwritten slots, -1, count once)."""
+        c = np.sort(self.cells, axis=0)
+        return (1 + (np.diff(c, axis=0) != 0).sum(axis=0) - (c[0] == -1)).reshape(-1)
+
+
 def failure_kinds(arrived, alive, energy, recent_cells) -> np.ndarray:
     """Why each UAV episode failed ("" when it succeeded), from what the world recorded:
-    crashed, out_of_energy, dead_end (it ended oscillating in <= STUCK_CELLS cells over its
-    last STUCK_WINDOW steps: a trap the policy cannot see out of), else timeout (still moving)."""
-    kinds = np.full(arrived.shape, "", dtype=object)
-    fail = ~arrived
-    stuck = recent_cells <= STUCK_CELLS
-    kinds[fail & stuck] = "dead_end"
-    kinds[fail & ~stuck] = "timeout"
-    kinds[fail & (energy <= 0)] = "out_of_energy"
-    kinds[fail & ~alive & (energy > 0)] = "crashed"
+    crashed; dead_end: its last STUCK_WINDOW moves stayed within STUCK_CELLS cells (it
+    oscillated in a trap it cannot see out of, until its energy or time ran out);
+    out_of_energy: it kept moving until the battery was empty; else timeout (T_max)."""
+    kinds = np.full(arrived.shape, "timeout", dtype=object)
+    kinds[energy <= 0] = "out_of_energy"
+    kinds[recent_cells <= STUCK_CELLS] = "dead_end"
+    kinds[~alive & (energy > 0)] = "crashed"
+    kinds[arrived] = ""
     return kinds
 
 
 def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
-                 time_budget_s: float = 0.2, seed: int = 0) -> dict:
+                 time_budget_s: float = 0.2) -> dict:
     """Fly every spec to the end (one BatchWorld); per-UAV-episode metric arrays."""
     from .policy import fit_spec
     world = BatchWorld(specs)
@@ -106,10 +128,11 @@ def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
     b_idx, n_idx = np.arange(world.B)[:, None], np.arange(world.N)[None, :]
     pos0 = world.positions
     shortest = full[b_idx, n_idx, pos0[..., 0], pos0[..., 1]].astype(np.float64)
-    guide = _Guide(specs, world, guidance, time_budget_s, lookahead, seed) if guidance else None
+    guide = _Guide(specs, world, guidance, time_budget_s, lookahead) if guidance else None
     observer = observer_for(spec)
     conflicts = np.zeros((world.B, world.N), np.int64)
-    recent = []   # the cells of the last STUCK_WINDOW steps
+    early = np.zeros_like(conflicts)
+    recent = _Recent(world)
     for _ in range(world.T):
         if not world.active.any():
             break
@@ -120,14 +143,14 @@ def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
             obs = observe(world.observed(goals, world.alive & world.enabled & ~world.arrived), spec,
                           fields, observer=observer)
         a = policy.act(obs.reshape(-1, obs.shape[-1])).reshape(world.B, world.N)
+        acted = world.active
         info = world.step(a)
         conflicts += info.conflict
-        recent = recent[-(STUCK_WINDOW - 1):] + [world.positions[..., 0] * world.G + world.positions[..., 1]]
+        early += info.conflict & (world.steps <= DEPARTURE)
+        recent.add(world, acted)
     success = world.arrived.reshape(-1).astype(np.float64)
     steps = world.steps.reshape(-1).astype(np.float64)
     reach = np.where(success > 0, steps, np.nan)
-    cells = np.sort(np.stack(recent), axis=0) if recent else np.zeros((1, world.B, world.N))
-    distinct = (1 + (np.diff(cells, axis=0) != 0).sum(axis=0)).reshape(-1)
     return {"success": success, "reach_steps": reach,
             "reach_ratio": reach / np.maximum(shortest.reshape(-1), 1.0),
             "coll": world.collisions.reshape(-1) / np.maximum(steps, 1.0),
@@ -135,9 +158,10 @@ def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
             "shortest": shortest.reshape(-1), "steps": steps,
             "collisions": world.collisions.reshape(-1).astype(np.float64),
             "conflicts": conflicts.reshape(-1).astype(np.float64),
+            "conflicts_departure": early.reshape(-1).astype(np.float64),
             "replans": (guide.replans if guide else np.zeros_like(conflicts)).reshape(-1).astype(np.float64),
             "failure": failure_kinds(world.arrived.reshape(-1), world.alive.reshape(-1),
-                                     world.energy.reshape(-1), distinct)}
+                                     world.energy.reshape(-1), recent.distinct())}
 
 
 def summarize(per_episode: dict) -> dict:
