@@ -7,7 +7,7 @@ from uav_crowd_eval.cli import main
 
 from eval_helpers import DOUBLES
 
-ARGS = ["--quick", "--seeds", "0", "--episodes", "2", "--no-progress"]
+ARGS = ["--quick", "--seeds", "1000101", "--episodes", "2", "--family-episodes", "1", "--no-progress"]
 TABLES = ("table5", "table6", "table7", "table8", "ablation")
 STAT_KEYS = {"mean", "std", "ci_low", "ci_high", "n"}
 
@@ -33,8 +33,8 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     with open(a / "episodes" / "nominal.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == ["method", "unreliable_ratio", "p_drop", "seed", "episode", *CSV_FIELDS]
-    assert {r["method"] for r in rows} == {"centralized_ppo", "centralized_dqn", "proposed", "rl_only",
-                                           "rl_ga", "rl_aco", "gating_off", "full"}
+    assert {r["method"] for r in rows} == {"centralized_ppo", "centralized_dqn", "proposed", "proposed_local",
+                                           "rl_only", "rl_ga", "rl_aco", "gating_off", "full"}
     assert {r["Gini"] for r in rows if r["method"].startswith("centralized")} == {"–"}
     for name in ("fig8_utility_decomposition", "fig9_nominal", "fig10_unreliable", "fig11_dropout",
                  "fig12_trajectories"):
@@ -43,7 +43,20 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
         assert (a / f"{t}.md").read_text().startswith("| Setting")
         assert (a / f"{t}.csv").read_text().startswith("table,row")
     doc = (a / "RESULTS.md").read_text()
+    with open(a / "ablation_families.csv") as fh:
+        fam = list(csv.DictReader(fh))
+    assert len(fam) == 5 * 2 * 4 and {r["mode"] for r in fam} == {"edge_context", "local"}
+    assert {r["family"] for r in fam} == {"uniform", "maze", "rooms", "serpentine", "u_trap"}
+    assert all((r["p_vs_full"] == "") == (r["method"] == "full") for r in fam)
+    assert "## Ablation per map family" in doc and "seeds 1000101 (held out" in doc
     assert "Paper:" in doc and "λ_pay = 0.1" in doc and "Success with several tasks" in doc
     assert main(ARGS + ["--out", str(b)], policies=DOUBLES) == 0
     for name in csvs:
         assert (a / "episodes" / name).read_bytes() == (b / "episodes" / name).read_bytes()
+
+
+def test_training_seeds_are_refused(capsys):
+    import pytest
+    with pytest.raises(SystemExit):
+        main(["--quick", "--seeds", "0,1000101"])
+    assert "held-out seeds > 999999" in capsys.readouterr().err

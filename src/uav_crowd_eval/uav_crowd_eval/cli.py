@@ -2,7 +2,8 @@
 
 Runs every method and stress level (experiments.plan_cells), then writes into --out:
 episodes/*.csv (one per scenario setting), table5..table8 and ablation as .md and .csv,
-fig8..fig12 PNGs, RESULTS.md and summary.json. --quick is the CI mode (< 1 minute), into
+ablation_families.md/.csv (the ablation per map family and observation mode, families.py),
+fig8..fig12 PNGs, RESULTS.md and summary.json. Every seed is held out (> MAX_TRAIN_SEED). --quick is the CI mode (< 1 minute), into
 results-quick/ by default. A folder that already holds results is kept unless --force.
 """
 from __future__ import annotations
@@ -20,14 +21,18 @@ from sim_world.core.scenario_io import SUFFIXES, default_scenario, load_scenario
 
 from uav_crowd_common.cli import add_debug, guarded
 
+from uav_agent.core.evaluation import MAX_TRAIN_SEED
+
 from .experiments import CSV_COLUMNS, P_DROP_LEVELS, R_LEVELS, nominal_levels, plan_cells, run_cells, \
     scenario_config, with_stress
+from .families import FAMILIES, FAMILY_METHODS, MODES, family_markdown, run_family_ablation, write_family_csv
 from .report import results_md
 from .tables import build_tables, markdown, summary, write_csv
 
-QUICK = {"seeds": (0, 1), "episodes": 4}
+PAPER_SEED = MAX_TRAIN_SEED + 101   # held out: no policy ever trained on these maps
+QUICK = {"seeds": (PAPER_SEED, PAPER_SEED + 1), "episodes": 4, "family_episodes": 2}
 FIG12 = ("centralized_ppo", "proposed")
-FULL = {"seeds": (0, 1, 2, 3, 4), "episodes": 60}
+FULL = {"seeds": tuple(PAPER_SEED + i for i in range(5)), "episodes": 60, "family_episodes": 20}
 
 
 def parse_args(argv=None):
@@ -37,8 +42,11 @@ def parse_args(argv=None):
     p.add_argument("--force", action="store_true", help="replace the results already in --out")
     p.add_argument("--scenario", default=None,
                    help="scenario file or folder (first file used; default: the paper's defaults)")
-    p.add_argument("--seeds", default=None, help="comma-separated seeds (default: 0..4; quick 0,1)")
+    p.add_argument("--seeds", default=None, help=f"comma-separated held-out seeds > {MAX_TRAIN_SEED} "
+                   f"(default: {PAPER_SEED}..{PAPER_SEED + 4}; quick the first two)")
     p.add_argument("--episodes", type=int, default=None, help="episodes per seed per row (default 60; quick 4)")
+    p.add_argument("--family-episodes", type=int, default=None,
+                   help="episodes per seed per row of the per-family ablation (default 20; quick 2; 0: none)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_debug(p)
     a = p.parse_args(argv)
@@ -47,12 +55,15 @@ def parse_args(argv=None):
     try:
         a.seeds = tuple(int(s) for s in a.seeds.split(",")) if a.seeds else preset["seeds"]
     except ValueError:
-        p.error(f"--seeds: comma-separated integers >= 0, got {a.seeds!r}")
-    if any(s < 0 for s in a.seeds) or not a.seeds:
-        p.error("--seeds: need at least one integer >= 0")
+        p.error(f"--seeds: comma-separated integers > {MAX_TRAIN_SEED}, got {a.seeds!r}")
+    if not a.seeds or any(s <= MAX_TRAIN_SEED for s in a.seeds):
+        p.error(f"--seeds: need held-out seeds > {MAX_TRAIN_SEED} (lower seeds are training seeds)")
     a.episodes = preset["episodes"] if a.episodes is None else a.episodes
     if a.episodes < 1:
         p.error(f"--episodes: must be >= 1, got {a.episodes}")
+    a.family_episodes = preset["family_episodes"] if a.family_episodes is None else a.family_episodes
+    if a.family_episodes < 0:
+        p.error(f"--family-episodes: must be >= 0, got {a.family_episodes}")
     return a
 
 
@@ -159,10 +170,13 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     cells = plan_cells(scenario)
     r0, p0 = nominal_levels(scenario)
     keep = {(m, r0, p0, args.seeds[0], k) for m in FIG12 for k in range(min(args.episodes, 10))}
+    n_family = len(FAMILIES) * len(MODES) * len(FAMILY_METHODS) * len(args.seeds) * args.family_episodes
     total = len(cells) * len(args.seeds) * args.episodes
     from tqdm import tqdm
-    with tqdm(total=total, desc="episodes", unit="ep", disable=args.no_progress, file=sys.stderr) as bar:
+    with tqdm(total=total + n_family, desc="episodes", unit="ep", disable=args.no_progress, file=sys.stderr) as bar:
         cell_rows, kept = run_cells(scenario, cells, args.seeds, args.episodes, policies, progress=bar, keep=keep)
+        family_rows = (run_family_ablation(args.seeds, args.family_episodes, policies, progress=bar)
+                       if args.family_episodes else [])
     write_episode_csvs(out, cell_rows, scenario)
     tables = build_tables(cell_rows, scenario)
     for name, rows in tables.items():
@@ -183,14 +197,20 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     figures.fig12_trajectories(traj, out / "fig12_trajectories.png")
     (out / "summary.json").write_text(json.dumps(summary(tables), indent=1) + "\n")
     wall = time.perf_counter() - t0
-    (out / "RESULTS.md").write_text(results_md(tables, scenario_config(scenario), args.seeds, args.episodes,
-                                               wall, _notes(scenario, args.seeds, args.episodes)))
+    report = results_md(tables, scenario_config(scenario), args.seeds, args.episodes, wall,
+                        _notes(scenario, args.seeds, args.episodes))
+    if family_rows:
+        family_md = family_markdown(family_rows, args.seeds, args.family_episodes)
+        (out / "ablation_families.md").write_text(family_md)
+        write_family_csv(out / "ablation_families.csv", family_rows)
+        report += "\n" + family_md
+    (out / "RESULTS.md").write_text(report)
     nominal = {r.key: r.stats for r in tables["table5"]}
     for key, st in nominal.items():
         g = st["Gini"]["mean"]
         print(f"{key:16s} Success {st['Success']['mean']:.3f}  ReachSteps {st['ReachSteps']['mean']:.1f}  "
               f"Utility {st['Utility']['mean']:.3f}  Gini {'–' if g is None else f'{g:.3f}'}")
-    print(f"wrote {out}/ ({total} episodes) in {wall:.1f} s")
+    print(f"wrote {out}/ ({total + n_family} episodes) in {wall:.1f} s")
 
 
 if __name__ == "__main__":
