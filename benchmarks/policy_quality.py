@@ -82,9 +82,16 @@ def cell(res: dict, n_uavs: int) -> dict:
            "departure_share": float(res["conflicts_departure"].sum() / max(res["conflicts"].sum(), 1)),
            "why": {k: round(float((fails == k).mean()), 3) for k in FAILURES} if len(fails) else {},
            "per_map_success": succ}
-    conf = per_map(res["conflicts"], n_uavs, np.nansum) / np.maximum(per_map(res["steps"], n_uavs, np.nansum), 1)
-    out["conflicts_ci"] = bootstrap_ci(conf)
+    out["conflicts_ci"] = ratio_ci(per_map(res["conflicts"], n_uavs, np.nansum), per_map(res["steps"], n_uavs, np.nansum))
     return out
+
+
+def ratio_ci(num: np.ndarray, den: np.ndarray, n_boot: int = 2000, seed: int = 0) -> tuple:
+    """95% bootstrap CI of sum(num) / sum(den), resampling maps (a rate per UAV-step)."""
+    idx = np.random.default_rng(seed).integers(0, len(num), (n_boot, len(num)))
+    ratios = num[idx].sum(axis=1) / np.maximum(den[idx].sum(axis=1), 1)
+    lo, hi = np.quantile(ratios, [0.025, 0.975])
+    return float(lo), float(hi)
 
 
 def policy_for(method: str, mode: str):
@@ -174,7 +181,7 @@ def main(argv=None) -> int:
                 rr = "-" if c["reach_ratio"] is None else f"{c['reach_ratio']:.3f}"
                 print(f"    {method:17s} {fmt_ci(c['success'], c['success_ci']):24s} {rs:>10s} {rr:>6s} "
                       f"{c['coll']:7.4f} {fmt_ci(c['conflicts_per_step'], c['conflicts_ci']):>28s} "
-                      f"{c['replans_per_uav']:7.2f}  {why_text(c)}")
+                      f"{c['replans_per_uav']:7.3f}  {why_text(c)}")
             key = f"{mode}.{f}"
             guided, alone = cells[f, mode, "rl_ga_aco"], cells[f, mode, "rl_only"]
             greedy = cells[f, mode, "greedy_direction"]

@@ -24,7 +24,7 @@ from .baselines import BASELINES, make_baseline
 
 CHECKPOINT_DIR = pathlib.Path(__file__).resolve().parent.parent / "data" / "checkpoints"
 SHIPPED = ("ppo4", "ppo8", "dqn4", "dqn8")  # edge_context checkpoints under CHECKPOINT_DIR
-LOCAL_SHIPPED = ("ppo8_local", "ppo4_local", "dqn8_local")  # local-mode checkpoints there (make checkpoints-local)
+LOCAL_SHIPPED = ("ppo8_local", "ppo4_local", "dqn8_local", "dqn4_local")  # local-mode checkpoints there (make checkpoints-local)
 BASELINE_NAMES = tuple(BASELINES)
 POLICY_NAMES = SHIPPED + LOCAL_SHIPPED + BASELINE_NAMES  # every name load_policy takes
 
