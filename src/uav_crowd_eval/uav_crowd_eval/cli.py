@@ -125,7 +125,9 @@ def _notes(scenario, seeds, episodes) -> list:
             "UAV, and reliable UAVs are sent more often. With gating off, γ = 0 and no rep threshold.",
             "RL+GA, RL+ACO and the full system differ little from RL only: the policy's observation already "
             "holds the geodesic (BFS) progress toward its local goal, so it flies shortest routes with or "
-            "without the planner's waypoints; the planner matters only where noise pushes a UAV off its route."]
+            "without the planner's waypoints; the planner matters only where noise pushes a UAV off its route. The ablation per map family "
+            "below also flies ppo8_local, which sees only its (2R+1)^2 window: there the route is what "
+            "reaches the goal on mazes, serpentines, rooms and U-traps."]
 
 
 def scenarios_of(arg) -> list:
