@@ -220,7 +220,7 @@ class AgentEpisode:
             if why is not None:   # a re-plan from here
                 self.stats["replans"] += 1
                 self.warnings.append(f"{self.uav_id} {self.mission.task_id}: re-plan: {why}")
-                request = self._request(self.mission.task_id, late, "")
+                request = self._request(self.mission.task_id, False, "")
         self.pending = request
         if request is not None:
             tick.plan_token = request.token
