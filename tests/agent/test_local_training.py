@@ -62,3 +62,23 @@ def test_shipped_local_checkpoints_load_by_name_without_torch(name):
     assert sum((CHECKPOINT_DIR / f"{name}.{e}").stat().st_size for e in ("pt", "npz")) < 1_000_000
     meta = json.loads((CHECKPOINT_DIR / f"{name}.json").read_text())
     assert meta["algo"] == name[:3] and meta["action_set"] == a and meta["seed"] == 0
+
+
+def test_guided_training_steers_to_the_shortest_routes_waypoint_on_a_family_mix():
+    from sim_world.core.scenario_io import family_scenario
+    mix = tuple(family_scenario(f).replace(n_uavs=3) for f in ("uniform", "maze"))
+    env = TrainEnv(mix, 4, 0, pool_size=8, obs_spec=ObservationSpec("local", 3), guide_lookahead=2,
+                   guide_share=1.0)
+    assert {s.config.map_family for s in env.pool} == {"uniform", "maze"}
+    obs = env.reset()
+    pos, way = env.world.positions, env._waypoints()
+    d = env.fields[env.idx][np.arange(4)[:, None], pos[..., 0], pos[..., 1]]
+    dw = env.fields[env.idx][np.arange(4)[:, None], way[..., 0], way[..., 1]]
+    assert (dw == np.maximum(d - 2, 0)).all()     # two cells down a shortest path (or the goal)
+    scale = 1.0 / (env.G - 1)
+    np.testing.assert_allclose(obs[:, 2:4], way.reshape(-1, 2) * scale, rtol=1e-6)  # the goal entries
+    with pytest.raises(ValueError, match="guide_lookahead"):
+        TrainEnv(COOP, 2, 0, pool_size=4, guide_lookahead=2)   # edge_context: refused
+    net, hist, meta = train("ppo", mix, steps=4 * 16 * 3 * 2, seed=1, n_envs=4, rollout=16, pool_size=8,
+                            hidden=(16, 16), obs_mode="local", guide_lookahead=2)
+    assert meta["families"] == ["uniform", "maze"] and meta["hyperparameters"]["guide_lookahead"] == 2

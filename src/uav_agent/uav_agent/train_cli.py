@@ -4,6 +4,7 @@
   train --algo ppo --action-set 8 --cooperative --out runs/          # 3 UAVs share the policy
   train --figures --out figures/      # Figures 6 and 7: trains the five runs, draws both PNGs
   train --algo ppo --obs-mode local --n-uavs 5 --name ppo8_local   # the paper's o_t, cooperative
+  train --algo ppo --obs-mode local --n-uavs 5 --families uniform maze --guide-lookahead 2
 """
 from __future__ import annotations
 
@@ -122,6 +123,12 @@ def main(argv=None) -> int:
     p.add_argument("--obs-mode", choices=("edge_context", "local"), default="edge_context",
                    help="what the policy reads (sim_world.core.observation)")
     p.add_argument("--obs-radius", type=int, default=None, help="local window radius R (default 3)")
+    p.add_argument("--families", nargs="+", default=None,
+                   help="train on a mix of map families (data/scenarios/families/; overrides --scenario)")
+    p.add_argument("--guide-lookahead", type=int, default=0,
+                   help="local mode: in --guide-share of the episodes steer to the shortest route's "
+                        "waypoint this many cells ahead (0: always the task goal)")
+    p.add_argument("--guide-share", type=float, default=0.5)
     p.add_argument("--hidden", type=int, nargs="+", default=None, help="hidden layer sizes (default 64 64)")
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--force", action="store_true", help="replace a checkpoint of the same name in --out")
@@ -138,7 +145,10 @@ def _run(a) -> int:
             print(path)
         return 0
     scenario = None
-    if a.scenario:
+    if a.families:
+        from sim_world.core.scenario_io import family_scenario
+        scenario = tuple(family_scenario(f) for f in a.families)
+    elif a.scenario:
         from sim_world.core.scenario_io import load_scenario
         scenario = load_scenario(a.scenario)
     n = COOPERATIVE_UAVS if a.cooperative else a.n_uavs
@@ -148,6 +158,7 @@ def _run(a) -> int:
     meta = train_one(a.algo, a.action_set, a.out, a.name, a.grid, a.density, n, scenario,
                      a.steps, a.seed, a.eval_maps, a.quiet, pool_size=a.pool_size,
                      obs_mode=a.obs_mode, obs_radius=a.obs_radius,
+                     **({"guide_lookahead": a.guide_lookahead, "guide_share": a.guide_share} if a.guide_lookahead else {}),
                      **({"n_envs": a.n_envs} if a.n_envs else {}), **({"hidden": tuple(a.hidden)} if a.hidden else {}))
     print(json.dumps({"name": meta["name"], "steps": meta["steps"],
                       "wall_s": round(meta["wall_s"], 1), "held_out": meta.get("held_out")}))

@@ -42,6 +42,8 @@ class DQNConfig:
     threads: int = 1
     obs_mode: str = "edge_context"  # or "local" (observation/local.py, window radius obs_radius)
     obs_radius: int | None = None
+    guide_lookahead: int = 0        # local mode: steer to the route's waypoint L ahead (envs.TrainEnv)
+    guide_share: float = 0.5        # of the episodes, when guide_lookahead > 0
     extra: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -94,7 +96,8 @@ def train_dqn(env_source, cfg: DQNConfig, callback=None, stop=None):
     rng = np.random.default_rng(cfg.seed)
     t0 = time.perf_counter()
     env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size, pool_start=cfg.pool_start,
-                   grow_every=cfg.pool_every, obs_spec=ObservationSpec(cfg.obs_mode, cfg.obs_radius))
+                   grow_every=cfg.pool_every, obs_spec=ObservationSpec(cfg.obs_mode, cfg.obs_radius),
+                   guide_lookahead=cfg.guide_lookahead, guide_share=cfg.guide_share)
     n_act = env.action_set
     q = QNetwork(env.obs_dim, n_act, cfg.hidden, cfg.activation)
     target = QNetwork(env.obs_dim, n_act, cfg.hidden, cfg.activation)

@@ -8,6 +8,11 @@ starts at once and the draw cost is spread thinly over the run (same maps in the
 same run). Held-out evaluation uses other seeds (see evaluation.py).
 Every stream is one UAV; `mask` says which streams acted this step (a UAV that already
 arrived waits, untrained, until its env resets).
+source may be a tuple of configs (a mix of map families): pool map i comes from source
+i mod len. guide_lookahead L > 0 (local mode): in a guide_share of the episodes each UAV
+steers to the waypoint L cells along a BFS shortest path to its goal (the route rl_astar
+flies, UavMission's local goal), so the policy learns to follow a planner's waypoints;
+the reward is unchanged (reaching the task goal).
 """
 from __future__ import annotations
 
@@ -15,6 +20,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from sim_world.core.actions import moves
 from sim_world.core.batch import BatchWorld
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.distance import distance_fields
@@ -38,8 +44,10 @@ class EpisodeStats:
 
 
 def draw_pool(source, seed: int, count: int, start: int = 0) -> list:
-    """Episodes start .. start+count-1 of a config or fixed map under one seed."""
-    return [sample_episode(source, seed, start + i) for i in range(count)]
+    """Episodes start .. start+count-1 of a config or fixed map (or of a tuple of configs,
+    episode i from source i mod len) under one seed."""
+    mix = source if isinstance(source, tuple) else (source,)
+    return [sample_episode(mix[(start + i) % len(mix)], seed, start + i) for i in range(count)]
 
 
 class TrainEnv:
@@ -48,13 +56,20 @@ class TrainEnv:
     def __init__(self, source, n_envs: int, seed: int, pool_size: int = 1024,
                  weights: RewardWeights = TRAIN_WEIGHTS, w_conflict: float = W_CONFLICT,
                  pool_start: int = 64, pool_growth: int = 1, grow_every: int = 1,
-                 obs_spec: ObservationSpec = ObservationSpec()):
+                 obs_spec: ObservationSpec = ObservationSpec(), guide_lookahead: int = 0,
+                 guide_share: float = 0.5):
         if n_envs < 1 or pool_size < 1:
             raise ValueError("n_envs and pool_size must be >= 1")
         if pool_start < 1 or pool_growth < 0 or grow_every < 1:
             raise ValueError("pool_start and grow_every must be >= 1 and pool_growth >= 0")
-        if not isinstance(source, (ScenarioConfig, FixedMap)):
-            raise ValueError(f"source: must be a ScenarioConfig or FixedMap, got {type(source).__name__}")
+        mix = source if isinstance(source, tuple) and source else (source,)
+        if not all(isinstance(s, (ScenarioConfig, FixedMap)) for s in mix):
+            raise ValueError(f"source: must be a ScenarioConfig, FixedMap or a tuple of them, got {source!r:.80}")
+        if guide_lookahead < 0 or not 0.0 <= guide_share <= 1.0:
+            raise ValueError(f"guide_lookahead: must be >= 0 and guide_share in [0, 1], got "
+                             f"{guide_lookahead!r}, {guide_share!r}")
+        if guide_lookahead and obs_spec.mode != "local":
+            raise ValueError("guide_lookahead: waypoint guidance trains the local mode only")
         self.source, self.seed = source, seed
         self.pool_size, self.pool_growth, self.grow_every = pool_size, pool_growth, grow_every
         self._steps = 0
@@ -70,6 +85,9 @@ class TrainEnv:
         self._ret = np.zeros(self.B)
         self.obs_spec = obs_spec  # the mode the learner reads (the reward may use the geodesic)
         self._observer = observer_for(obs_spec)
+        self.guide_lookahead, self.guide_share = int(guide_lookahead), float(guide_share)
+        self._moves = moves(self.action_set).astype(np.int64)
+        self.guided = self.rng.random(self.B) < guide_share if guide_lookahead else np.zeros(self.B, bool)
 
     def _grow(self, count: int) -> None:
         """Draw the next `count` pool episodes and their distance fields."""
@@ -98,7 +116,28 @@ class TrainEnv:
     def obs_dim(self) -> int:
         return self.obs_spec.obs_dim
 
+    def _waypoints(self) -> np.ndarray:
+        """(B, N, 2): the cell guide_lookahead steps down each UAV's distance field (a BFS
+        shortest path to its goal), stopping where no neighbour is nearer."""
+        w, G = self.world, self.G
+        pad = np.full((self.B, G + 2, G + 2), np.iinfo(self.fields.dtype).max, self.fields.dtype)
+        pad[:, 1:-1, 1:-1] = self.fields[self.idx]
+        b = np.arange(self.B)[:, None]
+        cur = w.positions.astype(np.int64)
+        for _ in range(self.guide_lookahead):
+            nb = cur[:, :, None, :] + self._moves[None, None]                    # (B, N, A, 2)
+            d = pad[b[..., None], nb[..., 0] + 1, nb[..., 1] + 1]
+            k = d.argmin(axis=-1)
+            best = np.take_along_axis(nb, k[..., None, None], axis=2)[:, :, 0]
+            nearer = np.take_along_axis(d, k[..., None], axis=2)[..., 0] < pad[b, cur[..., 0] + 1, cur[..., 1] + 1]
+            cur = np.where(nearer[..., None], best, cur)
+        return cur
+
     def observe(self) -> np.ndarray:
+        w = self.world
+        if self._observer is not None and self.guided.any():
+            goals = np.where(self.guided[:, None, None], self._waypoints(), w.targets).astype(w.targets.dtype)
+            return self._observer(w.observed(goals, w.alive & w.enabled & ~w.arrived)).reshape(self.n_streams, -1)
         if self._observer is not None:
             return self._observer(self.world).reshape(self.n_streams, -1)
         return build_observations(self.world, self._dist_fields()).reshape(self.n_streams, -1)
@@ -136,6 +175,8 @@ class TrainEnv:
         if len(ended):
             self._ret[ended] = 0.0
             self.idx[ended] = self.rng.integers(0, len(self.pool), len(ended))
+            if self.guide_lookahead:
+                self.guided[ended] = self.rng.random(len(ended)) < self.guide_share
             w.reset_envs(ended, [self.pool[i] for i in self.idx[ended]])
             obs = self.observe()
         return obs, r.reshape(-1), done.reshape(-1), mask, final_obs, timeout, stats

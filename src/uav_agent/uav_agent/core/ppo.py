@@ -38,6 +38,8 @@ class PPOConfig:
     threads: int = 1
     obs_mode: str = "edge_context"  # or "local" (observation/local.py, window radius obs_radius)
     obs_radius: int | None = None
+    guide_lookahead: int = 0        # local mode: steer to the route's waypoint L ahead (envs.TrainEnv)
+    guide_share: float = 0.5        # of the episodes, when guide_lookahead > 0
     extra: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -70,7 +72,8 @@ def train_ppo(env_source, cfg: PPOConfig, callback=None, stop=None):
     rng = np.random.default_rng(cfg.seed)
     t0 = time.perf_counter()
     env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size, pool_start=cfg.pool_start,
-                   obs_spec=ObservationSpec(cfg.obs_mode, cfg.obs_radius))
+                   obs_spec=ObservationSpec(cfg.obs_mode, cfg.obs_radius),
+                   guide_lookahead=cfg.guide_lookahead, guide_share=cfg.guide_share)
     S, T, D = env.n_streams, cfg.rollout, env.obs_dim
     model = ActorCritic(D, env.action_set, cfg.hidden, cfg.activation)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, eps=1e-5)

@@ -29,6 +29,8 @@ def training_source(action_set: int, grid: int = 16, density: float = 0.15, n_ua
         return ScenarioConfig(grid_size=grid, obstacle_density=density, n_uavs=n_uavs,
                               action_set=action_set, t_max=t_max,
                               start_mode="random" if n_uavs == 1 else "depot")
+    if isinstance(scenario, tuple):   # a mix of map families
+        return tuple(training_source(action_set, grid, density, n_uavs, s, t_max) for s in scenario)
     if isinstance(scenario, FixedMap):
         return dataclasses.replace(scenario, config=scenario.config.replace(action_set=action_set))
     return scenario.replace(action_set=action_set, n_uavs=n_uavs)
@@ -48,14 +50,23 @@ def train(algo: str, source, steps: int | None = None, seed: int = 0, callback=N
         net, hist = train_dqn(source, cfg, callback, stop)
     else:
         raise ValueError(f"algo: must be 'ppo' or 'dqn', got {algo!r}")
-    c = source.config if isinstance(source, FixedMap) else source
+    mix = source if isinstance(source, tuple) else (source,)
+    c = mix[0].config if isinstance(mix[0], FixedMap) else mix[0]
     meta = {"algo": algo, "action_set": c.action_set, **ObservationSpec(cfg.obs_mode, cfg.obs_radius).to_meta(),
             "hidden": list(cfg.hidden), "activation": cfg.activation, "seed": seed,
             "steps": hist[-1]["steps"] if hist else 0, "wall_s": hist[-1]["wall_s"] if hist else 0.0,
             "grid_size": c.grid_size, "obstacle_density": c.obstacle_density, "n_uavs": c.n_uavs,
-            "t_max": c.t_max, "scenario": c.to_dict(), "hyperparameters": cfg.to_dict(),
+            "t_max": c.t_max, "scenario": c.to_dict(), **_families(mix), "hyperparameters": cfg.to_dict(),
             "reward": _weights_dict(), "torch": torch.__version__, "python": platform.python_version()}
     return net, hist, meta
+
+
+def _families(mix: tuple) -> dict:
+    """A mix of configs: every one of them in the checkpoint's JSON (map families first)."""
+    if len(mix) == 1:
+        return {}
+    return {"families": [getattr(s, "map_family", "fixed") for s in mix],
+            "scenarios": [(s.config if isinstance(s, FixedMap) else s).to_dict() for s in mix]}
 
 
 def _weights_dict() -> dict:
