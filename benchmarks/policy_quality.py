@@ -46,6 +46,7 @@ from tqdm import tqdm  # noqa: E402
 from sim_world.core.scenario_io import family_scenario  # noqa: E402
 from uav_agent.core.evaluation import (DEPARTURE, EVAL_SEED, FAILURES, MAX_TRAIN_SEED, held_out_specs,  # noqa: E402
                                        run_episodes)
+from uav_agent.core.mission import LOOKAHEAD  # noqa: E402
 from uav_agent.core.policy import LOCAL_SHIPPED, load_policy  # noqa: E402
 from uav_crowd_eval.stats import bootstrap_ci, paired_permutation_test  # noqa: E402
 
@@ -140,7 +141,7 @@ def main(argv=None) -> int:
     p.add_argument("--n-uavs", type=int, default=5)
     p.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
     p.add_argument("--modes", nargs="+", default=list(MODE_POLICY), choices=list(MODE_POLICY))
-    p.add_argument("--lookahead", type=int, default=2, help="waypoint cells ahead (see the sweep)")
+    p.add_argument("--lookahead", type=int, default=LOOKAHEAD["local"], help="waypoint cells ahead (see the sweep)")
     p.add_argument("--budget-s", type=float, default=0.2, help="planner time budget per plan")
     p.add_argument("--seed", type=int, default=EVAL_SEED)
     p.add_argument("--quick", action="store_true", help="20 maps, families random and maze")

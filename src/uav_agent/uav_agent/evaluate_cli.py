@@ -22,6 +22,7 @@ import zipfile
 from uav_crowd_common.cli import USER_ERRORS, add_debug, guarded
 
 from .core.evaluation import EVAL_SEED, MAX_TRAIN_SEED, evaluate_policy, specs_from_source
+from .core.mission import LOOKAHEAD
 from .core.policy import fit_spec, load_policy
 
 
@@ -52,7 +53,8 @@ def main(argv=None) -> int:
     p.add_argument("--scenario", help="scenario FILE or FOLDER (overrides --grid/--density)")
     p.add_argument("--seed", type=int, default=EVAL_SEED, help=f"held-out seed (> {MAX_TRAIN_SEED})")
     p.add_argument("--guidance", default=None, help="planner algorithm for waypoints (GA_ACO, ASTAR, ...)")
-    p.add_argument("--lookahead", type=int, default=3, help="waypoint cells ahead on the route")
+    p.add_argument("--lookahead", type=int, default=None,
+                   help="waypoint cells ahead on the route (default: mission.LOOKAHEAD of the policy's mode)")
     p.add_argument("--obs-mode", choices=("edge_context", "local"), default=None,
                    help="the observation wanted (default: the checkpoint's); another is refused")
     p.add_argument("--obs-radius", type=int, default=None, help="the local window radius R wanted")
@@ -69,6 +71,8 @@ def main(argv=None) -> int:
 def _run(a) -> int:
     policy = load_policy(a.policy)
     fit_spec(policy, policy.action_set, a.obs_mode, a.obs_radius)   # a checkpoint that does not fit: refused
+    if a.lookahead is None:
+        a.lookahead = LOOKAHEAD[policy.obs_spec.mode]
     if a.scenario:
         res = evaluate_policy(policy, specs=_scenario_specs(a.scenario, policy, a.maps, a.seed),
                               guidance=a.guidance, lookahead=a.lookahead)

@@ -18,12 +18,14 @@ from dataclasses import replace
 from sim_world.core.map_families import FAMILIES
 from sim_world.core.scenario_io import family_scenario
 
+from uav_agent.core.mission import LOOKAHEAD
+
 from .methods import ALIASES, get_method
 from .runner import resolve_policy, run_batch
 from .stats import paired_permutation_test, summarize
 
 FAMILY_METHODS = ("rl_only", "rl_ga", "rl_aco", "full")
-MODES = {"edge_context": ("ppo8", 3), "local": ("ppo8_local", 2)}
+MODES = {"edge_context": ("ppo8", LOOKAHEAD["edge_context"]), "local": ("ppo8_local", LOOKAHEAD["local"])}
 METRICS = (("Success", "success"), ("ReachSteps", "reach_steps"), ("Coll(event/step)", "coll_per_step"))
 COLUMNS = ("family", "mode", "method", "episodes") + tuple(
     f"{name} {part}" for name, _ in METRICS for part in ("mean", "ci_low", "ci_high")) + ("p_vs_full",)

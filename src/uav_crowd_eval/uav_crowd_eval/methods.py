@@ -8,7 +8,7 @@ flies, and whether the planner guides it:
         following its waypoints, one re-dispatch after a dropout or a failed delivery,
         incentives (Eqs. 2-6).
   rl_only, rl_ga, rl_aco, gating_off, full  the ablation of Section 5.8 (full == proposed).
-  proposed_local  proposed with ppo8_local (the `local` observation mode).
+  proposed_local  proposed with ppo8_local (the `local` observation mode, lookahead 2).
 Name a method by its key in METHODS (e.g. run_episode(..., method="proposed")) or pass a
 MethodConfig.
 """
@@ -19,6 +19,7 @@ from typing import Optional
 
 from edge_orchestrator.core.lockstep import lockstep_config
 from edge_orchestrator.core.orchestrator import MODES, OrchestratorConfig
+from uav_agent.core.mission import LOOKAHEAD
 
 PLANNERS = ("GA", "ACO", "GA_ACO", "ASTAR")
 
@@ -83,7 +84,8 @@ METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     replace(_PROPOSED, name="gating_off", label="Gating off", gating=False),
     replace(_PROPOSED, name="full", label="Full system"),
     # the paper's o_t (observation mode `local`): the policy sees a window, the route the rest
-    replace(_PROPOSED, name="proposed_local", label="Proposed, local o_t", policy="ppo8_local"),
+    replace(_PROPOSED, name="proposed_local", label="Proposed, local o_t", policy="ppo8_local",
+            lookahead=LOOKAHEAD["local"]),
 )}
 
 MAIN_METHODS = ("centralized_ppo", "centralized_dqn", "proposed")

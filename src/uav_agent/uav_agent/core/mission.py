@@ -9,6 +9,10 @@ from dataclasses import dataclass
 from typing import Optional
 
 Cell = tuple[int, int]
+# lookahead L per observation mode: 3 cells ahead is often across a wall for a policy that
+# sees only its window (benchmarks/policy_quality.py's sweep on mazes: L = 1 0.763, 2 0.907,
+# 3 0.517); edge_context policies read the BFS progress to any waypoint and keep 3
+LOOKAHEAD = {"edge_context": 3, "local": 2}
 
 
 @dataclass(frozen=True)
