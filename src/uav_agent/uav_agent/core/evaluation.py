@@ -11,6 +11,9 @@ a few cells ahead when guidance is on):
   reach_ratio  reach_steps / BFS shortest path under the action set (successful episodes)
   coll         collision events / steps flown
   energy_left  normalized energy left at the end
+run_episodes also returns per UAV episode: conflicts (steps it shared a cell with another UAV
+that acted; conflicts_departure: within its first DEPARTURE moves), replans, and failure
+(failure_kinds: dead_end, out_of_energy, timeout, crashed; "" for a success).
 """
 from __future__ import annotations
 
@@ -22,6 +25,7 @@ from sim_world.core.distance import distance_field
 from sim_world.core.observation import observe, observer_for
 from sim_world.core.scenario import FixedMap, sample_episode
 from uav_agent.core.mission import UavMission
+from uav_agent.core.policy import fit_spec
 from uav_crowd_common.seeding import rng_for
 
 VAL_SEED = 1_000_001
@@ -121,7 +125,6 @@ def failure_kinds(arrived, alive, energy, recent_cells) -> np.ndarray:
 def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
                  time_budget_s: float = 0.2) -> dict:
     """Fly every spec to the end (one BatchWorld); per-UAV-episode metric arrays."""
-    from .policy import fit_spec
     world = BatchWorld(specs)
     spec = fit_spec(policy, world.action_set)  # what the policy reads, or refused
     full = world.distance_fields().copy()
