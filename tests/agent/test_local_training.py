@@ -9,7 +9,7 @@ from sim_world.core.config import ScenarioConfig
 from sim_world.core.observation import ObservationSpec, check_compatible, local_obs_dim
 from uav_agent.core.envs import TrainEnv
 from uav_agent.core.evaluation import evaluate_policy
-from uav_agent.core.policy import load_policy, save_checkpoint
+from uav_agent.core.policy import LOCAL_SHIPPED, load_policy, save_checkpoint
 from uav_agent.core.training import train
 
 COOP = ScenarioConfig(grid_size=8, obstacle_density=0.1, n_uavs=3, action_set=8, t_max=30)
@@ -48,21 +48,37 @@ def test_evaluate_runs_the_baselines_in_their_own_modes():
     assert direct["success"][0] <= geo["success"][0]
 
 
-def test_shipped_local_checkpoint_loads_by_name_without_torch():
+@pytest.mark.parametrize("name", LOCAL_SHIPPED)
+def test_shipped_local_checkpoints_load_by_name_without_torch(name):
     import subprocess
     import sys
-    code = ("import sys; from uav_agent.core.policy import load_policy; p = load_policy('ppo8_local'); "
+    code = ("import sys; from uav_agent.core.policy import load_policy; "
+            f"p = load_policy({name!r}); "
             "print(p.obs_spec.describe(), p.meta['n_uavs'], p.meta['hyperparameters']['obs_mode'], 'torch' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
-    assert out == "mode=local, radius=3, obs_dim=156, action_set=A8 5 local False"
+    a = 4 if "4" in name else 8
+    assert out == f"mode=local, radius=3, obs_dim=156, action_set=A{a} 5 local False"
     from uav_agent.core.policy import CHECKPOINT_DIR
-    assert sum((CHECKPOINT_DIR / f"ppo8_local.{e}").stat().st_size for e in ("pt", "npz")) < 1_000_000
+    assert sum((CHECKPOINT_DIR / f"{name}.{e}").stat().st_size for e in ("pt", "npz")) < 1_000_000
+    meta = json.loads((CHECKPOINT_DIR / f"{name}.json").read_text())
+    assert meta["algo"] == name[:3] and meta["action_set"] == a and meta["seed"] == 0
 
 
-def test_guided_evaluation_feeds_local_policies_the_waypoint_window():
+def test_guided_training_steers_to_the_shortest_routes_waypoint_on_a_family_mix():
     from sim_world.core.scenario_io import family_scenario
-    cfg = family_scenario("maze").replace(n_uavs=1)
-    pol = load_policy("greedy_direction")
-    alone = evaluate_policy(pol, cfg, n_maps=40)
-    guided = evaluate_policy(pol, cfg, n_maps=40, guidance="ASTAR")
-    assert guided["success"][0] > alone["success"][0]  # the route is what a local policy lacks
+    mix = tuple(family_scenario(f).replace(n_uavs=3) for f in ("uniform", "maze"))
+    env = TrainEnv(mix, 4, 0, pool_size=8, obs_spec=ObservationSpec("local", 3), guide_lookahead=2,
+                   guide_share=1.0)
+    assert {s.config.map_family for s in env.pool} == {"uniform", "maze"}
+    obs = env.reset()
+    pos, way = env.world.positions, env._waypoints()
+    d = env.fields[env.idx][np.arange(4)[:, None], pos[..., 0], pos[..., 1]]
+    dw = env.fields[env.idx][np.arange(4)[:, None], way[..., 0], way[..., 1]]
+    assert (dw == np.maximum(d - 2, 0)).all()     # two cells down a shortest path (or the goal)
+    scale = 1.0 / (env.G - 1)
+    np.testing.assert_allclose(obs[:, 2:4], way.reshape(-1, 2) * scale, rtol=1e-6)  # the goal entries
+    with pytest.raises(ValueError, match="guide_lookahead"):
+        TrainEnv(COOP, 2, 0, pool_size=4, guide_lookahead=2)   # edge_context: refused
+    net, hist, meta = train("ppo", mix, steps=4 * 16 * 3 * 2, seed=1, n_envs=4, rollout=16, pool_size=8,
+                            hidden=(16, 16), obs_mode="local", guide_lookahead=2)
+    assert meta["families"] == ["uniform", "maze"] and meta["hyperparameters"]["guide_lookahead"] == 2
