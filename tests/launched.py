@@ -74,3 +74,4 @@ class Launched:
                 time.sleep(0.05)
             if alive(pid):
                 os.kill(pid, signal.SIGKILL)
+        self._reader.join(timeout=5.0)   # its last lines are read before anyone looks at them

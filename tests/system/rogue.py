@@ -117,12 +117,29 @@ class SecondPlanner(Node):
         return res
 
 
+def watch_for(node: Node, peer: str, topic: str = "") -> None:
+    """Print "rogue: sees PEER" once PEER is in the graph (and publishes `topic`): the test
+    starts the agents, and so the ticks, only then, so that the rogue takes part from tick 0."""
+    def look():
+        if topic:
+            seen = any(i.node_name == peer for i in node.get_publishers_info_by_topic(topic))
+        else:
+            seen = peer in node.get_node_names()
+        if seen:
+            print(f"rogue: sees {peer}", flush=True)
+            timer.cancel()
+    timer = node.create_timer(0.1, look)
+
+
 def main(argv) -> int:
     rclpy.init()
     node = Rogue(argv[1], argv[2]) if argv[0] == "attack" else SecondPlanner()
     stop = threading.Event()
     if argv[0] == "attack":
         threading.Thread(target=node.flood, args=(stop,), daemon=True).start()
+        watch_for(node, "world", names.WORLD_TICK)
+    else:
+        watch_for(node, "planner")
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     print("rogue: up", flush=True)

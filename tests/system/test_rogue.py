@@ -47,8 +47,8 @@ def _table(text: str) -> list:
     """The world's metrics table (header, one row per episode, mean)."""
     lines = [re.sub(r"^\[world\] ", "", line) for line in text.splitlines()]
     start = next(i for i, line in enumerate(lines) if line.strip().startswith("Success"))
-    table = lines[start:start + 5]
-    assert table[-1].startswith("mean"), table
+    end = next(i for i in range(start, len(lines)) if lines[i].startswith("mean"))
+    table = lines[start:end + 1]
     return table
 
 
@@ -70,14 +70,25 @@ def clean(tmp_path_factory):
 
 
 def _with_rogue(clean, name: str, *rogue_args: str) -> str:
+    """The launch split in two (infrastructure, then agents) around the rogue: the agents, and
+    so the first tick, start once the rogue sees the world (or the planner), so what it does
+    does not depend on how fast discovery is."""
     keystore, _, _, d = clean
     rogue = Launched([sys.executable, os.path.join(HERE, "rogue.py"), *rogue_args], _env())
+    infra = agents = None
     try:
         assert rogue.until(lambda: rogue.find("^rogue: up"), 30.0), rogue.text()
-        text = _finish(_launch(keystore, str(d / f"{name}.mcap"), "--force"))
+        infra = _launch(keystore, str(d / f"{name}.mcap"), "--force", "--nodes", "world,orchestrator,planner")
+        assert rogue.until(lambda: rogue.find("^rogue: sees "), 30.0), rogue.text() + infra.text()
+        agents = _launch(keystore, str(d / f"{name}-agents.mcap"), "--nodes", "agents")
+        text = _finish(infra)
+        agents.stop()   # agents of a split launch wait for more episodes until stopped
+        text += "\n" + agents.text()
         assert rogue.proc.poll() is None, "the rogue itself died:\n" + rogue.text()
     finally:
-        rogue.stop()
+        for run in (agents, infra, rogue):
+            if run is not None:
+                run.stop()
     return text + "\n" + rogue.text()
 
 
@@ -88,9 +99,9 @@ def test_a_rogue_without_keys_or_with_a_uav_key_changes_no_outcome(clean):
         assert f"rogue: {what}" in text
     assert _table(text) == _table(clean_text)
     world, orch = _refused(text, "world"), _refused(text, "orchestrator")
-    assert world["unsigned"] > 0 and world["not_permitted"] > 0 and world["replayed"] > 0
-    assert orch["unsigned"] > 0 and orch["bad_signature"] > 0 and orch["foreign_endpoint"] > 0
-    assert _refused(text, "uav_0")["unsigned"] > 0
+    assert world["unsigned"] > 0 and world["not_permitted"] > 0 and world["replayed"] > 0, world
+    assert orch["unsigned"] > 0 and orch["bad_signature"] > 0 and orch["foreign_endpoint"] > 0, orch
+    assert _refused(text, "uav_0")["unsigned"] > 0, text[-3000:]
     assert re.search(r"node 'rogue' is publishing or serving", text)
 
 

@@ -93,21 +93,26 @@ class SecureNode:
     def report(self) -> None:
         """On shutdown: the node's refusals, one line (parsed by tests/system/test_rogue.py)."""
         if self.guard is not None:
+            if self.node.context.ok():   # a last look: a short run may end between two looks
+                self._look()
             counts = ", ".join(f"{r} {n}" for r, n in self.counts().items())
             print(f"{self.node.get_name()} refused messages: {counts or 'none'}", flush=True)
 
     # ---- graph watch and counters ---------------------------------------------------------------
     def _on_timer(self) -> None:
-        try:
-            self._watch()
-        except Exception as exc:   # a graph query of a node going away: next time
-            self.node.get_logger().debug(f"graph watch: {exc}")
+        self._look()
         counts = tuple(self.guard.counts[r] for r in REASONS)
         if counts != self._sent:
             self._sent = counts
             msg = SecurityCounters(stamp=self.node.get_clock().now().to_msg(),
                                    node=self.node.get_name(), reasons=list(REASONS), counts=list(counts))
             self._pub.publish(self.seal(REFUSALS, msg))
+
+    def _look(self) -> None:
+        try:
+            self._watch()
+        except Exception as exc:   # a graph query during shutdown: next time
+            self.node.get_logger().debug(f"graph watch: {exc}")
 
     def _permitted(self, node_name: str, entries) -> bool:
         role = self.guard.directory.roles.get(node_name)
@@ -122,7 +127,11 @@ class SecureNode:
                 self._foreign_if(info.node_name, name, policy.rule(name).publish)
         if services:
             for other, ns in node.get_node_names_and_namespaces():
-                served = {n for n, _ in node.get_service_names_and_types_by_node(other, ns)}
+                try:
+                    served = {n for n, _ in node.get_service_names_and_types_by_node(other, ns)}
+                except Exception as exc:   # a node going away: the others are still looked at
+                    node.get_logger().debug(f"graph watch: {other}: {exc}")
+                    continue
                 for name in services:
                     if name in served:
                         self._foreign_if(other, name, policy.rule(name).serve)
