@@ -7,6 +7,9 @@
     python benchmarks/campaign_quality.py --sweep pheromone  # trail x rho_t x kappa_f x region_cells
     python benchmarks/campaign_quality.py --sweep oracle     # the oracle's own gate and gamma
     python benchmarks/campaign_quality.py --sweep judge      # rep_threshold x gate_after
+    python benchmarks/campaign_quality.py --sweep probation --sweep-seeds 0 1 2 3 4 5 6 7
+        # rule x gate_fallback x probation_wait (seeds 0-3 leave no task unassigned)
+    python benchmarks/campaign_quality.py --sweep eta --sweep-seeds 0 1 ... 15  # Eq. (3)'s rate
 
 Every dispatch rule of uav_crowd_eval.methods.CAMPAIGN_METHODS flies the same campaigns
 (same pools, maps, tasks and stressor draws per (seed, episode): common random numbers) and
@@ -24,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import pathlib
 import sys
 from dataclasses import replace
@@ -54,7 +58,8 @@ def args_parser() -> argparse.ArgumentParser:
     p.add_argument("--failure", type=float, nargs=2, default=(0.2, 0.6),
                    help="range of an unreliable UAV's delivery-failure probability")
     p.add_argument("--over-declare", type=float, default=0.25, help="share of over-declaring owners")
-    p.add_argument("--sweep", choices=("gate", "pheromone", "oracle", "judge"))
+    p.add_argument("--sweep", choices=("gate", "pheromone", "oracle", "judge", "probation", "eta"))
+    p.add_argument("--sweep-seeds", type=int, nargs="+", default=list(SWEEP_SEEDS))
     p.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "campaign_rep.png"))
     p.add_argument("--no-progress", action="store_true")
     return p
@@ -117,10 +122,17 @@ def summary(cs) -> dict:
             "never_sent_reliable": idle_rel, "never_sent_unreliable": idle_bad}
 
 
-def sweep(kind, scenario, episodes, options, progress) -> None:
+def sweep(kind, scenario, episodes, options, progress, seeds=SWEEP_SEEDS) -> None:
     base = CAMPAIGN_METHODS[{"gate": "aco_rep", "judge": "aco_rep", "pheromone": CAMPAIGN_PROPOSED,
-                             "oracle": "oracle"}[kind]]
-    if kind == "judge":     # when the gate starts to judge a UAV (DispatchParams.gate_after)
+                             "oracle": "oracle", "probation": CAMPAIGN_PROPOSED,
+                             "eta": CAMPAIGN_PROPOSED}[kind]]
+    if kind == "eta":   # Eq. (3)'s rate; gate_after = the fewest successes lifting prior 0.5 over 0.8
+        grid = [(("eta", e), ("gate_after", math.ceil(math.log(0.2 / 0.5) / math.log(1 - e))))
+                for e in (0.1, 0.15, 0.2, 0.25, 0.3)]
+    elif kind == "probation":  # a gated UAV re-admitted to a task no ungated UAV took in time
+        grid = [(("rule", rule), ("gate_fallback", w is not None), ("probation_wait", w or 0))
+                for rule in (CAMPAIGN_PROPOSED, "oracle") for w in (None, 0, 5, 10, 20, 40)]
+    elif kind == "judge":     # when the gate starts to judge a UAV (DispatchParams.gate_after)
         grid = [(("rep_threshold", th), ("gamma", 4.0), ("gate_after", n))
                 for th in (0.6, 0.7, 0.8) for n in (0, 2, 3, 5)]
     elif kind == "oracle":   # the reference configured as its best user would
@@ -134,13 +146,18 @@ def sweep(kind, scenario, episodes, options, progress) -> None:
                 for ph in ("region", "uav_region") for rho in (0.1, 0.3) for kf in (0.0, 0.1)
                 for rc in (4, 16)]
     rows = []
-    with tqdm(total=len(grid) * episodes * len(SWEEP_SEEDS), desc=f"sweep {kind}", unit="ep",
+    with tqdm(total=len(grid) * episodes * len(seeds), desc=f"sweep {kind}", unit="ep",
               disable=not progress, file=sys.stderr) as bar:
         for pairs in grid:
             d = dict(pairs)
-            eta = d.pop("eta", base.eta)
-            m = replace(base, name="sweep", dispatch=tuple(d.items()), eta=eta)
-            s = summary(play(scenario, SWEEP_SEEDS, episodes, m, options, bar))
+            own = CAMPAIGN_METHODS[d.pop("rule")] if "rule" in d else base
+            eta = d.pop("eta", own.eta)
+            if kind in ("probation", "eta"):   # the rule's own dispatch, the row's fields set
+                keep = tuple(x for x in own.dispatch if x[0] not in d)
+                m = replace(own, name="sweep", dispatch=keep + tuple(d.items()), eta=eta)
+            else:
+                m = replace(base, name="sweep", dispatch=tuple(d.items()), eta=eta)
+            s = summary(play(scenario, seeds, episodes, m, options, bar))
             rows.append({**{k: v for k, v in pairs}, **s})
     rows.sort(key=lambda r: (-r["first_attempt"], r["rep_mae_at_20"]))
     keys = [k for k, _ in grid[0]]
@@ -148,7 +165,7 @@ def sweep(kind, scenario, episodes, options, progress) -> None:
     for r in rows:
         print(" ".join(f"{r[k]!s:>13}" for k in keys),
               f"{r['first_attempt']:.3f}  {r['success']:.3f}  {r['gini']:.3f}  {r['rep_mae_at_20']:.3f}")
-    print(json.dumps({"sweep": kind, "seeds": list(SWEEP_SEEDS), "episodes": episodes, "best": rows[0],
+    print(json.dumps({"sweep": kind, "seeds": list(seeds), "episodes": episodes, "best": rows[0],
                       "rows": rows}))
 
 
@@ -158,7 +175,7 @@ def main(argv=None) -> None:
                               region_radius=a.region_radius)
     options = PoolOptions(failure=tuple(a.failure), over_declare=a.over_declare)
     if a.sweep:
-        return sweep(a.sweep, scenario, a.episodes, options, not a.no_progress)
+        return sweep(a.sweep, scenario, a.episodes, options, not a.no_progress, a.sweep_seeds)
     runs = {}
     with tqdm(total=len(CAMPAIGN_RULES) * a.episodes * len(a.seeds), desc="campaigns", unit="ep",
               disable=a.no_progress, file=sys.stderr) as bar:

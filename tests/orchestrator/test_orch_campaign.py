@@ -199,3 +199,30 @@ def test_gate_fallback_sends_a_gated_uav_only_to_a_task_no_ungated_one_can_take(
     loose = attractiveness(*args, DispatchParams(rep_threshold=0.5, gate_fallback=True))
     assert strict[0].tolist() == [0.0, 0.0]
     assert loose[0, 0] == pytest.approx(0.2 ** 2) and loose[0, 1] == 0.0   # task 1 has UAV 1
+
+
+def test_probation_wait_holds_the_fallback_until_the_task_has_waited():
+    rep = np.array([0.2, 0.9])
+    feasible = np.array([[True, True], [False, True]])
+    args = (np.ones(2), np.ones((2, 2)), rep, np.ones(2), feasible)
+    p = DispatchParams(rep_threshold=0.5, gate_fallback=True, probation_wait=20)
+    assert attractiveness(*args, p, waited=np.array([19, 0]))[0, 0] == 0.0
+    assert attractiveness(*args, p, waited=np.array([20, 0]))[0, 0] == pytest.approx(0.2 ** 2)
+    with pytest.raises(ValueError, match="probation_wait"):
+        DispatchParams(probation_wait=-1)
+
+
+def test_a_gated_uav_is_readmitted_on_probation_and_its_rep_recovers():
+    cfg = OrchestratorConfig(dispatch=DispatchParams(rep_threshold=0.7, gate_fallback=True,
+                                                     probation_wait=5))
+    orch = Orchestrator(cfg, make_throwaway_secret(), 0)
+    part = _rejoin(orch, "uav0", prior=0.5)               # gated from registration
+    orch.submit_task("t0", (5, 5), 0.8, 0.0, 100, 1.0, 0.0)
+    assert orch.dispatch_round(4.0) == []                  # waited 4 < 5 ticks: not yet
+    (a,) = orch.dispatch_round(5.0)                        # no ungated UAV came: probation
+    assert a.uav_id == "uav0"
+    orch.report_outcome(part.outcome("t0", success=True), 6.0)
+    assert orch.registry.uavs["uav0"].status.rep == pytest.approx(0.6)   # Eq. (3) moved it
+    orch.submit_task("t1", (5, 5), 0.8, 0.0, 100, 1.0, 6.0)
+    assert orch.dispatch_round(10.0) == []                 # the wait counts from t1's submission
+    assert len(orch.dispatch_round(11.0)) == 1

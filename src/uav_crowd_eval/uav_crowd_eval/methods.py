@@ -94,12 +94,18 @@ ALIASES = {"full": "proposed"}
 # same policy and planner, incentives, Eq. (3) learning) and follows the same re-dispatch
 # rules (one re-dispatch after a failed delivery or a dropout); only who is sent differs.
 # Gate and exponents: benchmarks/campaign_quality.py --sweep gate / judge (docs/campaigns.md):
-# rep_threshold 0.8, gamma 4; gate_after 5 = the fewest successes that lift a reliable UAV
-# from the lowest declared prior (0.5) over 0.8 at eta 0.2 (1 - 0.5 * 0.8**5 = 0.84).
-CAMPAIGN_GATE = (("rep_threshold", 0.8), ("gamma", 4.0), ("gate_after", 5))
+# rep_threshold 0.8, gamma 4; --sweep eta: Eq. (3)'s rate 0.25 (the lowest rep_mae@20 at
+# first-attempt success within 0.002 of the best); gate_after 4 = the fewest successes that
+# lift a reliable UAV from the lowest declared prior (0.5) over 0.8 (1 - 0.5 * 0.75**4 = 0.84).
+# Probation (--sweep probation): a task no ungated idle UAV has taken within 20 ticks may go
+# to a gated one, so no task waits forever while a UAV idles and a gated UAV's rep can recover.
+PROBATION = (("gate_fallback", True), ("probation_wait", 20))
+CAMPAIGN_GATE = (("rep_threshold", 0.8), ("gamma", 4.0), ("gate_after", 4)) + PROBATION
+CAMPAIGN_ETA = 0.25
 CAMPAIGN_TRAIL = (("pheromone", "uav_region"),)
-ORACLE_DISPATCH = (("rep_threshold", 0.9), ("gamma", 4.0))
-_RULE = replace(_PROPOSED, name="aco_rep", label="Eqs. (11)-(14) with rep", dispatch=CAMPAIGN_GATE)
+ORACLE_DISPATCH = (("rep_threshold", 0.9), ("gamma", 4.0)) + PROBATION
+_RULE = replace(_PROPOSED, name="aco_rep", label="Eqs. (11)-(14) with rep", dispatch=CAMPAIGN_GATE,
+                eta=CAMPAIGN_ETA)
 CAMPAIGN_METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     replace(_RULE, name="random", label="Random feasible", gating=False, dispatch=(("rule", "random"),)),
     replace(_RULE, name="nearest", label="Nearest feasible", gating=False, dispatch=(("rule", "nearest"),)),

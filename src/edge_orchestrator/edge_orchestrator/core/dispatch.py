@@ -60,6 +60,7 @@ class DispatchParams:
     #                           (0: from registration, as the paper); see the module doc
     gate_fallback: bool = False   # a task no ungated UAV can take this round may go to a
     #                               gated one (rep^gamma still prefers the best of them)
+    probation_wait: int = 0   # ticks such a task waits for an ungated UAV first (the fallback)
     rho_t: float = 0.1        # task pheromone decay in (14)
     kappa_s: float = 1.0      # (14) deposit on success
     kappa_f: float = 0.1      # (14) deposit on failure/collision/dropout (< kappa_s)
@@ -84,6 +85,8 @@ class DispatchParams:
             raise ValueError(f"rep_threshold must be in [0, 1], got {self.rep_threshold!r}")
         if not (isinstance(self.gate_after, int) and self.gate_after >= 0):
             raise ValueError(f"gate_after must be an int >= 0, got {self.gate_after!r}")
+        if not (isinstance(self.probation_wait, int) and self.probation_wait >= 0):
+            raise ValueError(f"probation_wait must be an int >= 0, got {self.probation_wait!r}")
         if not 0.0 < self.rho_t <= 1.0:
             raise ValueError(f"rho_t must be in (0, 1], got {self.rho_t!r}")
         if not 0.0 < self.tau_min <= self.tau0 <= self.tau_max:
@@ -131,11 +134,12 @@ def heuristic_eta(dist: np.ndarray, battery: np.ndarray, energy_capacity: np.nda
 
 def attractiveness(tau: np.ndarray, eta: np.ndarray, rep: np.ndarray, urgency: np.ndarray,
                    feasible: np.ndarray, params: DispatchParams,
-                   judged: np.ndarray | None = None) -> np.ndarray:
+                   judged: np.ndarray | None = None, waited: np.ndarray | None = None) -> np.ndarray:
     """Eq. (11): A_ij = tau_j^alpha * eta_ij^beta * rep_i^gamma * u_j^delta (0 where infeasible).
 
     tau is (m,) (tau_j) or (N, m) (a trail per (UAV, region) edge, tau_ij).
-    Gating off uses gamma = 0 and no rep threshold."""
+    Gating off uses gamma = 0 and no rep threshold. waited: (m,) ticks each task has been
+    open (the probation fallback; None: as if every task had waited long enough)."""
     gamma = params.gamma if params.gating else 0.0
     col = np.asarray(tau) ** params.alpha * urgency ** params.delta
     a = np.where(feasible, (eta ** params.beta) * (rep ** gamma)[:, None]
@@ -144,8 +148,10 @@ def attractiveness(tau: np.ndarray, eta: np.ndarray, rep: np.ndarray, urgency: n
         return a
     passed = rep >= params.rep_threshold
     gated = np.where((passed if judged is None else passed | ~judged)[:, None], a, 0.0)
-    if params.gate_fallback:   # a task no ungated idle UAV can take goes to the gated ones
-        orphan = ~(gated > 0).any(axis=0)
+    if params.gate_fallback:   # probation: a task no ungated idle UAV can take goes to the gated
+        orphan = ~(gated > 0).any(axis=0)   # ones, once it has waited probation_wait ticks
+        if waited is not None:
+            orphan &= np.asarray(waited) >= params.probation_wait
         gated[:, orphan] = a[:, orphan]
     return gated
 
@@ -252,11 +258,12 @@ def dispatch_decision(uav_cells: np.ndarray, battery: np.ndarray, payload_capaci
                       payload_req: np.ndarray, urgency: np.ndarray, tau: np.ndarray,
                       zone_safe: np.ndarray, params: DispatchParams, rng: np.random.Generator,
                       mode: str = "crowd", allowed: np.ndarray | None = None,
-                      judged: np.ndarray | None = None) -> np.ndarray:
+                      judged: np.ndarray | None = None, waited: np.ndarray | None = None) -> np.ndarray:
     """One round of Algorithm 3 (mode "crowd") or the baseline (mode "centralized").
 
     `allowed` is an optional (N, m) mask of pairs permitted (e.g. a UAV that dropped a task);
-    `judged` an optional (N,) mask of the UAVs the gate applies to (gate_after).
+    `judged` an optional (N,) mask of the UAVs the gate applies to (gate_after); `waited`
+    (m,) the ticks each task has been open (probation_wait).
     Returns (N,) task column per UAV, NO_TASK for none."""
     dist = travel_distance(uav_cells, task_cells, params.action_set)
     feasible = feasibility_mask(battery, payload_capacity, payload_req, zone_safe, params.b_min)
@@ -269,4 +276,5 @@ def dispatch_decision(uav_cells: np.ndarray, battery: np.ndarray, payload_capaci
         return centralized_assign(dist, feasible & (eta > 0), urgency)
     if params.rule == "random":   # every reachable feasible pair alike: the no-skill reference
         return sample_conflict_free((feasible & (eta > 0)).astype(np.float64), rng)
-    return sample_conflict_free(attractiveness(tau, eta, rep, urgency, feasible, params, judged), rng)
+    return sample_conflict_free(attractiveness(tau, eta, rep, urgency, feasible, params, judged, waited),
+                                rng)

@@ -296,7 +296,7 @@ class Orchestrator:
             np.array([t.goal for t in tasks]), np.array([t.payload_req for t in tasks]),
             np.array([t.urgency for t in tasks]), tau,
             np.array([t.zone_safe for t in tasks]), self.config.dispatch, self.rng,
-            self.config.mode, allowed, judged)
+            self.config.mode, allowed, judged, np.array([now - t.history[-1].time for t in tasks]))
         out = []
         for i in np.flatnonzero(choice != NO_TASK):
             rec, task = uavs[i], tasks[choice[i]]
