@@ -70,7 +70,7 @@ def test_lockstep_config_takes_dispatch_fields_and_eta():
     base = lockstep_config(16, 50, 8, "crowd", True, True)
     assert base.dispatch == DispatchParams(gating=True, action_set=8)   # defaults unchanged
     with pytest.raises(ValueError, match="rule"):
-        DispatchParams(rule="auction")
+        DispatchParams(rule="vickrey")
     with pytest.raises(ValueError, match="pheromone"):
         DispatchParams(pheromone="edge")
     with pytest.raises(ValueError, match="region_cells"):

@@ -116,6 +116,10 @@ CAMPAIGN_METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     _RULE,
     replace(_RULE, name="aco_rep_pheromone", label="Eqs. (11)-(14), rep + region pheromone",
             dispatch=CAMPAIGN_GATE + CAMPAIGN_TRAIL),
+    # sealed-bid auction (edge_orchestrator.core.auction): lowest route cost / rep^gamma wins,
+    # the same gate, probation and re-dispatch rules; bids taken for 1 tick
+    replace(_RULE, name="auction", label="Sealed-bid auction (cost / rep^gamma)",
+            dispatch=CAMPAIGN_GATE + (("rule", "auction"),)),
     # the ceiling: Eqs. (11)-(12) on the true success probabilities, its gate and gamma the
     # best of `campaign_quality.py --sweep oracle` (0.9 admits only the truly reliable UAVs)
     replace(_RULE, name="oracle", label="Oracle (true reliability)", oracle=True,

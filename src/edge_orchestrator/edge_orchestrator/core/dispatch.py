@@ -33,6 +33,10 @@ after a failure or dropout) and each episode brings new tasks at tau0, so tau_j 
 most twice and cannot steer dispatch. `pheromone="region"` is the faithful variant for
 campaigns: the same update on a trail per map region, kept across episodes; "uav_region"
 keeps it per (UAV, region) edge, tau_ij, ACO's usual form (trail.py).
+
+Rule "auction" (auction.py): the UAVs Eq. (13) and the gate let through bid their travel
+distance for the tasks whose bidding window (bid_window ticks since they opened) has closed;
+the lowest d_ij / rep_i^gamma wins, tasks in decreasing urgency.
 """
 from __future__ import annotations
 
@@ -41,8 +45,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-NO_TASK = -1
-RULES = ("aco", "random", "nearest")
+from .auction import NO_TASK, auction_assign
+
+RULES = ("aco", "random", "nearest", "auction")
 PHEROMONES = ("task", "region", "uav_region")
 _SQRT2_M1 = math.sqrt(2.0) - 1.0
 
@@ -69,7 +74,9 @@ class DispatchParams:
     tau_max: float = 10.0     # cap: keep one task from dominating
     action_set: int = 8       # 4 or 8: distance metric of eta
     rule: str = "aco"         # "aco": Eqs. (11)-(12); "random": uniform over feasible pairs;
-    #                           "nearest": the nearest-feasible baseline (campaign comparisons)
+    #                           "nearest": the nearest-feasible baseline (campaign comparisons);
+    #                           "auction": sealed bids, lowest cost / rep^gamma wins (auction.py)
+    bid_window: int = 1       # "auction": ticks a task's bids are taken before it is awarded
     pheromone: str = "task"   # "task": tau_j of Eq. (14) as written; "region" / "uav_region":
     #                           a trail per map region / per (UAV, region) edge (trail.py)
     region_cells: int = 4     # side of a pheromone region in cells (the trails only)
@@ -85,6 +92,8 @@ class DispatchParams:
             raise ValueError(f"rep_threshold must be in [0, 1], got {self.rep_threshold!r}")
         if not (isinstance(self.gate_after, int) and self.gate_after >= 0):
             raise ValueError(f"gate_after must be an int >= 0, got {self.gate_after!r}")
+        if not (isinstance(self.bid_window, int) and self.bid_window >= 0):
+            raise ValueError(f"bid_window must be an int >= 0, got {self.bid_window!r}")
         if not (isinstance(self.probation_wait, int) and self.probation_wait >= 0):
             raise ValueError(f"probation_wait must be an int >= 0, got {self.probation_wait!r}")
         if not 0.0 < self.rho_t <= 1.0:
@@ -225,20 +234,9 @@ def sample_conflict_free(a: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 def centralized_assign(dist: np.ndarray, feasible: np.ndarray, urgency: np.ndarray) -> np.ndarray:
     """Baseline: tasks in decreasing urgency (ties: lower index) each take the nearest free
-    feasible UAV (ties: lower index). No reliability, no sampling. (N,) task index or NO_TASK."""
-    n, m = dist.shape
-    out = np.full(n, NO_TASK, dtype=np.int64)
-    free = np.ones(n, dtype=bool)
-    masked = np.where(feasible, dist, np.inf)
-    for j in np.argsort(-urgency, kind="stable"):
-        col = np.where(free, masked[:, j], np.inf)
-        i = int(np.argmin(col))
-        if col[i] < np.inf:
-            out[i] = j
-            free[i] = False
-            if not free.any():
-                break
-    return out
+    feasible UAV (ties: lower index). No reliability, no sampling. (N,) task index or NO_TASK.
+    (An auction close in which every UAV bids its distance and rep does not count.)"""
+    return auction_assign(dist, feasible, urgency, np.ones(dist.shape[0]), 0.0)
 
 
 def pair_distance(cell, goal, action_set: int = 8) -> float:
@@ -276,5 +274,9 @@ def dispatch_decision(uav_cells: np.ndarray, battery: np.ndarray, payload_capaci
         return centralized_assign(dist, feasible & (eta > 0), urgency)
     if params.rule == "random":   # every reachable feasible pair alike: the no-skill reference
         return sample_conflict_free((feasible & (eta > 0)).astype(np.float64), rng)
-    return sample_conflict_free(attractiveness(tau, eta, rep, urgency, feasible, params, judged, waited),
-                                rng)
+    a = attractiveness(tau, eta, rep, urgency, feasible, params, judged, waited)
+    if params.rule == "auction":   # who may bid: Eq. (13) and the gate (with its probation)
+        closed = None if waited is None else np.asarray(waited) >= params.bid_window
+        bidders = (a > 0) if closed is None else (a > 0) & closed[None, :]
+        return auction_assign(dist, bidders, urgency, rep, params.gamma if params.gating else 0.0)
+    return sample_conflict_free(a, rng)
