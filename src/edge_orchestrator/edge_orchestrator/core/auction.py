@@ -51,10 +51,12 @@ class BidProposal:
 
 
 def weighted_bid(cost, rep, gamma: float):
-    """cost / rep^gamma (inf where rep is 0): the figure the lowest of which wins."""
-    rep = np.asarray(rep, dtype=np.float64)
+    """cost / rep^gamma (inf where rep is 0 and gamma > 0): the lowest of them wins."""
+    rep, cost = np.asarray(rep, dtype=np.float64), np.asarray(cost, dtype=np.float64)
+    if gamma == 0:    # rep does not count
+        return cost * np.ones_like(rep)
     with np.errstate(divide="ignore"):
-        return np.where(rep > 0, np.asarray(cost, dtype=np.float64) / rep ** gamma, np.inf)
+        return np.where(rep > 0, cost / rep ** gamma, np.inf)
 
 
 def auction_assign(cost: np.ndarray, feasible: np.ndarray, urgency: np.ndarray, rep: np.ndarray,
@@ -164,7 +166,3 @@ class SealedBidAuction:
             self._refuse(REAUCTION_LOOP, "task_id",
                          f"{task_id!r} forfeited again after its one re-auction")
         return self.open(task_id, now, held[1].excluded | {uav_id})
-
-    def done(self, task_id: str) -> None:
-        """The awarded task was delivered or failed: forget it."""
-        self.awarded.pop(task_id, None)
