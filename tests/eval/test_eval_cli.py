@@ -3,7 +3,9 @@ import csv
 import json
 
 from edge_orchestrator.core.metrics import CSV_FIELDS
+from uav_crowd_eval.campaign_table import CAMPAIGN_R
 from uav_crowd_eval.cli import main
+from uav_crowd_eval.methods import CAMPAIGN_RULES
 
 from eval_helpers import DOUBLES
 
@@ -37,11 +39,16 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
                                            "rl_ga", "rl_aco", "gating_off", "full"}
     assert {r["Gini"] for r in rows if r["method"].startswith("centralized")} == {"–"}
     for name in ("fig8_utility_decomposition", "fig9_nominal", "fig10_unreliable", "fig11_dropout",
-                 "fig12_trajectories"):
+                 "fig12_trajectories", "fig13_campaign"):
         assert (a / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     for t in TABLES:
         assert (a / f"{t}.md").read_text().startswith("| Setting")
         assert (a / f"{t}.csv").read_text().startswith("table,row")
+    with open(a / "campaign.csv") as fh:   # every campaign rule at r = 0, 0.2, 0.4
+        camp = list(csv.DictReader(fh))
+    assert {(x["rule"], float(x["r"])) for x in camp} == {(m, r) for m in CAMPAIGN_RULES for r in CAMPAIGN_R}
+    assert all(0.0 <= float(x["first_attempt"]) <= float(x["success"]) <= 1.0 for x in camp)
+    assert "| aco_rep_pheromone | 0.4 |" in (a / "campaign.md").read_text()
     doc = (a / "RESULTS.md").read_text()
     assert "Paper:" in doc and "λ_pay = 0.1" in doc and "Success with several tasks" in doc
     assert main(ARGS + ["--out", str(b)], policies=DOUBLES) == 0

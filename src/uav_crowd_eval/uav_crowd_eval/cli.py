@@ -2,7 +2,8 @@
 
 Runs every method and stress level (experiments.plan_cells), then writes into --out:
 episodes/*.csv (one per scenario setting), table5..table8 and ablation as .md and .csv,
-fig8..fig12 PNGs, RESULTS.md and summary.json. --quick is the CI mode (< 1 minute), into
+fig8..fig12 PNGs, RESULTS.md and summary.json; the campaign table (campaign_table.py:
+campaign.md/.csv, fig13_campaign.png). --quick is the CI mode (< 1 minute), into
 results-quick/ by default. A folder that already holds results is kept unless --force.
 """
 from __future__ import annotations
@@ -28,6 +29,7 @@ from .tables import build_tables, markdown, summary, write_csv
 QUICK = {"seeds": (0, 1), "episodes": 4}
 FIG12 = ("centralized_ppo", "proposed")
 FULL = {"seeds": (0, 1, 2, 3, 4), "episodes": 60}
+CAMPAIGNS = {"quick": ((0,), 2), "full": ((200, 201, 202, 203), 20)}   # (seeds, episodes K)
 
 
 def parse_args(argv=None):
@@ -181,6 +183,9 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     spec = sample_episode(with_stress(scenario, r0, p0), args.seeds[0], ep)
     traj = [(spec, kept[(m, r0, p0, args.seeds[0], ep)]) for m in FIG12]
     figures.fig12_trajectories(traj, out / "fig12_trajectories.png")
+    from .campaign_table import campaign_rows, write_campaign
+    c_seeds, c_k = CAMPAIGNS["quick" if args.quick else "full"]
+    write_campaign(out, campaign_rows(scenario, c_seeds, c_k, policies), c_seeds, c_k)
     (out / "summary.json").write_text(json.dumps(summary(tables), indent=1) + "\n")
     wall = time.perf_counter() - t0
     (out / "RESULTS.md").write_text(results_md(tables, scenario_config(scenario), args.seeds, args.episodes,

@@ -112,3 +112,19 @@ def campaign_rep_figure(result, path, title: str = "") -> pathlib.Path:
     ax.set_ylim(0.0, 1.05)
     ax.set_title(title or f"rep vs true reliability, {result.method}, seed {result.seed}")
     return _save(fig, path)
+
+
+def campaign_rules_figure(rows, r_levels, path) -> pathlib.Path:
+    """First-attempt success and payment Gini per campaign dispatch rule against r
+    (rows: campaign_table.campaign_rows)."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for rule in dict.fromkeys(x["rule"] for x in rows):
+        mine = {x["r"]: x for x in rows if x["rule"] == rule}
+        for ax, key in zip(axes, ("first_attempt", "gini")):
+            ax.plot(r_levels, [mine[r][key] for r in r_levels], marker="o", label=rule)
+    for ax, label in zip(axes, ("first-attempt success", "payment Gini")):
+        ax.set_xlabel("unreliable ratio r")
+        ax.set_ylabel(label)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Figure 13: campaign dispatch rules (second halves)")
+    return _save(fig, path)
