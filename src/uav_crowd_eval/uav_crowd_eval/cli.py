@@ -3,8 +3,9 @@
 Runs every method and stress level (experiments.plan_cells), then writes into --out:
 episodes/*.csv (one per scenario setting), table5..table8 and ablation as .md and .csv,
 ablation_families.md/.csv (the ablation per map family and observation mode, families.py),
-fig8..fig12 PNGs, RESULTS.md and summary.json. Every seed is held out (> MAX_TRAIN_SEED). --quick is the CI mode (< 1 minute), into
-results-quick/ by default. A folder that already holds results is kept unless --force.
+fig8..fig12 PNGs, RESULTS.md and summary.json; the campaign table (campaign_table.py:
+campaign.md/.csv, fig13_campaign.png). Every seed is held out (> MAX_TRAIN_SEED). --quick is
+the CI mode (< 1 minute), into results-quick/ by default. A folder that already holds results is kept unless --force.
 """
 from __future__ import annotations
 
@@ -33,6 +34,9 @@ PAPER_SEED = MAX_TRAIN_SEED + 101   # held out: no policy ever trained on these 
 QUICK = {"seeds": (PAPER_SEED, PAPER_SEED + 1), "episodes": 4, "family_episodes": 2}
 FIG12 = ("centralized_ppo", "proposed")
 FULL = {"seeds": tuple(PAPER_SEED + i for i in range(5)), "episodes": 60, "family_episodes": 20}
+CAMPAIGN_SEED = PAPER_SEED + 200   # held out as well
+CAMPAIGNS = {"quick": ((CAMPAIGN_SEED,), 2),
+             "full": (tuple(CAMPAIGN_SEED + i for i in range(4)), 20)}   # (seeds, episodes K)
 
 
 def parse_args(argv=None):
@@ -197,6 +201,9 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     spec = sample_episode(with_stress(scenario, r0, p0), args.seeds[0], ep)
     traj = [(spec, kept[(m, r0, p0, args.seeds[0], ep)]) for m in FIG12]
     figures.fig12_trajectories(traj, out / "fig12_trajectories.png")
+    from .campaign_table import campaign_rows, write_campaign
+    c_seeds, c_k = CAMPAIGNS["quick" if args.quick else "full"]
+    write_campaign(out, campaign_rows(scenario, c_seeds, c_k, policies), c_seeds, c_k)
     (out / "summary.json").write_text(json.dumps(summary(tables), indent=1) + "\n")
     wall = time.perf_counter() - t0
     report = results_md(tables, scenario_config(scenario), args.seeds, args.episodes, wall,
