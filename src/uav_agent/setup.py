@@ -21,6 +21,7 @@ setup(
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "agent = uav_agent.node:main",
+        "agents = uav_agent.container:main",
         "train = uav_agent.train_cli:main",
         "evaluate = uav_agent.evaluate_cli:main",
     ]},

@@ -27,10 +27,12 @@ def stressed_scenario(tmp_path):
     return save_scenario(base.replace(unreliable_ratio=0.4, p_drop=0.5), tmp_path / "stressed.yaml")
 
 
-def launch_system(tmp_path, domain_id, method, seed, scenario=None):
-    """One launch of the whole system; returns the EpisodeMetrics it recorded."""
+def launch_system(tmp_path, domain_id, method, seed, scenario=None, n_uavs=N_UAVS, extra=(),
+                  output=None):
+    """One launch of the whole system (`extra`: more launcher options); returns the
+    EpisodeMetrics it recorded (its output appended to the list `output`, if given)."""
     bag = tmp_path / f"{method}-{seed}.mcap"
-    cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", str(N_UAVS),
+    cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", str(n_uavs), *extra,
            "--episodes", str(EPISODES), "--seed", str(seed), "--method", method,
            "--domain-id", str(domain_id), "--record", str(bag),
            # the runner's planner always answers: so must the node, even on a loaded machine
@@ -43,6 +45,8 @@ def launch_system(tmp_path, domain_id, method, seed, scenario=None):
         out = err.stdout.decode() if isinstance(err.stdout, bytes) else (err.stdout or "")
         raise AssertionError(f"the launch did not finish in 240 s; its output ended:\n{out[-6000:]}") from None
     assert run.returncode == 0, run.stdout[-4000:]
+    if output is not None:
+        output.append(run.stdout)
     for lapse in ("answers lost", "applied without", "flying on the policy alone"):
         said = [line for line in run.stdout.splitlines() if lapse in line]
         assert not said, f"{lapse!r}:\n" + "\n".join(said[:10])

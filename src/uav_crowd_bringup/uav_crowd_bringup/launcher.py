@@ -39,6 +39,7 @@ class NodeSpec:
     required: bool = False  # the launch ends (cleanly) when this node exits with 0
     node_class: Optional[str] = None  # "module:Class" for the in-process mode
     derived: dict = field(default_factory=dict)  # the part of `parameters` set from launcher options
+    members: list = field(default_factory=list)  # a container's nodes (uav_crowd_bringup.containers)
 
 
 def find_executable(package: str, executable: str) -> Path:
@@ -73,7 +74,10 @@ def _format_value(value) -> str:
 
 
 def ros_args(spec: NodeSpec) -> list[str]:
-    """The `--ros-args` part of the command line for one node."""
+    """The `--ros-args` part of the command line for one node; for a container, one
+    `--ros-args ... --` group per member node (what uav_agent.container reads)."""
+    if spec.members:
+        return [arg for member in spec.members for arg in (*ros_args(member), "--")]
     args = ["--ros-args", "-r", f"__node:={spec.name}"]
     if spec.params_file:
         args += ["--params-file", str(spec.params_file)]
@@ -259,6 +263,7 @@ def run_in_process(specs: list[NodeSpec], domain_id: Optional[int] = None) -> in
 
 
 def main(argv: Optional[list[str]] = None) -> int:
+    from uav_crowd_bringup.containers import AUTO_PROCESSES, agents_per_process, contain, parse_agents_per_process
     from uav_crowd_bringup.system import add_system_arguments
 
     parser = argparse.ArgumentParser(prog="launch", description=__doc__.splitlines()[0],
@@ -270,6 +275,9 @@ def main(argv: Optional[list[str]] = None) -> int:
                         help="run every node in this process (an executor and thread each)")
     parser.add_argument("--stop-timeout", type=float, default=DEFAULT_STOP_TIMEOUT_S,
                         help="seconds a node gets to stop before it is killed")
+    parser.add_argument("--agents-per-process", type=parse_agents_per_process, default=None,
+                        metavar="K|auto", help="agent nodes per process (one executor each); "
+                        f"auto: 1 up to {AUTO_PROCESSES} UAVs, else about {AUTO_PROCESSES} processes")
     add_system_arguments(parser)
     args = parser.parse_args(argv)
     prepared = prepare(args)
@@ -279,6 +287,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     if args.in_process:
         os.environ.update(env)
         return run_in_process(specs, args.domain_id)
+    specs = contain(specs, agents_per_process(args.uavs, args.agents_per_process))
     return Launcher(specs, env, args.stop_timeout).run()
 
 
