@@ -29,7 +29,7 @@ from edge_orchestrator.core.messages import Participant
 from sim_world.core.distance import distance_field
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import resolve_scenarios
-from uav_agent import conversions as conv
+from uav_agent import conversions as conv, shared
 from uav_agent.core.agent_core import STATS, AgentEpisode
 from uav_agent.core.policy import load_policy
 from uav_agent.params import AGENT
@@ -78,9 +78,11 @@ class AgentNode(Node):
         self.pub_outcome = self.create_publisher(TaskOutcome, names.UAV_OUTCOME, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
         self.pub_action = self.create_publisher(UavAction, names.UAV_ACTION, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
         self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP)
-        self.create_subscription(WorldTick, names.WORLD_TICK, self._on_tick, qos.LOCKSTEP, event_callbacks=qos.QUIET_SUB)
-        self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS, self._on_assignments, qos.LOCKSTEP,
-                                 event_callbacks=qos.QUIET_SUB)
+        # the fleet-wide messages: raw, deserialized once per process (uav_agent.shared)
+        self.create_subscription(WorldTick, names.WORLD_TICK, shared.TICKS.callback(self._on_tick), qos.LOCKSTEP,
+                                 raw=True, event_callbacks=qos.QUIET_SUB)
+        self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS, shared.ASSIGNMENTS.callback(self._on_assignments),
+                                 qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)
         self.register_client = self.create_client(RegisterUav, names.SRV_REGISTER_UAV, qos_profile=qos.SERVICE)
         self.plan_client = self.create_client(PlanRoute, names.SRV_PLAN_ROUTE, qos_profile=qos.SERVICE)
         self.get_logger().info(f"UAV agent {self.uav_id}: {self.policy_name} policy, planner {self.planner}, "

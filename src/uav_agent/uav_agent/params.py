@@ -4,14 +4,15 @@ from __future__ import annotations
 
 from uav_agent.conversions import PLANNERS
 from uav_agent.core.policy import SHIPPED
+from uav_crowd_common.names import MAX_UAVS
 from uav_crowd_common.params import NodeParams, Param
 
 AGENT = NodeParams("uav_agent", "agent", "One UAV of the lockstep system (node and uav_id "
                    "uav_<i>), flying its tasks with a PPO or DQN policy along the planner's route.", (
-    Param("uav_index", 0, "index i of this UAV in the scenario (node and uav_id: uav_<i>)", low=0, high=199, read_only=True),
+    Param("uav_index", 0, "index i of this UAV in the scenario (node and uav_id: uav_<i>)", low=0, high=MAX_UAVS - 1, read_only=True),
     Param("scenario", "", "scenario file or folder (as the world's); empty: the paper default", read_only=True),
     Param("seed", 0, "base seed of every random draw (as the world's)", low=0, high=2**31 - 1, read_only=True),
-    Param("n_uavs", 5, "UAVs of the scenario (as the world's)", low=1, high=200, read_only=True),
+    Param("n_uavs", 5, "UAVs of the scenario (as the world's)", low=1, high=MAX_UAVS, read_only=True),
     Param("policy", "ppo8", "navigation policy checkpoint", choices=SHIPPED, read_only=True),
     Param("planner", "GA_ACO", "route planner the policy follows; none: fly to the task goal", choices=PLANNERS, read_only=True),
     Param("lookahead", 3, "local goal = the route cell this many cells past the furthest reached", low=1, high=1000, read_only=True),

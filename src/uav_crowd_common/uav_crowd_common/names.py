@@ -30,6 +30,7 @@ NODE_ORCHESTRATOR = "orchestrator"
 NODE_PLANNER = "planner"
 NODE_VIZ = "viz"          # an observer: never one of the lockstep peers
 NODE_AGENT_PREFIX = "uav_"
+MAX_UAVS = 200   # the largest fleet (n_uavs) the nodes accept: uav_0 .. uav_199
 
 
 def agent_name(index: int) -> str:

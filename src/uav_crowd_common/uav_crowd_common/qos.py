@@ -2,12 +2,20 @@
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from uav_crowd_common import names
+
 # Per-tick endpoints go without rclpy's default incompatible-QoS/type event handlers: each
 # handler is a waitable that the executor re-adds on every wake-up, a fifth of an agent's CPU
 # per tick (benchmarks/system_ticks.py). Our own endpoints all take their profiles from this
 # module, so they match; the map and the orchestrator's status subscription keep handlers.
 QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
 QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
+
+# A reader's keep-last history on a keyless topic is one queue for all of its writers: the
+# world's /uav/action and the orchestrator's /uav/status readers hold one message per UAV a
+# tick, and the next tick's may come before the executor has taken them all. Below 2N a
+# message would be replaced unseen (depth 100 dropped actions past 100 agents).
+FLEET_DEPTH = 2 * names.MAX_UAVS + 16
 
 # The map is published once per episode; late joiners must still get it.
 MAP = QoSProfile(
@@ -18,7 +26,7 @@ MAP = QoSProfile(
 )
 # Lockstep traffic: nothing may be dropped, and a tick's messages must all arrive.
 LOCKSTEP = QoSProfile(
-    depth=100,
+    depth=FLEET_DEPTH,
     history=HistoryPolicy.KEEP_LAST,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
@@ -44,7 +52,7 @@ def status(deadline_s: float) -> QoSProfile:
 
     period = Duration(nanoseconds=int(deadline_s * 1e9))
     return QoSProfile(
-        depth=100,
+        depth=FLEET_DEPTH,
         history=HistoryPolicy.KEEP_LAST,
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.VOLATILE,

@@ -161,7 +161,13 @@ class LockstepEpisode:
         return out
 
     def ready(self) -> bool:
-        return not self.done and self.has_world_tick() and not self.missing()
+        if self.done or not self.has_world_tick():
+            return False
+        # Asked once per message: while fewer UAVs have sent than missing() waits for (each
+        # owes a status), skip its O(N) walk, which made a tick O(N^2) (a fifth of N = 100's).
+        uavs, dropped = self._world[self.tick][0], self.orch.monitor.is_dropped
+        owing = sum(1 for u in uavs if u.in_contact and not dropped(u.uav_id))
+        return len(self._msgs.get(self.tick, ())) >= owing and not self.missing()
 
     def apply(self) -> TickResult:
         """Apply the pending tick with what has arrived (whatever is missing is reported lost)."""

@@ -40,7 +40,7 @@ from .scene import Scene
 VIEW = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                   durability=DurabilityPolicy.VOLATILE)
 # Inputs: reliable, volatile, no deadline: compatible with every publisher of the system.
-INPUT = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+INPUT = QoSProfile(depth=qos.FLEET_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
 LATCHED_INPUTS = {names.WORLD_MAP: qos.MAP, names.ORCH_PAYMENTS: qos.EPISODE_RESULTS,
                   names.ORCH_METRICS: qos.EPISODE_RESULTS}
