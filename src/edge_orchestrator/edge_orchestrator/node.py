@@ -37,6 +37,7 @@ from edge_orchestrator.core.validation import Rejected
 from edge_orchestrator.lockstep_mode import LockstepMixin
 from edge_orchestrator.params import CORE_MODE, ORCHESTRATOR
 from uav_crowd_common import names, qos
+from uav_crowd_common.drain import create_drained_subscription
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
 
@@ -86,10 +87,10 @@ class OrchestratorNode(LockstepMixin, Node):
                                             incompatible_qos=self._on_incompatible_qos)
         on_status = (lambda m: self._lockstep_report(m, "status")) if lock else self._on_status
         on_outcome = (lambda m: self._lockstep_report(m, "outcome")) if lock else self._on_outcome
-        self.create_subscription(UavStatus, names.UAV_STATUS, on_status,
-                                 qos.status(p["heartbeat_deadline_s"]), event_callbacks=events)
-        self.create_subscription(TaskOutcome, names.UAV_OUTCOME, on_outcome, qos.LOCKSTEP,
-                                 event_callbacks=qos.QUIET_SUB)
+        create_drained_subscription(self, UavStatus, names.UAV_STATUS, on_status,
+                                    qos.status(p["heartbeat_deadline_s"]), event_callbacks=events)
+        create_drained_subscription(self, TaskOutcome, names.UAV_OUTCOME, on_outcome, qos.LOCKSTEP,
+                                    event_callbacks=qos.QUIET_SUB)
         if lock:
             self._setup_lockstep(CORE_MODE[p["mode"]])
             self.get_logger().info(

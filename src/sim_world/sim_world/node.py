@@ -25,6 +25,7 @@ from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import resolve_scenarios
 from sim_world.params import WORLD
 from uav_crowd_common import names, qos
+from uav_crowd_common.drain import create_drained_subscription
 from uav_crowd_common.graph import REPORT_EVERY_S, missing_endpoints, missing_peers
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
@@ -64,8 +65,8 @@ class WorldNode(Node):
         # a second subscription in this process would receive each of them again.
         self._record_clock = self._share(names.CLOCK, Clock, self.pub_clock.qos_profile)
         self._record_tick = self._share(names.WORLD_TICK, WorldTick, qos.LOCKSTEP)
-        self.create_subscription(UavAction, names.UAV_ACTION, self._taken(names.UAV_ACTION, UavAction, self._on_action),
-                                 qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)
+        create_drained_subscription(self, UavAction, names.UAV_ACTION, self._taken(names.UAV_ACTION, UavAction, self._on_action),
+                                    qos.LOCKSTEP, with_info=True, raw=True, event_callbacks=qos.QUIET_SUB)
         self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS,
                                  self._taken(names.ORCH_ASSIGNMENTS, AssignmentArray, self._on_assignments),
                                  qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)

@@ -102,6 +102,7 @@ class LockstepEpisode:
         self.tick = 0            # the next tick to apply
         self.done = False
         self._world: dict[int, tuple] = {}
+        self._in_contact: dict[int, int] = {}   # tick -> UAVs in contact in its world tick
         self._msgs: dict[int, dict] = collections.defaultdict(lambda: collections.defaultdict(list))
         self.stale = 0           # messages for a tick already applied (never applied late)
 
@@ -120,6 +121,7 @@ class LockstepEpisode:
         if self._stale(tick) or int(tick) in self._world:
             return False
         self._world[int(tick)] = (list(uavs), int(uav_steps), int(collision_events))
+        self._in_contact[int(tick)] = sum(1 for u in uavs if u.in_contact)
         return True
 
     def offer(self, tick: int, uav_id: str, kind: str, seq: int, envelope) -> bool:
@@ -137,6 +139,7 @@ class LockstepEpisode:
     def skip(self) -> None:
         """Drop the pending tick unapplied (the node's last resort when applying it failed)."""
         self._world.pop(self.tick, None)
+        self._in_contact.pop(self.tick, None)
         self._msgs.pop(self.tick, None)
         self.tick += 1
 
@@ -163,11 +166,11 @@ class LockstepEpisode:
     def ready(self) -> bool:
         if self.done or not self.has_world_tick():
             return False
-        # Asked once per message: while fewer UAVs have sent than missing() waits for (each
-        # owes a status), skip its O(N) walk, which made a tick O(N^2) (a fifth of N = 100's).
-        uavs, dropped = self._world[self.tick][0], self.orch.monitor.is_dropped
-        owing = sum(1 for u in uavs if u.in_contact and not dropped(u.uav_id))
-        return len(self._msgs.get(self.tick, ())) >= owing and not self.missing()
+        # Asked once per message: while fewer UAVs have sent than missing() can wait for (each
+        # UAV in contact and not dropped owes a status), skip its O(N) walk, which made a tick
+        # O(N^2) (a fifth of N = 100's).
+        owing_at_least = self._in_contact[self.tick] - len(self.orch.monitor.dropped)
+        return len(self._msgs.get(self.tick, ())) >= owing_at_least and not self.missing()
 
     def apply(self) -> TickResult:
         """Apply the pending tick with what has arrived (whatever is missing is reported lost)."""
@@ -176,6 +179,7 @@ class LockstepEpisode:
         t, orch = self.tick, self.orch
         lost = self.missing()
         uavs, uav_steps, collisions = self._world.pop(t)
+        self._in_contact.pop(t, None)
         per = {u: sorted(m, key=lambda x: x[0]) for u, m in self._msgs.pop(t, {}).items()}
         order = sorted(per, key=uav_order)
         res = TickResult(t, False, lost=lost)
