@@ -23,7 +23,10 @@ Views (the viz node, on in every launch above): viz_overhead_ratio_n10 = the med
 of N = 10 processes with the viz node ÷ without it (--no-viz), launches taken in turn off/on
 in the same run (target <= 1.2); `--viz-overhead` runs only that part, with --viz-repeats pairs.
 Every process: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, ROS_DOMAIN_ID (default 101 + pid % 100).
+Fleets (--fleets, default 100,200): agents in containers, benchmarks/fleet_scale.py; with
+busy_tick_over_floor_n10 = the busy tick at N = 10 in processes / twice the 10-way fan-out.
 Usage: python benchmarks/system_ticks.py [--quick] [--uavs 3,10,50] [--modes processes,in_process]
+       [--fleets 100,200]
        python benchmarks/system_ticks.py --viz-overhead [--viz-repeats 2]
 Last line: one JSON object.
 """
@@ -170,13 +173,16 @@ def pingpong_and_recorder(n_trips: int, n_burst: int) -> dict:
 
 
 # ------------------------------------------------------------------ the system runs
-def write_scenarios(folder: pathlib.Path, n: int, idle_ticks: int) -> pathlib.Path:
+def write_scenarios(folder: pathlib.Path, n: int, idle_ticks: int, busy_tasks: int = 0,
+                    busy_ticks: int = 0) -> pathlib.Path:
+    """busy_tasks: 3N unless given; busy_ticks: the busy episode's t_max (0: the default)."""
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "0_idle.yaml").write_text(
         f"kind: scenario\nname: bench_idle\nn_uavs: {n}\nn_tasks: 1\nt_max: {idle_ticks}\n"
         "energy_budget: 0.5\ntasks: {deadline: [100000, 100000]}\n")
     (folder / "1_busy.yaml").write_text(
-        f"kind: scenario\nname: bench_busy\nn_uavs: {n}\nn_tasks: {3 * n}\n")
+        f"kind: scenario\nname: bench_busy\nn_uavs: {n}\nn_tasks: {busy_tasks or 3 * n}\n"
+        + (f"t_max: {busy_ticks}\n" if busy_ticks else ""))
     return folder
 
 
@@ -209,8 +215,9 @@ def tick_figures(times: list) -> dict:
 
 
 def run_system(mode: str, n: int, idle_ticks: int, tmp: pathlib.Path, timeout_s: float,
-               busy: bool = True, viz: bool = True, tag: str = "") -> dict:
-    scen = write_scenarios(tmp / f"scen_{n}", n, idle_ticks)
+               busy: bool = True, viz: bool = True, tag: str = "", scenarios=None) -> dict:
+    """One launch; start_s: launch to the first WorldTick; cpu_s: CPU of every process of it."""
+    scen = scenarios or write_scenarios(tmp / f"scen_{n}", n, idle_ticks)
     bag = tmp / f"{mode}_{n}{tag}.mcap"
     cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", str(n), "--episodes", "2" if busy else "1",
            "--seed", "0", "--scenario", str(scen), "--record", str(bag),
@@ -221,9 +228,9 @@ def run_system(mode: str, n: int, idle_ticks: int, tmp: pathlib.Path, timeout_s:
         cmd.append("--in-process")
     if not viz:
         cmd.append("--no-viz")
-    t0 = time.perf_counter()
+    t0, epoch0, cpu0 = time.perf_counter(), time.time(), _children_cpu_s()
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, cwd=ROOT)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, _children_cpu_s() - cpu0
     lost = run.stdout.count("answers lost") + run.stdout.count("applied without")
     if run.returncode != 0 and not bag.exists():
         why = [ln for ln in run.stdout.splitlines() if "error" in ln.lower() or "crashed" in ln]
@@ -234,7 +241,16 @@ def run_system(mode: str, n: int, idle_ticks: int, tmp: pathlib.Path, timeout_s:
         return {"error": f"exit {run.returncode}", "wall_s": wall}
     return {"idle": tick_figures(eps.get(0, [])), "busy": tick_figures(eps.get(1, [])),
             "busy_gaps": tick_gaps(eps.get(1, [])),
+            "start_s": min(t[0] for t in eps.values()) - epoch0 if eps else None,
+            "cpu_s": cpu, "ticks_all": sum(len(t) for t in eps.values()),
             "wall_s": wall, "loss_lines": lost, "exit": run.returncode}
+
+
+def _children_cpu_s() -> float:
+    import resource
+
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
 
 
 def viz_overhead(n: int, idle_ticks: int, tmp: pathlib.Path, repeats: int, on_runs=()) -> dict:
@@ -268,6 +284,8 @@ def main() -> None:
     parser.add_argument("--uavs", default=None, help="comma-separated N (default 3,10,50)")
     parser.add_argument("--modes", default="processes,in_process")
     parser.add_argument("--trips", type=int, default=None, help="ping-pong round trips")
+    parser.add_argument("--fleets", default=None, help="comma-separated fleets in agent containers "
+                        "(benchmarks/fleet_scale.py; default 100,200, none with --quick; '' none)")
     parser.add_argument("--viz-overhead", action="store_true", help="only the viz node's cost (N = 10)")
     parser.add_argument("--viz-repeats", type=int, default=2, help="off/on launch pairs for --viz-overhead")
     args = parser.parse_args()
@@ -282,6 +300,10 @@ def main() -> None:
         return
     ns = [int(x) for x in (args.uavs or ("3,10" if args.quick else "3,10,50")).split(",")]
     modes = args.modes.split(",")
+    from fleet_scale import FLEETS, fleet_figures, run_fleets
+
+    fleet_ns = [int(x) for x in (args.fleets if args.fleets is not None else
+                                 ("" if args.quick else ",".join(map(str, FLEETS)))).split(",") if x]
     trips = args.trips or (300 if args.quick else 1000)
     print(f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, loopback discovery; N = {ns}, modes {modes}",
           flush=True)
@@ -322,6 +344,7 @@ def main() -> None:
                         line += (f"  {wl} {f['ticks_per_s']:6.1f} ticks/s (median {f['median_ms']:.1f} ms,"
                                  f" p95 {f['p95_ms']:.1f} ms, {f['ticks']} ticks)")
                 print(line + f"  [launch {r['wall_s']:.0f} s{', LOSS' if r['loss_lines'] else ''}]", flush=True)
+        fleets = run_fleets(run_system, write_scenarios, fleet_ns, tmp)
         viz = {"ratio": None}
         if 10 in ns and "processes" in modes and "error" not in results["processes/10"]:
             viz = viz_overhead(10, 60 if args.quick else 150, tmp, 1, on_runs=[results["processes/10"]])
@@ -359,6 +382,7 @@ def main() -> None:
                                     "dds_recorded": dds["recorded"], "dds_published": dds["published"]},
         "loss_lines": {k: r.get("loss_lines") for k, r in results.items()},
         "viz_overhead_ratio_n10": None if viz["ratio"] is None else round(viz["ratio"], 3),
+        **fleet_figures(fleets, fig("busy", "median_ms").get("processes", {}).get("10"), fan10),
     }))
 
 
