@@ -58,6 +58,7 @@ def fleet_figures(fleets: dict, busy_median_n10_ms, fanout10_ms) -> dict:
         out[f"idle_ticks_per_s_n{n}"] = round(r["idle"]["ticks_per_s"], 2) if ok and r["idle"].get("ticks_per_s") else None
         out[f"cpu_ms_per_tick_n{n}"] = round(r["cpu_s"] / max(r["ticks_all"], 1) * 1e3) if ok else None
         out[f"processes_n{n}"] = r.get("processes")
+        out[f"loss_lines_n{n}"] = r.get("loss_lines")
     for key, (op, target) in TARGETS.items():
         v = out.get(key)
         if v is not None:

@@ -2,15 +2,15 @@
 
 Each agent is still its own rclpy node (uav_agent.node.AgentNode) with its own name,
 parameters and credentials; what they share is the process, its DDS participant (one per
-context: a fleet of 200 agents in 8 containers is 8 participants for discovery, not 200),
-one torch import and one executor thread. The command line holds one `--ros-args ... --`
+context: a fleet of 200 agents in 10 containers is 10 participants for discovery, not 200),
+one interpreter with its imports, and one executor thread. The command line holds one `--ros-args ... --`
 group per agent, each exactly what `agent` alone would get:
 
     agents --ros-args -r __node:=uav_0 -p uav_index:=0 ... -- --ros-args -r __node:=uav_1 ... --
 
 The launcher builds these (`--agents-per-process K`, uav_crowd_bringup.launcher.ros_args;
-docs/running.md). An argument before
-the first group (`--debug`, `--help`) is the container's own.
+docs/running.md). An argument before the first group (`--debug`, `--help`) is the
+container's own.
 """
 from __future__ import annotations
 

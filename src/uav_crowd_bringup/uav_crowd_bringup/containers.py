@@ -1,6 +1,6 @@
 """Agent containers: K agent nodes in one process (uav_agent's `agents` executable).
 
-A process per UAV costs a Python interpreter, a torch import and a DDS participant each: at
+A process per UAV costs a Python interpreter with its imports and a DDS participant each: at
 N = 50 that start took 54 s on 2 cores, and every participant discovers every other one.
 `--agents-per-process K` groups the agents K to a process instead; each keeps its own node
 name, parameters and credentials, so the lockstep protocol and the outcomes do not change.

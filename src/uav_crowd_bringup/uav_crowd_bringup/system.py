@@ -71,6 +71,13 @@ def _per_node(items: list[str], what: str) -> dict[str, dict]:
     return table
 
 
+def first_tick_wait(n_uavs: int) -> dict:
+    """first_tick_timeout_s of the world, orchestrator and agents above 100 UAVs: N / 10 s
+    (tick 0 waits while every agent registers, one service call each; 200 took 5-7 s of the
+    default 10 s on a loaded 2-core machine). Nothing is set up to 100 (the nodes' default)."""
+    return {"first_tick_timeout_s": n_uavs / 10.0} if n_uavs > 100 else {}
+
+
 def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
     """The nodes of a launch (checked by uav_crowd_bringup.checks.plan_launch)."""
     params = _per_node(args.param, "param")
@@ -88,6 +95,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
 
     m = method_parameters(args.method)
     episode = {"seed": args.seed, "scenario": args.scenario, "n_uavs": args.uavs}
+    tick0 = first_tick_wait(args.uavs)
     specs = []
     if "world" in wanted:
         specs.append(spec("sim_world", "world_node", names.NODE_WORLD,
@@ -96,7 +104,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
                                  "record": args.record,
                                  # launched without the planner: do not wait for it
                                  **({} if "planner" in wanted else {"wait_for_planner": False}),
-                                 "wait_for_viz": bool(getattr(args, "viz", True))}))
+                                 "wait_for_viz": bool(getattr(args, "viz", True)), **tick0}))
     if "world" in wanted and getattr(args, "viz", True):
         # the views go with the world; an observer, started early so that the recorder has its
         # topics before tick 0
@@ -106,7 +114,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
         specs.append(spec("edge_orchestrator", "orchestrator", names.NODE_ORCHESTRATOR,
                           "edge_orchestrator.node:OrchestratorNode",
                           extra={"seed": args.seed, "method": args.method, **m["orchestrator"],
-                                 "ledger_path": ledger_path(args)}))
+                                 "ledger_path": ledger_path(args), **tick0}))
     if "planner" in wanted:
         specs.append(spec("planner_node", "planner", names.NODE_PLANNER,
                           "planner_node.node:PlannerNode",
@@ -115,7 +123,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
         for i in range(args.uavs):
             specs.append(spec("uav_agent", "agent", names.agent_name(i),
                               "uav_agent.node:AgentNode",
-                              extra={**episode, "uav_index": i, **m["agent"]}))
+                              extra={**episode, "uav_index": i, **m["agent"], **tick0}))
     return specs
 
 
