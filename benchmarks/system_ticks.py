@@ -381,6 +381,9 @@ def main() -> None:
                                     "dds_end_to_end": round(dds["messages_per_s"]),
                                     "dds_recorded": dds["recorded"], "dds_published": dds["published"]},
         "loss_lines": {k: r.get("loss_lines") for k, r in results.items()},
+        # CPU of every process of the launch / its ticks, start-up included (an upper bound)
+        "cpu_ms_per_tick": {k: round(r["cpu_s"] / max(r["ticks_all"], 1) * 1e3) for k, r in results.items()
+                            if "cpu_s" in r},
         "viz_overhead_ratio_n10": None if viz["ratio"] is None else round(viz["ratio"], 3),
         **fleet_figures(fleets, fig("busy", "median_ms").get("processes", {}).get("10"), fan10),
     }))
