@@ -22,7 +22,8 @@ and end to end: the child bursts Int64 messages over DDS into a GraphRecorder he
 Views (the viz node, on in every launch above): viz_overhead_ratio_n10 = the median busy tick
 of N = 10 processes with the viz node ÷ without it (--no-viz), launches taken in turn off/on
 in the same run (target <= 1.2); `--viz-overhead` runs only that part, with --viz-repeats pairs.
-Every process: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, ROS_DOMAIN_ID (default 101 + pid % 100).
+Above 10 UAVs the launcher's `--agents-per-process auto` puts the agents in containers
+(N = 50: 5 processes of 10 agents). Every process: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, ROS_DOMAIN_ID (default 101 + pid % 100).
 Fleets (--fleets, default 100,200): agents in containers, benchmarks/fleet_scale.py; with
 busy_tick_over_floor_n10 = the busy tick at N = 10 in processes / twice the 10-way fan-out.
 Usage: python benchmarks/system_ticks.py [--quick] [--uavs 3,10,50] [--modes processes,in_process]

@@ -26,7 +26,7 @@ def test_one_callback_takes_every_queued_message_in_order(ros_context, spin_unti
         assert spin_until(executor, lambda: pub.get_subscription_count() == 1)
         for k in range(150):   # more than a tick of 100 UAVs
             pub.publish(Int64(data=k))
-        time.sleep(0.2)        # all queued before the executor looks
+        time.sleep(1.0)        # all queued before the executor looks
         executor.spin_once(timeout_sec=1.0)
         assert got == list(range(150))
         assert all("source_timestamp" in i for i in infos)

@@ -38,7 +38,7 @@ def node_groups(argv: list[str]) -> tuple[list[str], list[list[str]]]:
             groups.append(current)
             current = None
         elif arg == ROS_ARGS:
-            raise ValueError("agents: a --ros-args group must end with -- before the next one")
+            raise ValueError("a --ros-args group must end with -- before the next one")
         else:
             current.append(arg)
     if current is not None:
