@@ -16,7 +16,10 @@ from launched import Launched
 from uav_crowd_bringup.keystore_cli import create_system_keystore
 
 HERE = os.path.dirname(__file__)
+# the planner always answers (as in the parity tests): an outcome then depends on what the
+# messages say, not on how long a loaded machine takes to plan
 ARGS = ("--uavs", "2", "--episodes", "3", "--seed", "5", "--no-viz")
+PLANNER_WAIT = ("--param", "all:planner_timeout_s=30")   # for a launch with the agents
 
 
 def _launch(keystore: str, record: str, *extra: str) -> Launched:
@@ -65,7 +68,7 @@ def clean(tmp_path_factory):
     d = tmp_path_factory.mktemp("rogue")
     keystore = str(d / "keystore")
     create_system_keystore(keystore, 2)
-    text = _finish(_launch(keystore, str(d / "clean.mcap")))
+    text = _finish(_launch(keystore, str(d / "clean.mcap"), *PLANNER_WAIT))
     return keystore, str(d / "clean.mcap"), text, d
 
 
@@ -80,7 +83,7 @@ def _with_rogue(clean, name: str, *rogue_args: str) -> str:
         assert rogue.until(lambda: rogue.find("^rogue: up"), 30.0), rogue.text()
         infra = _launch(keystore, str(d / f"{name}.mcap"), "--force", "--nodes", "world,orchestrator,planner")
         assert rogue.until(lambda: rogue.find("^rogue: sees "), 30.0), rogue.text() + infra.text()
-        agents = _launch(keystore, str(d / f"{name}-agents.mcap"), "--nodes", "agents")
+        agents = _launch(keystore, str(d / f"{name}-agents.mcap"), "--nodes", "agents", *PLANNER_WAIT)
         text = _finish(infra)
         agents.stop()   # agents of a split launch wait for more episodes until stopped
         text += "\n" + agents.text()
