@@ -10,8 +10,7 @@ import json
 from typing import Callable, Mapping, Optional
 
 from uav_crowd_common import names
-
-from uav_crowd_common.security.framing import first_seq
+from uav_crowd_common.security.framing import next_seq
 
 from .credentials import Credential, CredentialAuthority, make_throwaway_secret
 from .messages import Participant
@@ -51,12 +50,11 @@ def secret_from(keystore) -> Optional[bytes]:
     return raw.strip() if raw is not None else None
 
 
-
 class TimedParticipant(Participant):
     """A Participant whose sequence is the wall clock's microseconds (or one more than the
     last, when later), as a seal's: receivers can refuse reports of an earlier launch."""
 
     def sign(self, body: dict, seq: Optional[int] = None):
         if seq is None:
-            self.seq = seq = max(self.seq + 1, first_seq())
+            self.seq = seq = next_seq(self.seq)
         return super().sign(body, seq)

@@ -30,6 +30,11 @@ def first_seq() -> int:
     return time.time_ns() // 1000
 
 
+def next_seq(last: int) -> int:
+    """The sequence after `last`: the wall clock's microseconds, or one more than last."""
+    return max(last + 1, first_seq())
+
+
 def signed_bytes(signer: str, seq: int, payload: bytes) -> bytes:
     """len(signer) | signer | seq | payload: the id is length-prefixed so the boundary
     between id and payload cannot be shifted."""

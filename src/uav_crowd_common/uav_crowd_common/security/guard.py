@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from uav_crowd_common.security import keys
-from uav_crowd_common.security.framing import BadField, canonical, first_seq, signed_bytes
+from uav_crowd_common.security.framing import BadField, canonical, first_seq, next_seq, signed_bytes
 from uav_crowd_common.security.keystore import Directory, Identity
 from uav_crowd_common.security.policy import Policy
 
@@ -62,7 +62,7 @@ class Guard:
         """(signer, seq, signature) for msg on `name`; `bound`: bytes the signature also
         covers (a reply's request)."""
         with self._lock:
-            seq = max(self._next[name] + 1, first_seq())
+            seq = next_seq(self._next[name])
             self._next[name] = seq
         data = signed_bytes(self.identity.id, seq, self._payload(name, msg, bound, finite=False))
         return self.identity.id, seq, keys.sign(self.identity.key, data)
