@@ -28,6 +28,7 @@ from sim_world.core.batch import BatchWorld
 from sim_world.core.distance import distance_fields
 from sim_world.core.lockstep import WorldStepper, submission
 from sim_world.core.observation import observe, observer_for
+from sim_world.core.operations import arriving
 from sim_world.core.scenario import sample_episode
 
 from uav_agent.core.agent_core import AgentEpisode, dispatch_indices, in_air
@@ -53,6 +54,7 @@ class EpisodeResult:
     episode_index: int
     payments: dict = field(default_factory=dict)
     t_end: int = 0
+    ops: object = None   # operations mode: edge_orchestrator.core.ops_metrics.OpsMetrics
 
 
 def resolve_policy(name_or_policy):
@@ -82,6 +84,7 @@ class _Episode:
             authority = campaign.authority
             self.lockstep = next_episode(campaign, spec.seed, spec.episode_index)
         orch = self.orch = self.lockstep.orch
+        self.lockstep.operations = spec.config.operations is not None
         self.agents = [AgentEpisode(spec, i, Participant(authority.issue(agent_name(i), 0.0)),
                                     method.lookahead, method.planner) for i in range(self.n)]
         for a in self.agents:   # the agents' registration before tick 0
@@ -90,24 +93,31 @@ class _Episode:
                                                u.energy_capacity, u.rep_prior),
                           a.participant.credential.token, 0.0)
             a.registered_with(orch.registry.uavs[a.uav_id].status.rep)
-        for task in spec.tasks:  # the world's submissions, in order
-            sub = submission(task)
-            orch.submit_task(sub["task_id"], sub["goal"], sub["urgency"], sub["payload_req"],
-                             sub["deadline_tick"], sub["value"], 0.0,
-                             region_radius=sub["region_radius"])
+        self.submit(0)
         self.ids = [a.uav_id for a in self.agents]
         self.traj = [[tuple(int(v) for v in c)] for c in spec.starts]
         self.events: list = []
         self.views: list = []
         self.air: list = []
-        self.done, self.t_end, self.report = False, spec.config.t_max, None
+        self.done, self.t_end, self.report, self.ops = False, spec.config.t_max, None, None
 
     def log(self, t, kind, uav=None, task=None, **detail):
         self.events.append({"t": int(t), "kind": kind, "uav": uav, "task": task, **detail})
 
+    def submit(self, t: int) -> None:
+        """The world's submissions of the tasks arriving at tick t, in order (all at tick 0 but
+        in operations mode); deadline_tick counts from the episode start, as on the wire."""
+        for task in arriving(self.spec, t):
+            sub = submission(task)
+            self.orch.submit_task(sub["task_id"], sub["goal"], sub["urgency"], sub["payload_req"],
+                                  sub["deadline_tick"] - t, sub["value"], float(t),
+                                  region_radius=sub["region_radius"])
+
     def dispatch(self, t: int) -> None:
         """Tick t up to the agents' actions: reports, the orchestrator's tick, assignments, routes."""
         ep = self.lockstep
+        if t > 0:
+            self.submit(t)
         self.views = views = self.stepper.views()
         for i, a in enumerate(self.agents):
             if a.silent:
@@ -121,7 +131,7 @@ class _Episode:
         for uid in res.dropped:
             self.log(t, "dropout_detected", uid, None)
         if res.done:   # the world node stops stepping this episode; here its row stands still
-            self.done, self.t_end, self.report = True, t, res.report
+            self.done, self.t_end, self.report, self.ops = True, t, res.report, res.ops
             self.stepper.world.deactivate([self.b] * self.n, list(range(self.n)))
             self.log(t, "end")
             return
@@ -180,7 +190,7 @@ class _Episode:
         rep = self.report
         return EpisodeResult(rep.metrics, [np.array(tr, dtype=np.int64) for tr in self.traj], self.events,
                              self.method.name, int(self.spec.seed), int(self.spec.episode_index),
-                             dict(rep.payments), self.t_end)
+                             dict(rep.payments), self.t_end, self.ops)
 
 
 class _FieldCache:

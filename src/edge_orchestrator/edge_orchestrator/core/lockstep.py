@@ -19,6 +19,7 @@ from uav_crowd_common.seeding import rng_for
 
 from .dispatch import DispatchParams
 from .incentives import IncentiveParams
+from .ops_metrics import OpsMetrics, facade_ops_metrics
 from .orchestrator import EpisodeReport, Orchestrator, OrchestratorConfig
 from .task_pool import TERMINAL_STATES
 from .validation import Rejected
@@ -92,6 +93,7 @@ class TickResult:
     rejected: list = field(default_factory=list)         # (uav_id, kind, reason text)
     lost: dict = field(default_factory=dict)             # uav_id -> (statuses, outcomes) missing
     report: Optional[EpisodeReport] = None
+    ops: Optional[OpsMetrics] = None                     # operations mode, at the end
 
 
 class LockstepEpisode:
@@ -105,6 +107,7 @@ class LockstepEpisode:
         self._in_contact: dict[int, int] = {}   # tick -> UAVs in contact in its world tick
         self._msgs: dict[int, dict] = collections.defaultdict(lambda: collections.defaultdict(list))
         self.stale = 0           # messages for a tick already applied (never applied late)
+        self.operations = False  # operations mode: tasks keep arriving, the run lasts to t_max
 
     @property
     def t_max(self) -> int:
@@ -190,12 +193,14 @@ class LockstepEpisode:
                 self._feed(u, per[u][:cut], t, res)
                 per[u] = per[u][cut:]
         # the runner checks for the end after a step's outcomes, so never at tick 0
-        all_done = t > 0 and all(x.state in TERMINAL_STATES for x in orch.pool.tasks.values())
+        all_done = not self.operations and t > 0 and all(
+            x.state in TERMINAL_STATES for x in orch.pool.tasks.values())
         for u in order:
             self._feed(u, per[u], t, res)
         if all_done or t >= self.t_max:
             res.done, self.done = True, True
             res.report = orch.end_episode(float(t), uav_steps, collisions)
+            res.ops = facade_ops_metrics(orch, t) if self.operations else None
             return res
         held = {u: r.task_id for u, r in orch.registry.uavs.items() if r.task_id is not None}
         res.dropped = orch.check_deadlines(float(t))

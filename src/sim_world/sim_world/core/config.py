@@ -132,6 +132,8 @@ class ScenarioConfig:
         window as long as the missions (tens of ticks) makes the dropout sweep bite.
     Task payloads are drawn uniform in [lo, min(hi, the pool's largest payload capacity)], so
     some UAV of the pool can carry every task (Eq. 13 then decides which).
+    operations: None (an episode of n_tasks tasks), or operations mode's OperationsConfig
+        (ops_config.py: a Poisson task stream; its duration becomes t_max).
     """
 
     grid_size: int = 16
@@ -164,6 +166,7 @@ class ScenarioConfig:
     tasks: TaskDistribution = field(default_factory=TaskDistribution)
     max_resamples: int = 1000
     seed: int = 0
+    operations: Any = None
 
     def __post_init__(self) -> None:
         _range("grid_size", self.grid_size, MIN_GRID, MAX_GRID, integer=True)
@@ -205,6 +208,9 @@ class ScenarioConfig:
             raise ConfigError("n_uavs", f"must be in [1, {free - 1}] (free cells minus the region "
                                         f"center) for this grid and obstacle count, got {self.n_uavs}")
         self._coerce_nested()
+        if self.operations is not None:
+            from .ops_config import coerce   # it imports this module
+            coerce(self)
 
     def _check_family(self) -> None:
         """Family parameters that cannot make a map on this grid are refused by name."""
@@ -258,6 +264,8 @@ class ScenarioConfig:
     def to_dict(self) -> dict:
         """Plain dict (lists, not tuples) that from_dict and the scenario files accept."""
         d = asdict(self)
+        if d["operations"] is None:   # an episode config's dict as it was before operations mode
+            del d["operations"]
         return _listify(d)
 
     @classmethod

@@ -14,6 +14,7 @@ import numpy as np
 from uav_crowd_common.names import task_name
 
 from .batch import BatchWorld, StepInfo
+from .operations import Depot
 from .scenario import EpisodeSpec
 
 
@@ -67,6 +68,7 @@ class WorldStepper:
         self.last: Optional[StepInfo] = None
         self.comm_losses = 0  # answers that did not come before the tick deadline
         self.misses = [0] * spec.n_uavs  # ticks in a row each UAV in contact did not answer
+        self.depot = Depot.of(spec)      # operations mode: UAVs recharge there
 
     @property
     def n_uavs(self) -> int:
@@ -134,6 +136,8 @@ class WorldStepper:
         """The (possibly batched) world step that applied this row's actions happened."""
         self.last = info
         self.tick += 1
+        if self.depot is not None:
+            self.depot.recharge(self.world, self.b, self.n_uavs, info.acted)
 
     def step(self, intents: dict[int, Intent]) -> StepInfo:
         """apply() and advance this stepper's own world (B = 1) one step."""

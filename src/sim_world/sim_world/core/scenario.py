@@ -205,14 +205,14 @@ def _draw_profiles(cfg: ScenarioConfig, seed: int, ep: int, n: int) -> tuple:
 
 
 def _draw_tasks(cfg: ScenarioConfig, rng: np.random.Generator, goal_cells: np.ndarray,
-                max_payload: float) -> tuple:
-    """Tasks at region cells; payloads capped at the pool's largest capacity, so every task
-    has a UAV that can carry it."""
+                max_payload: float, n: int | None = None) -> tuple:
+    """n (default cfg.n_tasks) tasks at region cells; payloads capped at the pool's largest
+    capacity, so every task has a UAV that can carry it."""
     td = cfg.tasks
     p_hi = min(td.payload[1], max_payload)
     p_lo = min(td.payload[0], p_hi)
     out = []
-    for j in range(cfg.n_tasks):
+    for j in range(cfg.n_tasks if n is None else n):
         goal = goal_cells[rng.integers(len(goal_cells))]
         lo, hi = td.urgency
         urgency = hi - (hi - lo) * rng.random()  # in (lo, hi]: urgency is never 0
@@ -273,6 +273,8 @@ def sample_episode(source: ScenarioConfig | FixedMap, seed_or_rng=None, episode_
     ep = int(episode_index)
     if isinstance(source, FixedMap):
         cfg = source.config
+        if cfg.operations is not None:
+            raise ConfigError("operations", "operations mode draws its maps: give a scenario, not a fixed map")
         stress = _draw_stress(cfg, seed, ep, len(source.starts), pool)
         uavs = pool.profiles if pool is not None else (
             source.uavs or _draw_profiles(cfg, seed, ep, len(source.starts)))
@@ -295,8 +297,12 @@ def sample_episode(source: ScenarioConfig | FixedMap, seed_or_rng=None, episode_
     uavs = pool.profiles if pool is not None else _draw_profiles(cfg, seed, ep, cfg.n_uavs)
     tasks = _draw_tasks(cfg, rng_for(seed, ep, "tasks"), goal_cells,
                         max(u.payload_capacity for u in uavs))
-    return EpisodeSpec(cfg, seed, ep, grid, starts, uavs, tasks,
+    spec = EpisodeSpec(cfg, seed, ep, grid, starts, uavs, tasks,
                        depot=depot, resamples=attempt, **_draw_stress(cfg, seed, ep, cfg.n_uavs, pool))
+    if cfg.operations is not None:   # the task stream replaces the episode's tasks
+        from .operations import with_stream   # it imports this module
+        spec = with_stream(spec, goal_cells)
+    return spec
 
 
 def sample_episodes(source, seed=None, count: int = 1, start: int = 0) -> list:

@@ -24,6 +24,8 @@ from typing import Iterable, NamedTuple, Optional, Sequence
 
 from edge_orchestrator.core.messages import Participant, SignedEnvelope, outcome_body, status_body
 from sim_world.core.lockstep import Intent, UavView
+from sim_world.core.operations import Depot
+from uav_agent.core.homing import Homing
 from uav_agent.core.mission import Outcome, StepFlags, UavMission
 from uav_crowd_common.names import agent_index, agent_name, task_name
 from uav_crowd_common.seeding import rng_for
@@ -126,6 +128,8 @@ class AgentEpisode:
         self._flew = False              # the last action flew: a step on the task was taken
         self._new_target = False        # a task taken whose target the world has not been told
         self._used_planner = False      # the current task follows a planner route
+        depot = Depot.of(spec)
+        self.home = Homing(depot) if depot is not None else None   # operations: fly home idle
 
     # ---- registration -----------------------------------------------------------------
     def registered_with(self, rep: Optional[float], why: str = "") -> None:
@@ -213,6 +217,8 @@ class AgentEpisode:
             self.mission.assign(task_id, goal, None)
             self._new_target, self._used_planner, self.pending = True, False, None
             self._task_start, self._flew = (float(tick.me.energy), 0, 0.0), False
+            if self.home is not None:
+                self.home.away()
             if self.planner is not None:
                 request = self._request(task_id, late, f"assignment of {task_id} came after the tick")
         if request is None and self.pending is None and self.planner is not None and not late:
@@ -292,7 +298,7 @@ class AgentEpisode:
     def steer(self) -> Optional[Cell]:
         """The local goal of this tick's action (once per tick), None when not flying."""
         if not self.mission.flying:
-            return None
+            return None if self.home is None or self.mission.grounded else self.home.steer(self.tick.me)
         return self.mission.local_goal(self.tick.me.cell)
 
     def act(self, action: int) -> Intent:
@@ -303,6 +309,9 @@ class AgentEpisode:
         new = self._new_target and flying
         intent = Intent(int(action) if flying else 0, flying, new, mission.goal or (0, 0), 0.0,
                         flying and self._used_planner)
+        if not flying and self.home is not None:   # operations: home, or on the way there
+            flying = not mission.grounded and self.home.steer(tick.me) is not None
+            intent = self.home.intent(action, flying)
         self._new_target = self._new_target and not new
         self._flew = flying
         self.stats["ticks_answered"] += 1

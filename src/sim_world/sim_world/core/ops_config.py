@@ -1,0 +1,56 @@
+"""Operations mode's knobs (issue 13 item 5): a Poisson task stream, a depot that recharges.
+
+A ScenarioConfig with `operations` set draws one long episode of `duration` ticks (its t_max)
+in which tasks arrive as a Poisson stream of `rate` tasks per tick, each with a deadline drawn
+from `tasks.deadline` counted from its arrival; UAVs start at the depot, fly home when they
+hold no task and recharge there (sim_world.core.operations). Validated on construction; a bad
+value raises ConfigError naming the field ("operations.rate", ...).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .config import ConfigError, _range
+
+# a stream this dense would need more tasks than a task pool holds (TaskPool.max_tasks)
+MAX_STREAM_TASKS = 10000
+
+
+@dataclass
+class OperationsConfig:
+    """rate lambda >= 0: expected task arrivals per tick (Poisson per tick, ticks 0 .. duration - 1);
+    duration >= 1 ticks (the episode's t_max); recharge_rate in (0, 1]: share of its battery a
+    UAV at the depot and not flying regains per tick; depot_radius >= 0: a UAV within this many
+    cells (Euclidean) of the depot cell is home."""
+
+    rate: float = 0.05
+    duration: int = 1000
+    recharge_rate: float = 0.02
+    depot_radius: float = 2.0
+
+    def validate(self, prefix: str = "operations") -> None:
+        _range(prefix + ".rate", self.rate, 0.0, math.inf)
+        _range(prefix + ".duration", self.duration, 1, 1_000_000, integer=True)
+        _range(prefix + ".recharge_rate", self.recharge_rate, 0.0, 1.0, lo_open=True)
+        _range(prefix + ".depot_radius", self.depot_radius, 0.0, 64.0)
+        if self.rate * self.duration > MAX_STREAM_TASKS / 2:
+            raise ConfigError(prefix + ".rate", f"rate x duration = {self.rate * self.duration:g} "
+                                                f"expected tasks; at most {MAX_STREAM_TASKS // 2}")
+        self.rate, self.duration = float(self.rate), int(self.duration)
+
+
+def coerce(cfg) -> None:
+    """ScenarioConfig.__post_init__'s part: a dict becomes an OperationsConfig, validated; the
+    episode lasts `duration` ticks and starts at the depot."""
+    ops = cfg.operations
+    if isinstance(ops, dict):
+        from .config import _build
+        ops = _build(OperationsConfig, ops, "operations")
+    if not isinstance(ops, OperationsConfig):
+        raise ConfigError("operations", f"must be a mapping or null, got {type(ops).__name__}")
+    ops.validate()
+    if cfg.start_mode != "depot":
+        raise ConfigError("start_mode", f"operations need start_mode 'depot' (UAVs fly home to "
+                                        f"recharge), got {cfg.start_mode!r}")
+    cfg.operations, cfg.t_max = ops, ops.duration
