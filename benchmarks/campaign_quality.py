@@ -10,6 +10,7 @@
     python benchmarks/campaign_quality.py --sweep probation --sweep-seeds 0 1 2 3 4 5 6 7
         # rule x gate_fallback x probation_wait (seeds 0-3 leave no task unassigned)
     python benchmarks/campaign_quality.py --sweep eta --sweep-seeds 0 1 ... 15  # Eq. (3)'s rate
+    python benchmarks/campaign_quality.py --ops-only   # the operations section alone
 
 Every dispatch rule of uav_crowd_eval.methods.CAMPAIGN_METHODS flies the same campaigns
 (same pools, maps, tasks and stressor draws per (seed, episode): common random numbers) and
@@ -21,6 +22,10 @@ Metrics over the second half of the campaigns (episodes K/2..K-1):
   learning_gain_ratio = (proposed - random) / (oracle - random) of it;
   rep_mae_at_20: mean_i |rep_i after 20 episodes - true success probability| (proposed);
   gini: mean per-episode payment Gini (Eq. 6).
+Operations (issue 13 item 5, uav_crowd_eval.operations.ops_benchmark): per rule, one Poisson
+task stream of --ops-duration ticks per --ops-seeds seed at each --ops-rates lambda (the same
+streams under every rule): `operations.per_rule[rule]` has delivered_per_1000_ticks,
+latency_p95_ticks and deadline_miss_rate at lambda --ops-rate, `operations.sweep` every rate.
 Last line: one JSON object.
 """
 from __future__ import annotations
@@ -62,6 +67,11 @@ def args_parser() -> argparse.ArgumentParser:
     p.add_argument("--sweep-seeds", type=int, nargs="+", default=list(SWEEP_SEEDS))
     p.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "campaign_rep.png"))
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--ops-seeds", type=int, nargs="+", default=[200, 201, 202, 203])
+    p.add_argument("--ops-duration", type=int, default=1000, help="ticks per operations run")
+    p.add_argument("--ops-rates", type=float, nargs="+", default=[0.1, 0.5, 1.0])
+    p.add_argument("--ops-rate", type=float, default=0.5, help="lambda of operations.per_rule")
+    p.add_argument("--ops-only", action="store_true", help="the operations section alone")
     return p
 
 
@@ -169,6 +179,17 @@ def sweep(kind, scenario, episodes, options, progress, seeds=SWEEP_SEEDS) -> Non
                       "rows": rows}))
 
 
+def operations(a, scenario) -> dict:
+    """The operations section (printed as a table too); the campaign scenario, goals spread."""
+    from uav_crowd_eval.operations import OPS_DEFAULTS, OPS_RULES, operations_markdown, ops_benchmark
+    sc = scenario.replace(region_radius=max(a.region_radius, OPS_DEFAULTS["region_radius"]))
+    with tqdm(total=len(OPS_RULES) * len(set(a.ops_rates) | {a.ops_rate}) * len(a.ops_seeds),
+              desc="operations", unit="run", disable=a.no_progress, file=sys.stderr) as bar:
+        ops = ops_benchmark(sc, a.ops_seeds, a.ops_duration, a.ops_rates, a.ops_rate, bar)
+    print(operations_markdown(ops["sweep"], a.ops_seeds, a.ops_duration, sc))
+    return ops
+
+
 def main(argv=None) -> None:
     a = args_parser().parse_args(argv)
     scenario = ScenarioConfig(n_uavs=a.n_uavs, n_tasks=a.n_tasks, unreliable_ratio=a.r,
@@ -176,6 +197,8 @@ def main(argv=None) -> None:
     options = PoolOptions(failure=tuple(a.failure), over_declare=a.over_declare)
     if a.sweep:
         return sweep(a.sweep, scenario, a.episodes, options, not a.no_progress, a.sweep_seeds)
+    if a.ops_only:
+        return print(json.dumps({"operations": operations(a, scenario)}))
     runs = {}
     with tqdm(total=len(CAMPAIGN_RULES) * a.episodes * len(a.seeds), desc="campaigns", unit="ep",
               disable=a.no_progress, file=sys.stderr) as bar:
@@ -217,6 +240,7 @@ def main(argv=None) -> None:
                           "p_proposed_vs_random": out["p_proposed_vs_random"] < 0.01,
                           "p_gating_on_vs_off": out["p_gating_on_vs_off"] < 0.01,
                           "gini.proposed": out["gini"][CAMPAIGN_PROPOSED] <= 0.2}
+    out["operations"] = operations(a, scenario)
     if a.figure:
         from uav_crowd_eval.figures import campaign_rep_figure
         path = pathlib.Path(a.figure)

@@ -21,6 +21,7 @@ from uav_crowd_msgs.msg import Cell, GridMap as GridMapMsg, TaskAssignment, Worl
 
 from edge_orchestrator import conversions as conv
 from edge_orchestrator.core.lockstep import LockstepEpisode, lockstep_config, open_episode, tick_uav
+from edge_orchestrator.ops_report import append_ops
 from edge_orchestrator.secure_reports import admit_report
 from uav_crowd_common import names, qos
 
@@ -62,6 +63,7 @@ class LockstepMixin:
                                   self._core_mode, p["gating"], p["redispatch_failed"],
                                   p["ledger_path"])
             self.ep, self.episode = open_episode(cfg, self.authority, p["seed"], k), k
+            self.ep.operations = bool(p["operations"])
             self.orch = self.ep.orch
             self._tick_seen = {}
             self.get_logger().info(f"episode {k}: G {msg.size}, t_max {msg.t_max}, "
@@ -203,6 +205,9 @@ class LockstepMixin:
         out.withdrawals = [self._withdrawal(uid, tid, res.tick, stamp) for uid, tid in res.withdrawals]
         if res.done:
             self._publish_results(res.report, stamp)
+        if res.ops is not None:
+            self.get_logger().info(append_ops(self.params["operations_report"], res.ops, ep.episode,
+                                              self.params["seed"], self.params["method"]))
         self.pub_tasks.publish(self.secure.seal(names.ORCH_TASKS, conv.tasks_to_msg(
             orch.pool.tasks.values(), ep.episode, res.tick, stamp)))
         self.pub_assign.publish(self.secure.seal(names.ORCH_ASSIGNMENTS, out))

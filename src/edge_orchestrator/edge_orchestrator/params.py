@@ -22,6 +22,8 @@ ORCHESTRATOR = NodeParams("edge_orchestrator", "orchestrator", "The edge orchest
     Param("episode_length_s", 0.0, "end an episode every so many s (0: only on end_episode(), the world drives it)", low=0.0, high=1e6, read_only=True),
     Param("seed", 0, "run seed: dispatch sampling (Eq. 12); lockstep: rng_for(seed, episode, 'orchestrator')", low=0, high=2**31 - 1, read_only=True),
     Param("ledger_path", "", "reliability record L file ('': none)", read_only=True),
+    Param("operations", False, "lockstep: operations mode (a task stream): the episode lasts to t_max", read_only=True),
+    Param("operations_report", "", "operations mode: JSON-lines file each run's ops metrics are appended to ('': none)", read_only=True),
     Param("grid_size", 16, "grid side G (cells)", low=1, high=4096, read_only=True),
     Param("t_max", 200, "episode horizon (steps)", low=1, high=10**7, read_only=True),
     Param("secret_file", "", "operator secret file ('': the UAV_CROWD_SECRET_FILE / UAV_CROWD_SECRET env vars)", read_only=True),

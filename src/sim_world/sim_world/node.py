@@ -21,6 +21,7 @@ from edge_orchestrator.conversions import metrics_from_msg
 from edge_orchestrator.core.metrics import format_table
 from sim_world.conversions import grid_map_to_msg, task_msg, tick_msg
 from sim_world.core.lockstep import Intent, WorldStepper
+from sim_world.core.operations import arriving
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import resolve_scenarios
 from sim_world.params import WORLD
@@ -177,7 +178,7 @@ class WorldNode(Node):
         cfg = spec.config
         self.pub_map.publish(self.secure.seal(names.WORLD_MAP, grid_map_to_msg(
             spec.grid, episode=self.episode, t_max=cfg.t_max, action_set=cfg.action_set)))
-        self._to_submit, self._submitting = list(spec.tasks), None
+        self._to_submit, self._submitting = arriving(spec, 0), None   # (operations: a stream)
         self._enter("submitting")
 
     def _submit_next(self) -> None:
@@ -251,6 +252,9 @@ class WorldNode(Node):
                 f"episode {self.episode} tick {self.stepper.tick}: {names.agent_name(i)} silent "
                 f"for {self.give_up_after} ticks: not waited for until it answers (its answers count as lost)")
         self.global_tick += 1
+        self._to_submit, self._submitting = arriving(self.stepper.spec, self.stepper.tick), None
+        if self._to_submit:   # operations mode: this tick's arrivals go in before WorldTick
+            return self._enter("submitting")
         self._begin_tick()
 
     def _end_episode(self) -> None:

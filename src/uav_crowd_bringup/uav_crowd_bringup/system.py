@@ -8,6 +8,7 @@ from collections import defaultdict
 from uav_crowd_common import names
 
 from uav_crowd_bringup.launcher import NodeSpec
+from uav_crowd_bringup.operations import add_operations_arguments, operations_launch
 
 
 def add_system_arguments(parser: argparse.ArgumentParser) -> None:
@@ -42,6 +43,7 @@ def add_system_arguments(parser: argparse.ArgumentParser) -> None:
                         help=argparse.SUPPRESS)   # benchmarks/system_ticks.py only: no keystore
     parser.add_argument("--live", default="", metavar="[HOST:]PORT",
                         help="serve every topic to Foxglove (WebSocket) on HOST:PORT, 127.0.0.1 if no HOST")
+    add_operations_arguments(parser)
 
 
 def ledger_path(args: argparse.Namespace) -> str:
@@ -100,6 +102,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
                         dict(extra or {}))
 
     m = method_parameters(args.method)
+    ops = operations_launch(args)   # operations mode: args.scenario is now its scenario file
     episode = {"seed": args.seed, "scenario": args.scenario, "n_uavs": args.uavs}
     tick0 = first_tick_wait(args.uavs)
     specs = []
@@ -120,7 +123,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
         specs.append(spec("edge_orchestrator", "orchestrator", names.NODE_ORCHESTRATOR,
                           "edge_orchestrator.node:OrchestratorNode",
                           extra={"seed": args.seed, "method": args.method, **m["orchestrator"],
-                                 "ledger_path": ledger_path(args), **tick0}))
+                                 "ledger_path": ledger_path(args), **ops, **tick0}))
     if "planner" in wanted:
         specs.append(spec("planner_node", "planner", names.NODE_PLANNER,
                           "planner_node.node:PlannerNode",

@@ -4,7 +4,8 @@ Runs every method and stress level (experiments.plan_cells), then writes into --
 episodes/*.csv (one per scenario setting), table5..table8 and ablation as .md and .csv,
 ablation_families.md/.csv (the ablation per map family and observation mode, families.py),
 fig8..fig12 PNGs, RESULTS.md and summary.json; the campaign table (campaign_table.py:
-campaign.md/.csv, fig13_campaign.png). Every seed is held out (> MAX_TRAIN_SEED). --quick is
+campaign.md/.csv, fig13_campaign.png); the operations table (operations.py: operations.md/.csv, a
+lambda sweep per dispatch rule). Every seed is held out (> MAX_TRAIN_SEED). --quick is
 the CI mode (< 1 minute), into results-quick/ by default. A folder that already holds results is kept unless --force.
 """
 from __future__ import annotations
@@ -37,6 +38,9 @@ FULL = {"seeds": tuple(PAPER_SEED + i for i in range(5)), "episodes": 60, "famil
 CAMPAIGN_SEED = PAPER_SEED + 200   # held out as well
 CAMPAIGNS = {"quick": ((CAMPAIGN_SEED,), 2),
              "full": (tuple(CAMPAIGN_SEED + i for i in range(4)), 20)}   # (seeds, episodes K)
+OPERATIONS_SEED = PAPER_SEED + 300   # held out as well
+OPERATIONS = {"quick": ((OPERATIONS_SEED,), 200, (0.5,)),
+              "full": (tuple(OPERATIONS_SEED + i for i in range(4)), 1000, (0.1, 0.5, 1.0))}
 
 
 def parse_args(argv=None):
@@ -204,6 +208,11 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     from .campaign_table import campaign_rows, write_campaign
     c_seeds, c_k = CAMPAIGNS["quick" if args.quick else "full"]
     write_campaign(out, campaign_rows(scenario, c_seeds, c_k, policies), c_seeds, c_k)
+    from .operations import OPS_DEFAULTS, operations_rows, write_operations
+    o_seeds, o_ticks, o_rates = OPERATIONS["quick" if args.quick else "full"]
+    o_base = scenario_config(scenario).replace(**OPS_DEFAULTS)
+    write_operations(out, operations_rows(o_base, o_seeds, o_ticks, o_rates, policies=policies),
+                     o_seeds, o_ticks, o_base)
     (out / "summary.json").write_text(json.dumps(summary(tables), indent=1) + "\n")
     wall = time.perf_counter() - t0
     report = results_md(tables, scenario_config(scenario), args.seeds, args.episodes, wall,

@@ -27,8 +27,8 @@ from .runner import run_specs
 
 # the oracle needs a campaign's truth (campaign.py), so it is not an operations rule
 OPS_RULES = ("random", "nearest", CAMPAIGN_PROPOSED, "auction")
-OPS_RATES = (0.02, 0.05, 0.1)
-OPS_DEFAULTS = {"region_radius": 4.0, "unreliable_ratio": 0.2}   # goals spread, some UAVs fail
+OPS_RATES = (0.1, 0.5, 1.0)
+OPS_DEFAULTS = {"region_radius": 8.0, "unreliable_ratio": 0.2}   # goals spread, some UAVs fail
 COLUMNS = ("rule", "rate", "delivered_per_1000_ticks", "deadline_miss_rate", "latency_p50_ticks",
            "latency_p95_ticks", "utilisation", "payments_total", "gini", "delivered", "arrived")
 
@@ -67,12 +67,27 @@ def operations_rows(scenario, seeds, duration: int, rates=OPS_RATES, rules=OPS_R
     return rows
 
 
+def ops_benchmark(scenario, seeds, duration: int, rates=OPS_RATES, headline: float = 0.5,
+                  progress=None) -> dict:
+    """benchmarks/campaign_quality.py's `operations` section: the sweep's rows, and per rule
+    the headline rate's delivered_per_1000_ticks, latency_p95_ticks, deadline_miss_rate."""
+    rates = sorted(set(float(r) for r in rates) | {float(headline)})
+    rows = operations_rows(scenario, seeds, duration, rates, progress=progress)
+    keys = ("delivered_per_1000_ticks", "latency_p95_ticks", "deadline_miss_rate", "latency_p50_ticks",
+            "utilisation", "gini")
+    per_rule = {x["rule"]: {k: x[k] for k in keys} for x in rows if x["rate"] == float(headline)}
+    return {"rate": float(headline), "duration": int(duration), "seeds": [int(s) for s in seeds],
+            "n_uavs": scenario.n_uavs, "unreliable_ratio": scenario.unreliable_ratio,
+            "region_radius": scenario.region_radius, "per_rule": per_rule, "sweep": rows}
+
+
 def _f(v, fmt: str) -> str:
     return "–" if v is None else format(v, fmt)
 
 
-def operations_markdown(rows: list, seeds, duration: int) -> str:
-    head = (f"# Operations: a Poisson task stream for {duration} ticks ({len(seeds)} seeds, the same "
+def operations_markdown(rows: list, seeds, duration: int, scenario=None) -> str:
+    who = "" if scenario is None else f", N = {scenario.n_uavs}, r = {scenario.unreliable_ratio:g}"
+    head = (f"# Operations: a Poisson task stream for {duration} ticks ({len(seeds)} seeds{who}, the same "
             "streams under every rule)\n\n| rule | lambda | delivered / 1000 ticks | deadline miss | "
             "latency p50 | latency p95 | utilisation | payments | Gini |\n|---|---|---|---|---|---|---|---|---|\n")
     return head + "".join(
@@ -82,9 +97,9 @@ def operations_markdown(rows: list, seeds, duration: int) -> str:
         f"{_f(x['gini'], '.3f')} |\n" for x in rows)
 
 
-def write_operations(out: pathlib.Path, rows: list, seeds, duration: int) -> None:
+def write_operations(out: pathlib.Path, rows: list, seeds, duration: int, scenario=None) -> None:
     """operations.md and operations.csv into `out`."""
-    (out / "operations.md").write_text(operations_markdown(rows, seeds, duration))
+    (out / "operations.md").write_text(operations_markdown(rows, seeds, duration, scenario))
     with open(out / "operations.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(COLUMNS), lineterminator="\n")
         w.writeheader()
@@ -95,7 +110,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m uav_crowd_eval.operations", description=__doc__.split("\n")[0])
     p.add_argument("--scenario", default=None, help="scenario file (default: the paper's, "
                    f"with {OPS_DEFAULTS})")
-    p.add_argument("--rate", type=float, action="append", help="lambda, tasks per tick (repeat for a sweep)")
+    p.add_argument("--rate", type=float, action="append", help="lambda, tasks per tick (repeat for a sweep; default 0.5)")
     p.add_argument("--duration", type=int, default=1000, help="ticks (default 1000)")
     p.add_argument("--recharge-rate", type=float, default=None, help="battery share per tick at the depot")
     p.add_argument("--uavs", type=int, default=None, help="UAVs (default: the scenario's)")
@@ -107,11 +122,11 @@ def main(argv=None) -> int:
         if a.uavs is not None:
             sc = sc.replace(n_uavs=a.uavs)
         ops = {} if a.recharge_rate is None else {"recharge_rate": a.recharge_rate}
-        rows = operations_rows(sc, a.seeds, a.duration, a.rate or [0.05], a.rule or list(OPS_RULES), **ops)
+        rows = operations_rows(sc, a.seeds, a.duration, a.rate or [0.5], a.rule or list(OPS_RULES), **ops)
     except ValueError as exc:   # ConfigError names the field
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    print(operations_markdown(rows, a.seeds, a.duration))
+    print(operations_markdown(rows, a.seeds, a.duration, sc))
     print(json.dumps({"operations": rows}))
     return 0
 

@@ -24,7 +24,7 @@ class OperationsConfig:
     UAV at the depot and not flying regains per tick; depot_radius >= 0: a UAV within this many
     cells (Euclidean) of the depot cell is home."""
 
-    rate: float = 0.05
+    rate: float = 0.5
     duration: int = 1000
     recharge_rate: float = 0.02
     depot_radius: float = 2.0

@@ -1,0 +1,48 @@
+"""Operations mode through the nodes (issue 13 item 5): `launcher --operations` gives, per run,
+the ops metrics and episode metrics the in-process runner gives for the same stream and seed;
+bad operations options are refused in one line naming the field, nothing started."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from sim_world.core.scenario_io import default_scenario
+from test_parity import EPISODES, launch_system
+from uav_crowd_eval.operations import OPS_DEFAULTS, operations_scenario
+from uav_crowd_eval.runner import run_batch
+
+N_UAVS, RATE, DURATION, SEED = 3, 0.08, 60, 31
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["proposed", "centralized_ppo"])
+def test_operations_through_the_nodes_equal_the_runner(tmp_path, method):
+    from conftest import TEST_DOMAIN_ID
+
+    extra = ["--operations", "--rate", str(RATE), "--duration", str(DURATION)]
+    nodes = launch_system(tmp_path, TEST_DOMAIN_ID, method, SEED, n_uavs=N_UAVS, extra=extra)
+    lines = [json.loads(x) for x in (tmp_path / f"{method}-{SEED}.operations.jsonl").read_text().splitlines()]
+    sc = operations_scenario(default_scenario().replace(n_uavs=N_UAVS, **OPS_DEFAULTS), RATE, DURATION)
+    runner = run_batch(sc, SEED, range(EPISODES), method)
+    assert len(nodes) == len(lines) == EPISODES
+    assert sum(r.ops.arrived for r in runner) > EPISODES and sum(r.ops.delivered for r in runner) > 0
+    for k, (ours, line, ref) in enumerate(zip(nodes, lines, runner)):
+        assert (line.pop("episode"), line.pop("seed"), line.pop("method")) == (k, SEED, method)
+        assert line == json.loads(json.dumps(ref.ops.to_dict())), f"run {k}: nodes {line} != runner {ref.ops}"
+        assert ours == ref.metrics, f"run {k}: nodes {ours} != runner {ref.metrics}"
+        assert ref.t_end == DURATION
+
+
+@pytest.mark.parametrize("option, field", [(["--rate", "-0.5"], "operations.rate"),
+                                           (["--duration", "0"], "operations.duration")])
+def test_bad_operations_options_are_refused_in_one_line(tmp_path, option, field):
+    run = subprocess.run([sys.executable, "-m", "uav_crowd_bringup.launcher", "--operations", *option,
+                          "--uavs", "2", "--record", str(tmp_path / "r.mcap")],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2
+    said = [x for x in (run.stdout + run.stderr).splitlines() if field in x]
+    assert len(said) == 1 and "Traceback" not in run.stderr, run.stdout + run.stderr
+    assert not (tmp_path / "r.mcap").exists()
