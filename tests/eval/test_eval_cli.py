@@ -6,6 +6,7 @@ from edge_orchestrator.core.metrics import CSV_FIELDS
 from uav_crowd_eval.campaign_table import CAMPAIGN_R
 from uav_crowd_eval.cli import main
 from uav_crowd_eval.methods import CAMPAIGN_RULES
+from uav_crowd_eval.operations import OPS_RULES
 
 from eval_helpers import DOUBLES
 
@@ -49,6 +50,11 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     assert {(x["rule"], float(x["r"])) for x in camp} == {(m, r) for m in CAMPAIGN_RULES for r in CAMPAIGN_R}
     assert all(0.0 <= float(x["first_attempt"]) <= float(x["success"]) <= 1.0 for x in camp)
     assert "| aco_rep_pheromone | 0.4 |" in (a / "campaign.md").read_text()
+    with open(a / "operations.csv") as fh:   # every operations rule on the same stream
+        ops = list(csv.DictReader(fh))
+    assert [x["rule"] for x in ops] == list(OPS_RULES) and {x["arrived"] for x in ops} != {"0"}
+    assert len({x["arrived"] for x in ops}) == 1 and all(int(x["delivered"]) > 0 for x in ops)
+    assert "| aco_rep_pheromone | 0.5 |" in (a / "operations.md").read_text()
     doc = (a / "RESULTS.md").read_text()
     with open(a / "ablation_families.csv") as fh:
         fam = list(csv.DictReader(fh))
