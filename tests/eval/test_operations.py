@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from edge_orchestrator.core.ops_metrics import WINDOWS, ops_metrics
+from edge_orchestrator.core.ops_metrics import WINDOWS, mean_ops, ops_metrics
 from edge_orchestrator.core.settlement import Settlement
 from edge_orchestrator.core.task_pool import TaskPool, TaskState
 from sim_world.core.config import ConfigError, ScenarioConfig
@@ -147,3 +147,15 @@ def test_an_operations_run_streams_tasks_settles_them_and_is_reproducible():
             last[e["uav"]] = (e["t"], e["kind"])
     idle = [int(u.split("_")[1]) for u, (t, kind) in last.items() if kind != "assign" and t < 150]
     assert idle and all(depot.home(res.trajectories[i][-1].tolist()) for i in idle)
+
+
+def test_mean_ops_averages_figures_and_sums_counts():
+    pool = _pool_with_history()
+    pool.transition(pool.tasks["task3"], TaskState.EXPIRED, 15.0, None, "deadline passed")
+    a = ops_metrics(list(pool.tasks.values()), [], ["uav_0"], 100)
+    b = ops_metrics([], [], ["uav_0"], 50)
+    m = mean_ops([a, b])
+    assert m["delivered_per_1000_ticks"] == pytest.approx((10.0 + 0.0) / 2)
+    assert m["latency_p95_ticks"] == a.latency_p95_ticks and b.latency_p95_ticks is None
+    assert m["deadline_miss_rate"] == a.deadline_miss_rate and b.deadline_miss_rate is None
+    assert (m["delivered"], m["arrived"]) == (1, 4) and len(m["gini_over_time"]) == WINDOWS

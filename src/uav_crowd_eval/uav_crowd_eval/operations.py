@@ -101,7 +101,7 @@ def write_operations(out: pathlib.Path, rows: list, seeds, duration: int, scenar
     """operations.md and operations.csv into `out`."""
     (out / "operations.md").write_text(operations_markdown(rows, seeds, duration, scenario))
     with open(out / "operations.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(COLUMNS), lineterminator="\n")
+        w = csv.DictWriter(fh, fieldnames=list(COLUMNS), lineterminator="\n", extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
 

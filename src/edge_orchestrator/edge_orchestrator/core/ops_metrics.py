@@ -101,7 +101,7 @@ def facade_ops_metrics(orch, t_end: float) -> OpsMetrics:
 
 
 def mean_ops(runs) -> dict:
-    """Mean of each scalar figure over several runs' OpsMetrics (None where no run has it)."""
+    """Mean of each figure over several runs' OpsMetrics (None where no run has it); counts summed."""
     out = {}
     for key in ("delivered_per_1000_ticks", "deadline_miss_rate", "latency_p50_ticks",
                 "latency_p95_ticks", "utilisation", "payments_total", "gini"):
@@ -109,5 +109,7 @@ def mean_ops(runs) -> dict:
         out[key] = float(np.mean(vals)) if vals else None
     out["delivered"] = int(sum(r.delivered for r in runs))
     out["arrived"] = int(sum(r.arrived for r in runs))
+    for key in ("payments_over_time", "gini_over_time"):   # per window, the mean over runs
+        out[key] = np.mean([getattr(r, key) for r in runs], axis=0).tolist()
     return out
 
