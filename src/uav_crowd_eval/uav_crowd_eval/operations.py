@@ -89,7 +89,8 @@ def operations_markdown(rows: list, seeds, duration: int, scenario=None) -> str:
     who = "" if scenario is None else f", N = {scenario.n_uavs}, r = {scenario.unreliable_ratio:g}"
     head = (f"# Operations: a Poisson task stream for {duration} ticks ({len(seeds)} seeds{who}, the same "
             "streams under every rule)\n\n| rule | lambda | delivered / 1000 ticks | deadline miss | "
-            "latency p50 | latency p95 | utilisation | payments | Gini |\n|---|---|---|---|---|---|---|---|---|\n")
+            "latency p50 | latency p95 | utilisation | payments | Gini |\n"
+            "|---|---|---|---|---|---|---|---|---|\n")
     return head + "".join(
         f"| {x['rule']} | {x['rate']:g} | {x['delivered_per_1000_ticks']:.1f} | "
         f"{_f(x['deadline_miss_rate'], '.3f')} | {_f(x['latency_p50_ticks'], '.1f')} | "
@@ -107,10 +108,12 @@ def write_operations(out: pathlib.Path, rows: list, seeds, duration: int, scenar
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m uav_crowd_eval.operations", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="python -m uav_crowd_eval.operations",
+                                description=__doc__.split("\n")[0])
     p.add_argument("--scenario", default=None, help="scenario file (default: the paper's, "
                    f"with {OPS_DEFAULTS})")
-    p.add_argument("--rate", type=float, action="append", help="lambda, tasks per tick (repeat for a sweep; default 0.5)")
+    p.add_argument("--rate", type=float, action="append",
+                   help="lambda, tasks per tick (repeat for a sweep; default 0.5)")
     p.add_argument("--duration", type=int, default=1000, help="ticks (default 1000)")
     p.add_argument("--recharge-rate", type=float, default=None, help="battery share per tick at the depot")
     p.add_argument("--uavs", type=int, default=None, help="UAVs (default: the scenario's)")

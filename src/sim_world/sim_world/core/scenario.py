@@ -274,7 +274,8 @@ def sample_episode(source: ScenarioConfig | FixedMap, seed_or_rng=None, episode_
     if isinstance(source, FixedMap):
         cfg = source.config
         if cfg.operations is not None:
-            raise ConfigError("operations", "operations mode draws its maps: give a scenario, not a fixed map")
+            raise ConfigError("operations", "operations mode draws its maps: give a scenario, "
+                                            "not a fixed map")
         stress = _draw_stress(cfg, seed, ep, len(source.starts), pool)
         uavs = pool.profiles if pool is not None else (
             source.uavs or _draw_profiles(cfg, seed, ep, len(source.starts)))
