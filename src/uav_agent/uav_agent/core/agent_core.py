@@ -297,8 +297,9 @@ class AgentEpisode:
     # ---- acting ---------------------------------------------------------------------------
     def steer(self) -> Optional[Cell]:
         """The local goal of this tick's action (once per tick), None when not flying."""
-        if not self.mission.flying:
-            return None if self.home is None or self.mission.grounded else self.home.steer(self.tick.me)
+        if not self.mission.flying:   # operations mode: a UAV without a task flies home
+            homing = self.home is not None and not self.mission.grounded
+            return self.home.steer(self.tick.me) if homing else None
         return self.mission.local_goal(self.tick.me.cell)
 
     def act(self, action: int) -> Intent:
