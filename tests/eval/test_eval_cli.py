@@ -40,7 +40,7 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
                                            "rl_only", "rl_ga", "rl_aco", "gating_off", "full"}
     assert {r["Gini"] for r in rows if r["method"].startswith("centralized")} == {"–"}
     for name in ("fig8_utility_decomposition", "fig9_nominal", "fig10_unreliable", "fig11_dropout",
-                 "fig12_trajectories", "fig13_campaign"):
+                 "fig12_trajectories", "fig13_campaign", "fig14_operations"):
         assert (a / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     for t in TABLES:
         assert (a / f"{t}.md").read_text().startswith("| Setting")

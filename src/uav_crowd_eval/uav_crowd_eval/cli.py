@@ -4,8 +4,8 @@ Runs every method and stress level (experiments.plan_cells), then writes into --
 episodes/*.csv (one per scenario setting), table5..table8 and ablation as .md and .csv,
 ablation_families.md/.csv (the ablation per map family and observation mode, families.py),
 fig8..fig12 PNGs, RESULTS.md and summary.json; the campaign table (campaign_table.py:
-campaign.md/.csv, fig13_campaign.png); the operations table (operations.py: operations.md/.csv, a
-lambda sweep per dispatch rule). Every seed is held out (> MAX_TRAIN_SEED). --quick is
+campaign.md/.csv, fig13_campaign.png); the operations table (operations.py: operations.md/.csv and
+fig14_operations.png, a lambda sweep per dispatch rule). Every seed is held out (> MAX_TRAIN_SEED). --quick is
 the CI mode (< 1 minute), into results-quick/ by default. A folder that already holds results is kept unless --force.
 """
 from __future__ import annotations

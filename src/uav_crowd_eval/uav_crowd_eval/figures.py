@@ -128,3 +128,25 @@ def campaign_rules_figure(rows, r_levels, path) -> pathlib.Path:
     axes[0].legend(fontsize=7)
     fig.suptitle("Figure 13: campaign dispatch rules (second halves)")
     return _save(fig, path)
+
+
+def operations_figure(rows, path) -> pathlib.Path:
+    """Operations mode per dispatch rule (rows: operations.operations_rows): deliveries and
+    deadline misses against lambda, and the payment Gini over the run at the highest lambda."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 3.8))
+    top = max(x["rate"] for x in rows)
+    for rule in dict.fromkeys(x["rule"] for x in rows):
+        mine = sorted((x for x in rows if x["rule"] == rule), key=lambda x: x["rate"])
+        rates = [x["rate"] for x in mine]
+        axes[0].plot(rates, [x["delivered_per_1000_ticks"] for x in mine], marker="o", label=rule)
+        axes[1].plot(rates, [x["deadline_miss_rate"] or 0.0 for x in mine], marker="o", label=rule)
+        last = next(x for x in mine if x["rate"] == top)["gini_over_time"]
+        axes[2].plot(np.arange(1, len(last) + 1) / len(last), last, marker=".", label=rule)
+    for ax, (xl, yl) in zip(axes, (("lambda (tasks per tick)", "delivered per 1000 ticks"),
+                                   ("lambda (tasks per tick)", "deadline-miss rate"),
+                                   (f"share of the run (lambda {top:g})", "payment Gini so far"))):
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Figure 14: operations mode, a Poisson task stream")
+    return _save(fig, path)

@@ -5,7 +5,7 @@ Poisson stream of `rate` tasks per tick for `duration` ticks, the depot rechargi
 runner plays it as any episode (run_specs), the orchestrator settling each task by Eqs.
 (2)-(4) as its outcome comes; the figures are edge_orchestrator.core.ops_metrics'.
 `operations_rows` is the lambda sweep per dispatch rule of `make paper`'s operations table
-(operations.md / .csv) and of benchmarks/campaign_quality.py's `operations` section.
+(operations.md / .csv, fig14_operations.png) and of benchmarks/campaign_quality.py's `operations` section.
 
     python -m uav_crowd_eval.operations --rate 0.05 --duration 1000 --rule aco_rep_pheromone
 """
@@ -99,8 +99,10 @@ def operations_markdown(rows: list, seeds, duration: int, scenario=None) -> str:
 
 
 def write_operations(out: pathlib.Path, rows: list, seeds, duration: int, scenario=None) -> None:
-    """operations.md and operations.csv into `out`."""
+    """operations.md, operations.csv and fig14_operations.png into `out`."""
+    from .figures import operations_figure
     (out / "operations.md").write_text(operations_markdown(rows, seeds, duration, scenario))
+    operations_figure(rows, out / "fig14_operations.png")
     with open(out / "operations.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(COLUMNS), lineterminator="\n", extrasaction="ignore")
         w.writeheader()
