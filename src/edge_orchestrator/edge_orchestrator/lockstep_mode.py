@@ -135,6 +135,8 @@ class LockstepMixin:
             self._advance()
 
     def _lockstep_report(self, msg, kind: str) -> None:
+        if not self.secure.limits.admit(names.UAV_STATUS if kind == "status" else names.UAV_OUTCOME, msg):
+            return
         k = int(msg.episode)
         if self._hold(k, lambda m: self._lockstep_report(m, kind), msg):
             return

@@ -31,6 +31,8 @@ NODE_PLANNER = "planner"
 NODE_VIZ = "viz"          # an observer: never one of the lockstep peers
 NODE_AGENT_PREFIX = "uav_"
 MAX_UAVS = 200   # the largest fleet (n_uavs) the nodes accept: uav_0 .. uav_199
+MAX_GRID = 64    # the largest grid (G x G cells) a scenario may have
+MAX_T_MAX = 1_000_000   # the longest episode horizon (steps) a scenario may have
 
 
 def agent_name(index: int) -> str:

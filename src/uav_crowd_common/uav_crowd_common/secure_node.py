@@ -17,6 +17,7 @@ from typing import Iterable, Optional
 from uav_crowd_msgs.msg import Seal, SecurityCounters
 
 from uav_crowd_common import qos
+from uav_crowd_common.field_limits import FieldLimits
 from uav_crowd_common.security.framing import canonical
 from uav_crowd_common.security.guard import FOREIGN_ENDPOINT, PUBLISH, REASONS, REQUEST, SERVE, Guard
 from uav_crowd_common.security.keystore import KEYSTORE_ENV, Keystore
@@ -38,6 +39,7 @@ class SecureNode:
         self.keystore = Keystore(path, node.get_name()) if path else None
         self.guard: Optional[Guard] = None
         self._owned, self._foreign, self._sent = tuple(owned), set(), None
+        self.limits = FieldLimits(self)   # every field within its type's limits
         if self.keystore is None:
             node.get_logger().warning(f"no keystore ({KEYSTORE_ENV} unset): running unsecured, "
                                       "any participant on this domain may speak for any other")
@@ -61,11 +63,11 @@ class SecureNode:
     def admit(self, name: str, msg, side: str = PUBLISH, bound: bytes = b"") -> bool:
         """True when msg may have effect; a refusal is counted and logged (bounded)."""
         if self.guard is None:
-            return True
+            return self.limits.admit(name, msg)
         s = msg.seal
         refusal = self.guard.check(name, msg, s.signer, s.seq, s.signature, side, bound)
         if refusal is None:
-            return True
+            return self.limits.admit(name, msg)
         if self.guard.by_name[(name, refusal.reason)] <= _LOGGED_PER_REASON:
             self.node.get_logger().warning(f"refused ({refusal.reason}): {refusal.text}")
         return False

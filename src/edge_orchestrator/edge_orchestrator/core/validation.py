@@ -7,8 +7,9 @@ callers run all of them before touching state, so a rejected input leaves state 
 from __future__ import annotations
 
 import math
-import re
 from typing import Any, Sequence
+
+from uav_crowd_common.security.limits import ID_RE, MAX_ID_LEN   # the id form of every message
 
 # Reasons: the keys of the orchestrator's rejection counter.
 NON_FINITE = "non_finite"
@@ -28,9 +29,7 @@ ILLEGAL_TRANSITION = "illegal_transition"
 DROPPED = "dropped"
 CAPACITY = "capacity"
 
-MAX_ID_LEN = 64
 MAX_PAYLOAD_BYTES = 4096
-_ID_RE = re.compile(r"^[A-Za-z0-9_.:\-]+$")
 
 
 class Rejected(ValueError):
@@ -49,7 +48,7 @@ def check_id(field: str, value: Any, max_len: int = MAX_ID_LEN) -> str:
         raise Rejected(BAD_TYPE, field, f"must be a str, got {type(value).__name__}")
     if len(value) > max_len:
         raise Rejected(OVERSIZED, field, f"length {len(value)} exceeds {max_len}")
-    if not value or not _ID_RE.match(value):
+    if not value or not ID_RE.fullmatch(value):
         raise Rejected(OUT_OF_RANGE, field, "must be 1 or more chars of [A-Za-z0-9_.:-]")
     return value
 

@@ -10,13 +10,15 @@ import math
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+from uav_crowd_common import names
+
 from .map_families import FAMILIES
 
 OWNER_KINDS = ("individual", "enterprise", "public")
 START_MODES = ("depot", "random")
 COLLISION_MODES = ("bounce", "terminal")
 RESTRICTED_MODES = ("hard", "penalty")
-MIN_GRID, MAX_GRID = 4, 64
+MIN_GRID, MAX_GRID = 4, names.MAX_GRID
 
 
 class ConfigError(ValueError):
@@ -182,7 +184,7 @@ class ScenarioConfig:
             for i, v in enumerate(self.depot):
                 _range(f"depot[{i}]", v, 0, self.grid_size - 1, integer=True)
             self.depot = (int(self.depot[0]), int(self.depot[1]))
-        _range("t_max", self.t_max, 1, 1_000_000, integer=True)
+        _range("t_max", self.t_max, 1, names.MAX_T_MAX, integer=True)
         if self.action_set not in (4, 8):
             raise ConfigError("action_set", f"must be 4 or 8, got {self.action_set!r}")
         if self.collision_mode not in COLLISION_MODES:

@@ -25,8 +25,9 @@ from uav_crowd_common.security.policy import Policy
 UNSIGNED, UNKNOWN_SIGNER, NOT_PERMITTED = "unsigned", "unknown_signer", "not_permitted"
 BAD_FIELD, BAD_SIGNATURE, REPLAYED = "bad_field", "bad_signature", "replayed"
 STALE, RATE_LIMITED, FOREIGN_ENDPOINT = "stale", "rate_limited", "foreign_endpoint"
+OUT_OF_RANGE, OVERSIZED = "out_of_range", "oversized"   # a field outside its limits (limits.py)
 REASONS = (UNSIGNED, UNKNOWN_SIGNER, NOT_PERMITTED, BAD_FIELD, BAD_SIGNATURE, REPLAYED, STALE,
-           RATE_LIMITED, FOREIGN_ENDPOINT)
+           RATE_LIMITED, FOREIGN_ENDPOINT, OUT_OF_RANGE, OVERSIZED)
 # which list of a rule names who may send it
 PUBLISH, REQUEST, SERVE = "publish", "request", "serve"
 
