@@ -28,6 +28,7 @@ from uav_crowd_common import names, qos
 from uav_crowd_common.drain import create_drained_subscription
 from uav_crowd_common.graph import REPORT_EVERY_S, missing_endpoints, missing_peers
 from uav_crowd_common.params import declare_all
+from uav_crowd_common.refusal_columns import fleet_totals, per_episode, with_refusals
 from uav_crowd_common.runtime import run_nodes
 from uav_crowd_common.secure_node import RefusalBoard, SecureNode
 
@@ -76,6 +77,7 @@ class WorldNode(Node):
         self.create_subscription(EpisodeMetrics, names.ORCH_METRICS, self._on_metrics, qos.EPISODE_RESULTS)
         self.submit = self.create_client(SubmitTask, names.SRV_SUBMIT_TASK, qos_profile=qos.SERVICE)
         self.metrics: list[EpisodeMetrics] = []
+        self._refused = []   # fleet-wide refusal totals at each episode's metrics
         self.stepper = None
         self.episode = self.first_episode - 1
         self.global_tick = 0
@@ -174,6 +176,7 @@ class WorldNode(Node):
         spec = sample_episode(self.scenarios[self.episode % len(self.scenarios)], self.seed, self.episode)
         spec.grid.version = self.episode + 1
         self.stepper = WorldStepper(spec)
+        self.secure.limits.grid = spec.grid.size   # the UAVs' targets must lie in this map
         cfg = spec.config
         self.pub_map.publish(self.secure.seal(names.WORLD_MAP, grid_map_to_msg(
             spec.grid, episode=self.episode, t_max=cfg.t_max, action_set=cfg.action_set)))
@@ -261,13 +264,15 @@ class WorldNode(Node):
             return
         if msg.episode == self.episode and len(self.metrics) == self._episodes_done:
             self.metrics.append(msg)
+            self._refused.append(fleet_totals(self.refusals))
 
     def _next_episode(self) -> None:
         losses = self.stepper.comm_losses
         if losses:
             self.get_logger().warning(f"episode {self.episode}: {losses} answers lost")
         if self._episodes_done + 1 >= self.episodes:
-            print(format_table([metrics_from_msg(m) for m in self.metrics]), flush=True)
+            print(with_refusals(format_table([metrics_from_msg(m) for m in self.metrics]),
+                                per_episode(self._refused)), flush=True)
             print(self.refusals.table(), flush=True)
             if self.recorder is not None:
                 print(f"recording: {self.record}", flush=True)
