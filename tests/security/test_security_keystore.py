@@ -101,3 +101,25 @@ def test_a_launch_is_signed_by_default_with_a_throwaway_keystore(capsys):
     assert system_environment({}, _args(keystore=path, nodes="agents"))["UAV_CROWD_KEYSTORE"] == path
     with pytest.raises(SystemExit, match="is not a keystore"):
         system_environment({}, _args(keystore=str(os.path.dirname(path) + "/nowhere")))
+
+
+def test_make_demo_is_signed_by_default(monkeypatch, tmp_path, capsys):
+    """`make demo` (uav_crowd_bringup.demo with no arguments) hands every node a keystore."""
+    from uav_crowd_bringup import demo
+
+    started = []
+
+    class Launcher:   # what demo would start, not started
+        def __init__(self, specs, env):
+            started.append(env)
+
+        def run(self):
+            return 1
+
+    monkeypatch.setattr(demo, "Launcher", Launcher)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("UAV_CROWD_KEYSTORE", raising=False)
+    assert demo.main(["--uavs", "2"]) == 1
+    path = started[0]["UAV_CROWD_KEYSTORE"]
+    assert os.path.isfile(os.path.join(path, "policy.json")) and "uav_1" in os.listdir(os.path.join(path, "enclaves"))
+    assert "throwaway keystore" in capsys.readouterr().out

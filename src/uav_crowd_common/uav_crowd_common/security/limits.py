@@ -117,7 +117,7 @@ TABLES: dict = {
     "GridMap": {"stamp": FREE, "episode": FREE, "version": FREE, "size": Num(1, names.MAX_GRID),
                 "obstacles": CELLS, "restricted": CELLS, "restricted_mode": OneOf((0, 1)),
                 "region_center": Sub(), "region_radius": RADIUS, "t_max": Num(1, names.MAX_T_MAX),
-                "action_set": OneOf((0, 4, 8)), "seal": SEAL},
+                "action_set": OneOf((4, 8)), "seal": SEAL},
     "UavAction": {"stamp": FREE, "episode": FREE, "tick": TICK, "uav_id": ID, "action": Num(0, 7),
                   "flying": FREE, "new_target": FREE, "target": Sub(), "target_radius": RADIUS,
                   "used_planner": FREE, "seal": SEAL},
