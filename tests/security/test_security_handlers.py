@@ -158,8 +158,9 @@ def test_every_handler_refuses_and_counts_what_is_not_valid_and_signed(rig, case
     def run(msg, mode):
         mode = _seal(msg, mode, g, signer, bind, name)
         before, count_before = state(node), collections.Counter(node.secure.guard.counts)
+        grid = node.secure.limits.grid_of(msg)
         handler(msg)   # never raises
-        added, want = _verdict(node, count_before, mode, msg, name, node.secure.limits.grid)
+        added, want = _verdict(node, count_before, mode, msg, name, grid)
         if mode == "honest" and want is None:
             assert not added, (case, added)
             return
@@ -199,7 +200,7 @@ def test_the_agent_follows_only_a_planner_reply_signed_for_its_request(rig, res,
     count_before = collections.Counter(agent.secure.guard.counts)
     trusted = agent.secure.admit_reply(names.SRV_PLAN_ROUTE, res, req)
     rule = agent.secure.guard.policy.rule(names.SRV_PLAN_ROUTE)
-    want = expected(res, rule, agent.secure.limits.grid) if mode == "honest" else "refused"
+    want = expected(res, rule, agent.secure.limits.grid_of(res)) if mode == "honest" else "refused"
     assert trusted == (want is None)
     added = {r: agent.secure.guard.counts[r] - count_before[r] for r in REASONS
              if agent.secure.guard.counts[r] != count_before[r]}
@@ -212,3 +213,40 @@ def test_a_planner_reply_is_always_sealed_even_when_it_refuses(rig):
     nodes, g, _ = rig
     res = nodes["planner"]._on_plan(PlanRoute.Request(), PlanRoute.Response())
     assert not res.success and res.seal.signer == "planner"
+
+
+class _Episode:
+    """The agent core's side of a route answer, recorded."""
+
+    def __init__(self):
+        self.routes, self.warnings, self.pending = [], [], None
+
+    def on_route(self, token, route, why=""):
+        self.routes.append(route)
+        return False
+
+
+@pytest.mark.parametrize("signer", ["planner", "planner, for another request", "uav_1", "nobody"])
+def test_a_route_not_signed_by_the_planner_for_this_request_is_never_flown(rig, signer):
+    from rclpy.task import Future
+
+    from uav_crowd_msgs.msg import Cell
+
+    nodes, g, _ = rig
+    agent = nodes["uav_0"]
+    req = sealed(g["uav_0"], names.SRV_PLAN_ROUTE, PlanRoute.Request(start=Cell(x=1, y=1), goal=Cell(x=5, y=5),
+                                                                     time_budget_s=0.5))
+    other = sealed(g["uav_0"], names.SRV_PLAN_ROUTE, PlanRoute.Request(start=Cell(x=2, y=1), goal=Cell(x=5, y=5),
+                                                                       time_budget_s=0.5))
+    res = PlanRoute.Response(success=True, waypoints=[Cell(x=1, y=1), Cell(x=0, y=0), Cell(x=5, y=5)])
+    if signer != "nobody":   # a detour through the corner
+        sealed(g[signer.split(",")[0]], names.SRV_PLAN_ROUTE, res, request_digest(other if "another" in signer else req))
+    future = Future()
+    future.set_result(res)
+    saved, agent.ep, agent._plan_future = agent.ep, _Episode(), (7, future)
+    try:
+        agent._planned(7, future, req)
+        flown = agent.ep.routes
+    finally:
+        agent.ep = saved
+    assert flown == ([[(1, 1), (0, 0), (5, 5)]] if signer == "planner" else [None])

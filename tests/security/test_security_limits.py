@@ -106,3 +106,17 @@ def test_a_type_without_a_table_or_a_broken_object_is_refused_not_raised():
     broken = _action()
     object.__setattr__(broken, "_target", None)   # what a setter would never let through
     assert check(broken).reason == OUT_OF_RANGE
+
+
+def test_cells_are_checked_against_the_map_of_their_episode():
+    from uav_crowd_common.field_limits import FieldLimits
+
+    warned = []
+    logger = type("L", (), {"warning": staticmethod(warned.append)})
+    secure = type("S", (), {"enabled": False, "node": type("N", (), {"get_logger": staticmethod(lambda: logger)})})
+    lim = FieldLimits(secure)
+    assert lim.admit(names.WORLD_MAP, msgs.GridMap(episode=3, size=10, t_max=50, action_set=8))
+    assert not lim.admit(names.UAV_ACTION, _action(episode=3, target=Cell(x=12, y=0)))   # off episode 3's map
+    assert lim.admit(names.UAV_ACTION, _action(episode=4, target=Cell(x=12, y=0)))       # its map not seen yet
+    assert lim.admit(names.WORLD_MAP, msgs.GridMap(episode=2, size=4, t_max=50, action_set=8))   # an old map
+    assert lim.grid_of(_action(episode=3)) == 10 and len(warned) == 1 and "target.x" in warned[0]

@@ -176,7 +176,7 @@ class WorldNode(Node):
         spec = sample_episode(self.scenarios[self.episode % len(self.scenarios)], self.seed, self.episode)
         spec.grid.version = self.episode + 1
         self.stepper = WorldStepper(spec)
-        self.secure.limits.grid = spec.grid.size   # the UAVs' targets must lie in this map
+        self.secure.limits.learn(self.episode, spec.grid.size)   # the UAVs' targets lie in this map
         cfg = spec.config
         self.pub_map.publish(self.secure.seal(names.WORLD_MAP, grid_map_to_msg(
             spec.grid, episode=self.episode, t_max=cfg.t_max, action_set=cfg.action_set)))

@@ -3,8 +3,8 @@
 SecureNode.admit ends with `self.limits.admit(name, msg)`: a message that passed its seal (or
 any message, unsecured) has effect only when every field is within its type's table. A refusal
 is counted with the guard's other reasons (so it is on /security/refusals and in the metrics
-table) and logged, bounded. Cells are checked against the grid of the last map this node
-admitted (or, for the world, the map of its episode: `grid`).
+table) and logged, bounded. Cells are checked against the grid of the latest episode whose map
+this node admitted (the world: `learn`s its own).
 """
 from __future__ import annotations
 
@@ -18,15 +18,20 @@ _LOGGED_PER_REASON = 20   # warnings per (name, reason) when unsecured (SecureNo
 
 class FieldLimits:
     def __init__(self, secure):
-        self.secure, self.grid = secure, names.MAX_GRID
+        self.secure, self.grid, self.episode = secure, names.MAX_GRID, None
         self._logged = collections.Counter()
+
+    def learn(self, episode: int, size: int) -> None:
+        """Episode `episode` is played on a size x size grid."""
+        if self.episode is None or episode >= self.episode:
+            self.grid, self.episode = int(size), int(episode)
 
     def admit(self, name: str, msg) -> bool:
         """True when every field of msg is within its limits; else counted and logged."""
-        refusal = limits.check(msg, self.grid)
+        refusal = limits.check(msg, self.grid_of(msg))
         if refusal is None:
             if name == names.WORLD_MAP:
-                self.grid = int(msg.size)
+                self.learn(msg.episode, msg.size)
             return True
         if self.secure.enabled:
             self.secure.count(name, refusal.reason, refusal.text)
@@ -35,3 +40,10 @@ class FieldLimits:
             if self._logged[(name, refusal.reason)] <= _LOGGED_PER_REASON:
                 self.secure.node.get_logger().warning(f"refused ({refusal.reason}): {refusal.text}")
         return False
+
+    def grid_of(self, msg) -> int:
+        """The grid msg's cells must lie in: its episode's (names.MAX_GRID for an episode whose
+        map this node has not seen: a tick may come before its map); the current one for a
+        message that names no episode (a route)."""
+        episode = getattr(msg, "episode", None)
+        return self.grid if episode is None or episode == self.episode else names.MAX_GRID
