@@ -2,7 +2,8 @@
 
     python rogue.py attack KEYSTORE RECORDING   spoof every topic unsigned, forge seals, act as
                                                 uav_0 and as the orchestrator with uav_1's key,
-                                                replay RECORDING, flood /uav/action
+                                                sign uav_1 actions out of range, replay
+                                                RECORDING, flood /uav/action
     python rogue.py planner KEYSTORE            serve a second /planner/plan_route (bogus routes)
 It prints one line per attack kind it carried out, and runs until SIGINT.
 """
@@ -75,6 +76,10 @@ class Rogue(Node):
             self.pubs[names.UAV_ACTION].publish(spoof)
             self.pubs[names.UAV_ACTION].publish(self._sealed(names.UAV_ACTION, spoof))   # uav_1 acting as uav_0
         self._say("actions spoofed (unsigned; uav_1 signing for uav_0; NaN radius)")
+        own = UavAction(episode=k, tick=t, uav_id="uav_1", action=1, flying=True, new_target=True,
+                        target=Cell(x=names.MAX_GRID - 1, y=0), target_radius=1.0)   # off this map
+        self.pubs[names.UAV_ACTION].publish(self._sealed(names.UAV_ACTION, own))
+        self._say("uav_1's own action aimed outside the grid")
         forged = WorldTick(episode=k, tick=t + 1, t_max=tick.t_max, uavs=tick.uavs)
         self.pubs[names.WORLD_TICK].publish(self._sealed(names.WORLD_TICK, forged, "world"))
         self.pubs[names.WORLD_MAP].publish(GridMap(episode=k + 1, version=999, size=4))

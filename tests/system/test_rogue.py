@@ -14,6 +14,9 @@ import pytest
 
 from launched import Launched
 from uav_crowd_bringup.keystore_cli import create_system_keystore
+from uav_crowd_common.refusal_columns import SEPARATOR
+from uav_crowd_common.security.guard import REASONS
+from uav_crowd_common.security.policy import REFUSALS
 
 HERE = os.path.dirname(__file__)
 # the planner always answers (as in the parity tests): an outcome then depends on what the
@@ -46,13 +49,35 @@ def _finish(run: Launched, timeout_s: float = 240.0) -> str:
     return run.text()
 
 
-def _table(text: str) -> list:
-    """The world's metrics table (header, one row per episode, mean)."""
+def _table(text: str, refusals: bool = False) -> list:
+    """The world's metrics table (header, one row per episode, mean): its metric columns, or
+    (`refusals`) its refusal columns."""
     lines = [re.sub(r"^\[world\] ", "", line) for line in text.splitlines()]
     start = next(i for i, line in enumerate(lines) if line.strip().startswith("Success"))
     end = next(i for i in range(start, len(lines)) if lines[i].startswith("mean"))
-    table = lines[start:end + 1]
-    return table
+    return [line.split(SEPARATOR)[1 if refusals else 0] for line in lines[start:end + 1]]
+
+
+def _refusal_columns(text: str) -> dict:
+    """{reason: [count of each episode]} from the metrics table's refusal columns."""
+    head, *rows = _table(text, refusals=True)
+    cols = [[int(v) for v in row.split()] for row in rows[:-1]]   # the mean row left out
+    return {r: [c[i] for c in cols] for i, r in enumerate(head.split())}
+
+
+def _recorded_refusals(path: str) -> dict:
+    """{node: {reason: count}}: each node's last counters on /security/refusals in a recording."""
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+
+    from uav_crowd_msgs.msg import SecurityCounters
+
+    last = {}
+    with open(path, "rb") as f:
+        for _s, _c, m in make_reader(f).iter_messages(topics=[REFUSALS]):
+            msg = deserialize_message(m.data, SecurityCounters)
+            last[msg.node] = dict(zip(msg.reasons, msg.counts))
+    return last
 
 
 def _refused(text: str, node: str) -> collections.Counter:
@@ -98,11 +123,17 @@ def _with_rogue(clean, name: str, *rogue_args: str) -> str:
 def test_a_rogue_without_keys_or_with_a_uav_key_changes_no_outcome(clean):
     keystore, record, clean_text, d = clean
     text = _with_rogue(clean, "attacked", "attack", keystore, record)
-    for what in ("episode_done spoofed", "actions spoofed", "tick and map forged", "recording replayed"):
+    for what in ("episode_done spoofed", "actions spoofed", "uav_1's own action aimed outside the grid",
+                 "tick and map forged", "recording replayed"):
         assert f"rogue: {what}" in text
     assert _table(text) == _table(clean_text)
     world, orch = _refused(text, "world"), _refused(text, "orchestrator")
     assert world["unsigned"] > 0 and world["not_permitted"] > 0 and world["replayed"] > 0, world
+    assert world["out_of_range"] > 0, world
+    columns = _refusal_columns(text)   # the metrics table counts them too, one column per reason
+    assert list(columns) == list(REASONS) and sum(columns["unsigned"]) > 0, columns
+    recorded = _recorded_refusals(str(d / "attacked.mcap"))   # and so does the recording
+    assert recorded["world"]["unsigned"] > 0 and recorded["orchestrator"]["unsigned"] > 0, recorded
     assert orch["unsigned"] > 0 and orch["bad_signature"] > 0 and orch["foreign_endpoint"] > 0, orch
     assert _refused(text, "uav_0")["unsigned"] > 0, text[-3000:]
     assert re.search(r"node 'rogue' is publishing or serving", text)
@@ -114,6 +145,20 @@ def test_a_second_planner_is_never_followed(clean):
     refused = [_refused(text, f"uav_{i}") for i in range(2)]
     assert sum(r["unsigned"] for r in refused) > 0, text[-4000:]
     assert re.search(r"node 'rogue_planner' is publishing or serving /planner/plan_route", text)
+
+
+def test_a_clean_run_refuses_nothing_and_says_so_in_its_table_and_recording(clean):
+    _, record, text, _ = clean
+    columns = _refusal_columns(text)
+    assert list(columns) == list(REASONS) and len(columns["unsigned"]) == 3, columns
+    # the one refusal of a clean run: counters a node published before the world's guard was
+    # made (a late world gets them from the topic's history, sealed before it started: stale)
+    refused = re.findall(r"refused \((\w+)\): (\S+):", text)
+    assert all(r == "stale" and name == REFUSALS for r, name in refused), refused
+    assert sum(columns["stale"]) == len(refused) and all(
+        sum(counts) == 0 for r, counts in columns.items() if r != "stale"), columns
+    recorded = _recorded_refusals(record)
+    assert recorded and all(n == 0 for c in recorded.values() for r, n in c.items() if r != "stale"), recorded
 
 
 def test_no_private_key_reaches_the_output_or_the_recording(clean):
