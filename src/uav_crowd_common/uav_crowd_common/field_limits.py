@@ -12,6 +12,7 @@ import collections
 
 from uav_crowd_common import names
 from uav_crowd_common.security import limits
+from uav_crowd_common.security.guard import PUBLISH
 
 _LOGGED_PER_REASON = 20   # warnings per (name, reason) when unsecured (SecureNode bounds its own)
 
@@ -26,8 +27,12 @@ class FieldLimits:
         if self.episode is None or episode >= self.episode:
             self.grid, self.episode = int(size), int(episode)
 
-    def admit(self, name: str, msg) -> bool:
-        """True when every field of msg is within its limits; else counted and logged."""
+    def admit(self, name: str, msg, side: str = PUBLISH) -> bool:
+        """True when every field of msg is within its limits; else counted and logged.
+        Unsecured, a service's request goes to its core as it is: the core's own checks answer
+        it with their reasons (and count it among the orchestrator's rejected inputs)."""
+        if side != PUBLISH and not self.secure.enabled:
+            return True
         refusal = limits.check(msg, self.grid_of(msg))
         if refusal is None:
             if name == names.WORLD_MAP:

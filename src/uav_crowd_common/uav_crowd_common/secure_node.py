@@ -63,11 +63,11 @@ class SecureNode:
     def admit(self, name: str, msg, side: str = PUBLISH, bound: bytes = b"") -> bool:
         """True when msg may have effect; a refusal is counted and logged (bounded)."""
         if self.guard is None:
-            return self.limits.admit(name, msg)
+            return self.limits.admit(name, msg, side)
         s = msg.seal
         refusal = self.guard.check(name, msg, s.signer, s.seq, s.signature, side, bound)
         if refusal is None:
-            return self.limits.admit(name, msg)
+            return self.limits.admit(name, msg, side)
         if self.guard.by_name[(name, refusal.reason)] <= _LOGGED_PER_REASON:
             self.node.get_logger().warning(f"refused ({refusal.reason}): {refusal.text}")
         return False
