@@ -1,9 +1,9 @@
 """The ROS side of the per-field limits (uav_crowd_common.security.limits): one per node.
 
-SecureNode.admit ends with `self.limits.admit(name, msg)`: a message that passed its seal (or
-any message, unsecured) has effect only when every field is within its type's table. A refusal
-is counted with the guard's other reasons (so it is on /security/refusals and in the metrics
-table) and logged, bounded. Cells are checked against the grid of the latest episode whose map
+SecureNode.admit ends with `self.limits.admit(name, msg, side)`: a message that passed its
+seal (or, unsecured, any topic message) has effect only when every field is within its type's
+table. A refusal is counted with the guard's other reasons (so it is on /security/refusals and
+in the metrics table) and logged, bounded. Cells are checked against the grid of the latest episode whose map
 this node admitted (the world: `learn`s its own).
 """
 from __future__ import annotations
