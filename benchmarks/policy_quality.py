@@ -12,6 +12,12 @@ the same maps (the runs share their random numbers, so every test is paired, per
   random                    a uniform action
 Modes: `local` (the paper's o_t: a (2R+1)^2 window, nothing beyond it; policy ppo8_local) and
 `edge_context` (the edge's BFS progress features; policy ppo8).
+Every UAV leaves the depot by the take-off rule (uav_agent.core.takeoff: a slot per UAV,
+--takeoff-gap ticks apart, and no UAV in the air within --takeoff-clearance cells) and every
+route is flown with UavMission's stall rule (--stall); ReachTicks (arrival tick, ground
+holds included) stands beside ReachSteps (moves flown) so the holds' cost is in view. The
+rules' own effect: rl_ga_aco with and without them (--takeoff-gap 0 --takeoff-clearance 0
+--stall 0) on the same maps, paired tests (rules.*).
 Per cell: Success, ReachSteps, reach ratio (steps / BFS shortest path), Coll (collision
 events per step), UAV-UAV conflicts per UAV-step (two UAVs that acted share a cell), each with
 a 95% bootstrap CI over maps; "why": the shares of failed UAV episodes that ended in a dead
@@ -21,12 +27,13 @@ rl_ga_aco vs rl_only (the planner's gain) and rl_only vs greedy_direction (what 
 Also a lookahead sweep (rl_astar, L = 1, 2, 3) behind the default L, and every shipped
 `local` checkpoint (LOCAL_SHIPPED, A4 ones on A4 maps) alone and with A* beside
 greedy_direction on the first two families.
-Last line: JSON with success.MODE.FAMILY.METHOD, reach_ratio.…, reach_steps.…, coll.…,
+Last line: JSON with success.MODE.FAMILY.METHOD, reach_ratio.…, reach_steps.…, reach_ticks.…, coll.…,
 conflicts_per_step.…, why.…, p_planner_gain.MODE.FAMILY, planner_gain.…, p_rl_vs_greedy.…,
-rl_vs_greedy.…, lookahead_sweep, checkpoints, targets.
+rl_vs_greedy.…, rules.MODE.FAMILY, lookahead_sweep, checkpoints, targets.
 
   python benchmarks/policy_quality.py [--maps 100] [--families random maze rooms serpentine u_trap]
                                       [--modes local edge_context] [--lookahead 2] [--quick]
+                                      [--takeoff-gap 2] [--takeoff-clearance 1] [--stall 10]
 """
 from __future__ import annotations
 
@@ -46,8 +53,9 @@ from tqdm import tqdm  # noqa: E402
 from sim_world.core.scenario_io import family_scenario  # noqa: E402
 from uav_agent.core.evaluation import (DEPARTURE, EVAL_SEED, FAILURES, MAX_TRAIN_SEED, held_out_specs,  # noqa: E402
                                        run_episodes)
-from uav_agent.core.mission import LOOKAHEAD  # noqa: E402
+from uav_agent.core.mission import LOOKAHEAD, STALL  # noqa: E402
 from uav_agent.core.policy import LOCAL_SHIPPED, load_policy  # noqa: E402
+from uav_agent.core.takeoff import ALL_AT_ONCE, TakeoffRule  # noqa: E402
 from uav_crowd_eval.stats import bootstrap_ci, paired_permutation_test  # noqa: E402
 
 FAMILIES = {"random": "uniform", "maze": "maze", "rooms": "rooms", "serpentine": "serpentine",
@@ -77,13 +85,29 @@ def cell(res: dict, n_uavs: int) -> dict:
     out = {"success": float(res["success"].mean()), "success_ci": bootstrap_ci(succ),
            "reach_steps": float(np.nanmean(res["reach_steps"])) if np.isfinite(res["reach_steps"]).any() else None,
            "reach_ratio": float(np.nanmean(res["reach_ratio"])) if np.isfinite(res["reach_ratio"]).any() else None,
+           "reach_ticks": float(np.nanmean(res["reach_ticks"])) if np.isfinite(res["reach_ticks"]).any() else None,
            "coll": float(res["collisions"].sum() / max(steps, 1)),
            "conflicts_per_step": float(res["conflicts"].sum() / max(steps, 1)),
            "replans_per_uav": float(res["replans"].mean()), "failures": int(len(fails)),
            "departure_share": float(res["conflicts_departure"].sum() / max(res["conflicts"].sum(), 1)),
            "why": {k: round(float((fails == k).mean()), 3) for k in FAILURES} if len(fails) else {},
            "per_map_success": succ}
+    out["per_map_conflicts"] = per_map(res["conflicts"], n_uavs, np.nansum) / np.maximum(
+        per_map(res["steps"], n_uavs, np.nansum), 1)
     out["conflicts_ci"] = ratio_ci(per_map(res["conflicts"], n_uavs, np.nansum), per_map(res["steps"], n_uavs, np.nansum))
+    return out
+
+
+def rules_effect(with_rules: dict, without: dict) -> dict:
+    """rl_ga_aco with the take-off and stall rules vs without, on the same maps: paired
+    permutation tests over maps of Success and of conflicts per UAV-step."""
+    out = {"success": round(with_rules["success"], 5), "success_without": round(without["success"], 5),
+           "conflicts_per_step": round(with_rules["conflicts_per_step"], 5),
+           "conflicts_per_step_without": round(without["conflicts_per_step"], 5),
+           "reach_steps": with_rules["reach_steps"], "reach_steps_without": without["reach_steps"],
+           "reach_ticks": with_rules["reach_ticks"], "reach_ticks_without": without["reach_ticks"]}
+    out["p_success"] = paired_permutation_test(with_rules["per_map_success"], without["per_map_success"])
+    out["p_conflicts"] = paired_permutation_test(with_rules["per_map_conflicts"], without["per_map_conflicts"])
     return out
 
 
@@ -120,7 +144,7 @@ def why_missed(key: str, cells: dict) -> str:
     if key.startswith("conflicts"):
         c, geo = get("rl_ga_aco"), get("greedy_geodesic")
         return (f"{c['departure_share']:.0%} of its conflicts fall in the UAVs' first {DEPARTURE} moves "
-                f"(all N start on the depot cell); shortest paths (greedy_geodesic) have "
+                f"(the N UAVs start on the N cells nearest the depot); shortest paths (greedy_geodesic) have "
                 f"{geo['conflicts_per_step']:.3f} per UAV-step")
     if "planner_gain" in key:
         return (f"rl_only {get('rl_only')['success']:.3f} ({why_text(get('rl_only'))}), "
@@ -145,7 +169,19 @@ def main(argv=None) -> int:
     p.add_argument("--budget-s", type=float, default=0.2, help="planner time budget per plan")
     p.add_argument("--seed", type=int, default=EVAL_SEED)
     p.add_argument("--quick", action="store_true", help="20 maps, families random and maze")
+    p.add_argument("--takeoff-gap", type=int, default=TakeoffRule().gap, help="ticks between take-off slots")
+    p.add_argument("--takeoff-clearance", type=int, default=TakeoffRule().clearance,
+                   help="cells around a UAV free of UAVs in the air before it takes off (0: no check)")
+    p.add_argument("--stall", type=int, default=STALL, help="UavMission stall m (0: never)")
     a = p.parse_args(argv)
+    try:
+        rule = TakeoffRule(a.takeoff_gap, a.takeoff_clearance)
+    except ValueError as e:
+        p.error(str(e))
+    if a.stall < 0:
+        p.error(f"--stall: must be >= 0, got {a.stall}")
+    stall = a.stall or None
+    fly = lambda pol, sp, guide, lookahead: run_episodes(pol, sp, guide, lookahead, a.budget_s, rule, stall)  # noqa: E731
     if a.seed <= MAX_TRAIN_SEED:
         p.error(f"--seed must be > {MAX_TRAIN_SEED} (training seeds)")
     if a.quick:
@@ -153,19 +189,20 @@ def main(argv=None) -> int:
     specs = {f: held_out_specs(family_scenario(FAMILIES[f]).replace(n_uavs=a.n_uavs, action_set=8), a.maps, a.seed)
              for f in a.families}
     print(f"{a.maps} held-out maps per family (seed {a.seed}), N = {a.n_uavs} UAVs from the depot, A8, "
-          f"lookahead {a.lookahead}, planner budget {a.budget_s} s")
-    out = {k: {} for k in ("success", "reach_ratio", "reach_steps", "coll", "conflicts_per_step", "why",
-                           "p_planner_gain", "planner_gain", "p_rl_vs_greedy", "rl_vs_greedy")}
+          f"lookahead {a.lookahead}, planner budget {a.budget_s} s, take-off gap {rule.gap} clearance "
+          f"{rule.clearance}, stall {stall}")
+    out = {k: {} for k in ("success", "reach_ratio", "reach_steps", "reach_ticks", "coll", "conflicts_per_step",
+                           "why", "p_planner_gain", "planner_gain", "p_rl_vs_greedy", "rl_vs_greedy", "rules")}
     cells = {}
     jobs = [(f, m, x) for f in a.families for m in a.modes for x in METHODS]
     bar = tqdm(jobs, desc="policy_quality", unit="run", file=sys.stderr, dynamic_ncols=True)
     t0 = time.perf_counter()
     for f, mode, method in bar:
         bar.set_postfix_str(f"{f}/{mode}/{method}")
-        res = run_episodes(policy_for(method, mode), specs[f], GUIDED.get(method), a.lookahead, a.budget_s)
+        res = fly(policy_for(method, mode), specs[f], GUIDED.get(method), a.lookahead)
         c = cells[f, mode, method] = cell(res, a.n_uavs)
         key = f"{mode}.{f}.{method}"
-        for k in ("success", "reach_ratio", "reach_steps", "coll", "conflicts_per_step"):
+        for k in ("success", "reach_ratio", "reach_steps", "reach_ticks", "coll", "conflicts_per_step"):
             v = c[k]
             out[k][key] = None if v is None else round(v, 5)
         out["why"][key] = c["why"]
@@ -174,13 +211,14 @@ def main(argv=None) -> int:
         print(f"\n{f} ({FAMILIES[f]} family)")
         for mode in a.modes:
             print(f"  {mode} (policy {MODE_POLICY[mode]})")
-            print(f"    {'method':17s} {'Success [95% CI]':24s} {'ReachSteps':>10s} {'ratio':>6s} {'Coll':>7s} "
+            print(f"    {'method':17s} {'Success [95% CI]':24s} {'ReachSteps':>10s} {'Ticks':>6s} {'ratio':>6s} {'Coll':>7s} "
                   f"{'conflicts/UAV-step [CI]':>28s} replans  why (failures)")
             for method in METHODS:
                 c = cells[f, mode, method]
                 rs = "-" if c["reach_steps"] is None else f"{c['reach_steps']:.1f}"
                 rr = "-" if c["reach_ratio"] is None else f"{c['reach_ratio']:.3f}"
-                print(f"    {method:17s} {fmt_ci(c['success'], c['success_ci']):24s} {rs:>10s} {rr:>6s} "
+                rt = "-" if c["reach_ticks"] is None else f"{c['reach_ticks']:.1f}"
+                print(f"    {method:17s} {fmt_ci(c['success'], c['success_ci']):24s} {rs:>10s} {rt:>6s} {rr:>6s} "
                       f"{c['coll']:7.4f} {fmt_ci(c['conflicts_per_step'], c['conflicts_ci']):>28s} "
                       f"{c['replans_per_uav']:7.3f}  {why_text(c)}")
             key = f"{mode}.{f}"
@@ -193,11 +231,20 @@ def main(argv=None) -> int:
             print(f"    planner gain (rl_ga_aco - rl_only) {out['planner_gain'][key]:+.3f}, paired p = "
                   f"{out['p_planner_gain'][key]:.4f}; learned (rl_only - greedy_direction) "
                   f"{out['rl_vs_greedy'][key]:+.3f}, paired p = {out['p_rl_vs_greedy'][key]:.4f}")
+            if mode == "local" and f in ("random", "maze") and (rule != ALL_AT_ONCE or stall):
+                bare = cell(run_episodes(policy_for("rl_ga_aco", mode), specs[f], "GA_ACO", a.lookahead,
+                                         a.budget_s, ALL_AT_ONCE, None), a.n_uavs)
+                r = out["rules"][key] = rules_effect(guided, bare)
+                print(f"    rules (take-off + stall) on rl_ga_aco: Success {r['success_without']:.3f} -> "
+                      f"{r['success']:.3f} (paired p = {r['p_success']:.4f}), conflicts/UAV-step "
+                      f"{r['conflicts_per_step_without']:.4f} -> {r['conflicts_per_step']:.4f} (paired p = "
+                      f"{r['p_conflicts']:.4f}), ReachSteps {r['reach_steps_without']:.1f} -> "
+                      f"{r['reach_steps']:.1f}, ReachTicks {r['reach_ticks_without']:.1f} -> {r['reach_ticks']:.1f}")
     sweep_family = "maze" if "maze" in a.families else a.families[0]
     if "local" in a.modes:
         out["lookahead_sweep"] = {}
         for lookahead in (1, 2, 3):
-            res = run_episodes(load_policy(MODE_POLICY["local"]), specs[sweep_family], "ASTAR", lookahead, a.budget_s)
+            res = fly(load_policy(MODE_POLICY["local"]), specs[sweep_family], "ASTAR", lookahead)
             c = cell(res, a.n_uavs)
             out["lookahead_sweep"][f"local.{sweep_family}.rl_astar.L{lookahead}"] = round(c["success"], 4)
             print(f"  lookahead sweep, local {sweep_family} rl_astar L={lookahead}: success "
@@ -211,7 +258,7 @@ def main(argv=None) -> int:
                                     a.maps, a.seed)
                 row = {}
                 for label, guide in (("rl_only", None), ("rl_astar", "ASTAR")):
-                    c = cell(run_episodes(pol, sp, guide, a.lookahead, a.budget_s), a.n_uavs)
+                    c = cell(fly(pol, sp, guide, a.lookahead), a.n_uavs)
                     row[label] = round(c["success"], 4)
                     row[f"{label}_why"] = c["why"]
                 out["checkpoints"][f"{f}.A{action_set}.{name}"] = row

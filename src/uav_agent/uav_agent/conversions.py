@@ -64,10 +64,15 @@ def observation(grid, views, me: int, goal, spec: ObservationSpec, field_of=None
                 withdrawn: Iterable[int] = (), assigned: Iterable[int] = ()) -> np.ndarray:
     """This UAV's o_t in the policy's mode: the runner's observe() row (rep None -> 1.0).
     field_of(goal): the BFS distance field to goal (edge_context only)."""
-    air = in_air([v.active for v in views], [v.alive for v in views], withdrawn, assigned)
-    others = [cell_of(views[j].cell) for j, up in enumerate(air) if up and j != me]
     v = views[me]
-    return observe_uav(spec, grid, cell_of(v.cell), goal, float(v.energy), None, others, field_of)
+    return observe_uav(spec, grid, cell_of(v.cell), goal, float(v.energy), None,
+                       others_in_air(views, me, withdrawn, assigned), field_of)
+
+
+def others_in_air(views, me: int, withdrawn: Iterable[int] = (), assigned: Iterable[int] = ()) -> list:
+    """The cells of the UAVs other than `me` in the air when the agents act (agent_core.in_air)."""
+    air = in_air([v.active for v in views], [v.alive for v in views], withdrawn, assigned)
+    return [cell_of(views[j].cell) for j, up in enumerate(air) if up and j != me]
 
 
 def profile_msg(uav_id: str, profile) -> UavProfileMsg:

@@ -34,6 +34,7 @@ from sim_world.core.scenario_io import resolve_scenarios
 from uav_agent import conversions as conv, shared
 from uav_agent.core.agent_core import STATS, AgentEpisode
 from uav_agent.core.policy import fit_spec, load_policy
+from uav_agent.core.takeoff import TakeoffRule
 from uav_agent.params import AGENT
 from uav_crowd_common import names, qos
 from uav_crowd_common.oneshots import OneShots
@@ -49,6 +50,7 @@ class AgentNode(Node):
         self.uav_index, self.scenario_path, self.seed, self.n_uavs = (v[k] for k in ("uav_index", "scenario", "seed", "n_uavs"))
         self.policy_name, self.planner, self.lookahead = v["policy"], v["planner"], v["lookahead"]
         self.planner_budget_s, self.planner_timeout_s = v["planner_budget_s"], v["planner_timeout_s"]
+        self.takeoff = TakeoffRule(v["takeoff_gap"], v["takeoff_clearance"])
         self.heartbeat_deadline_s = v["heartbeat_deadline_s"]
         self.tick_timeout_s, self.first_tick_timeout_s = v["tick_timeout_s"], v["first_tick_timeout_s"]
         self.add_post_set_parameters_callback(self._on_params_set)   # the two timeouts may change
@@ -135,7 +137,7 @@ class AgentNode(Node):
         self._cancel("assignments", "register", "register_poll")
         planner = None if self.planner == "none" else self.planner
         self.ep = AgentEpisode(spec, self.uav_index, self.participant, self.lookahead, planner, self.stats,
-                               map_version=int(msg.version))
+                               map_version=int(msg.version), takeoff=self.takeoff)
         self._map_version, self._fields = int(msg.version), {}
         self._tick_msg, self._early_assignments = None, {}
         self._queue = [m for m in self._early if int(m.episode) == k]
@@ -307,7 +309,8 @@ class AgentNode(Node):
     def _act(self) -> None:
         """Observation, the policy's action, UavAction of this tick."""
         ep, msg = self.ep, self._tick_msg
-        goal = ep.steer()
+        goal = ep.steer() if ep.airborne else ep.steer(   # on the ground: the UAVs in the air around it
+            conv.others_in_air(msg.uavs, self.uav_index, ep.tick.withdrawn, ep.tick.assigned))
         action = 0
         if goal is not None:
             tick = ep.tick

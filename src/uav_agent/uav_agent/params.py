@@ -16,6 +16,8 @@ AGENT = NodeParams("uav_agent", "agent", "One UAV of the lockstep system (node a
     Param("policy", "ppo8", "navigation policy checkpoint", choices=SHIPPED + LOCAL_SHIPPED, read_only=True),
     Param("planner", "GA_ACO", "route planner the policy follows; none: fly to the task goal", choices=PLANNERS, read_only=True),
     Param("lookahead", 3, "local goal = the route cell this many cells past the furthest reached", low=1, high=1000, read_only=True),
+    Param("takeoff_gap", 0, "ticks between two UAVs' take-off slots (uav_agent.core.takeoff); 0: all at tick 0", low=0, high=1000, read_only=True),
+    Param("takeoff_clearance", 0, "take off only with no UAV in the air within this many cells; 0: no check", low=0, high=64, read_only=True),
     Param("planner_budget_s", 5.0, "time budget of each route request", low=0.001, high=3600.0, read_only=True),
     Param("planner_timeout_s", 1.0, "wall-clock wait for a route before flying on the policy alone", low=0.01, high=30.0),
     Param("heartbeat_deadline_s", 1.0, "status QoS deadline/lease; <= the orchestrator's", low=0.01, high=600.0, read_only=True),

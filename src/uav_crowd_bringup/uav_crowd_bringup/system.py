@@ -165,7 +165,8 @@ def method_parameters(name: str) -> dict:
     return {"orchestrator": {"mode": m.mode, "gating": m.gating,
                              "redispatch_failed": m.redispatch_failed},
             "agent": {"policy": m.policy, "planner": m.planner or "none",
-                      "lookahead": m.lookahead, "planner_budget_s": m.planner_budget_s}}
+                      "lookahead": m.lookahead, "planner_budget_s": m.planner_budget_s,
+                      "takeoff_gap": m.takeoff_gap, "takeoff_clearance": m.takeoff_clearance}}
 
 
 def system_environment(env: dict, args=None) -> dict:

@@ -20,6 +20,7 @@ from typing import Optional
 from edge_orchestrator.core.lockstep import lockstep_config
 from edge_orchestrator.core.orchestrator import MODES, OrchestratorConfig
 from uav_agent.core.mission import LOOKAHEAD
+from uav_agent.core.takeoff import TakeoffRule
 
 PLANNERS = ("GA", "ACO", "GA_ACO", "ASTAR")
 
@@ -33,8 +34,9 @@ class MethodConfig:
     lookahead: the local goal is the route cell this many cells past the furthest route cell
     reached; planner_budget_s: the planner's time budget (generous, so it never binds and
     the route depends on the seed only); redispatch_failed: a failed delivery re-queues the
-    task once (OrchestratorConfig.redispatch_failed), as a dropout does; dispatch, eta,
-    oracle: see the fields."""
+    task once (OrchestratorConfig.redispatch_failed), as a dropout does; takeoff_gap,
+    takeoff_clearance: the agents' take-off rule (uav_agent.core.takeoff; 0, 0: every UAV
+    leaves at tick 0, the paper's runs); dispatch, eta, oracle: see the fields."""
 
     name: str
     label: str
@@ -48,6 +50,8 @@ class MethodConfig:
     dispatch: tuple = ()      # (field, value) pairs of DispatchParams (campaign rules)
     eta: Optional[float] = None   # Eq. (3)'s rate; None: IncentiveParams' default
     oracle: bool = False      # the campaign runner hands the pool's truth to Eq. (11)
+    takeoff_gap: int = 0
+    takeoff_clearance: int = 0
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -58,6 +62,11 @@ class MethodConfig:
             raise ValueError(f"lookahead: must be >= 1, got {self.lookahead!r}")
         if not 0 < self.planner_budget_s <= 3600:
             raise ValueError(f"planner_budget_s: must be in (0, 3600], got {self.planner_budget_s!r}")
+        self.takeoff  # noqa: B018 (refused here, naming the field, not when an agent starts)
+
+    @property
+    def takeoff(self) -> TakeoffRule:
+        return TakeoffRule(self.takeoff_gap, self.takeoff_clearance)
 
     @property
     def crowd(self) -> bool:

@@ -83,7 +83,8 @@ class _Episode:
             self.lockstep = next_episode(campaign, spec.seed, spec.episode_index)
         orch = self.orch = self.lockstep.orch
         self.agents = [AgentEpisode(spec, i, Participant(authority.issue(agent_name(i), 0.0)),
-                                    method.lookahead, method.planner) for i in range(self.n)]
+                                    method.lookahead, method.planner, takeoff=method.takeoff)
+                       for i in range(self.n)]
         for a in self.agents:   # the agents' registration before tick 0
             u = a.profile
             orch.register(a.uav_id, UavProfile(OwnerKind(u.owner_kind), u.payload_capacity,
@@ -157,7 +158,9 @@ class _Episode:
         b = self.b
         present[b, :self.n] = self.air
         for i, a in enumerate(self.agents):
-            goal = None if a.silent else a.steer()
+            # on the ground, an agent sees the UAVs in the air around it (the take-off rule)
+            goal = None if a.silent else a.steer() if a.airborne else a.steer(
+                [c for j, c in enumerate(self.stepper.world.cells_of(b)[:self.n]) if self.air[j] and j != i])
             if goal is not None:
                 goals[b, i], flying[b, i] = goal, True
 

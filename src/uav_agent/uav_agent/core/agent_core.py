@@ -11,7 +11,9 @@ with the same events in the same order; each rule of the agent's tick lives here
   on_map_version(v, blocked)   the map changed: the route of the old version is not followed
   on_route(token, route, why)  the planner's answer (None: no route, fly to the task goal)
   route_failed(token, why)     no answer in time: the policy alone (counted)
-  steer()                      the local goal the policy steers to this tick (None: not flying)
+  steer(others)                the local goal the policy steers to this tick (None: not flying,
+                               or held on the ground by the take-off rule; others: the cells
+                               of the other UAVs in the air)
   act(action)                  the policy's action -> the Intent the world applies
 The drivers only move these events (ROS topics, services and timers; or function calls).
 """
@@ -25,13 +27,14 @@ from typing import Iterable, NamedTuple, Optional, Sequence
 from edge_orchestrator.core.messages import Participant, SignedEnvelope, outcome_body, status_body
 from sim_world.core.lockstep import Intent, UavView
 from uav_agent.core.mission import Outcome, StepFlags, UavMission
+from uav_agent.core.takeoff import ALL_AT_ONCE, TakeoffRule
 from uav_crowd_common.names import agent_index, agent_name, task_name
 from uav_crowd_common.seeding import rng_for
 
 Cell = tuple[int, int]
 STATS = ("registrations", "registration_failures", "ticks_answered", "outcomes", "plans",
          "planner_fallbacks", "assignment_timeouts", "late_assignments", "abandoned_ticks",
-         "map_mismatches", "replans", "stale_routes")
+         "map_mismatches", "replans", "stale_routes", "takeoff_holds")
 
 
 class Report(NamedTuple):
@@ -100,8 +103,10 @@ class AgentEpisode:
 
     def __init__(self, spec, index: int, participant: Participant, lookahead: int = 3,
                  planner: Optional[str] = None, stats: Optional[collections.Counter] = None,
-                 map_version: Optional[int] = None, off_route: int = 2):
-        """map_version: of the map flown (default the spec's grid's); off_route: UavMission's k."""
+                 map_version: Optional[int] = None, off_route: int = 2,
+                 takeoff: TakeoffRule = ALL_AT_ONCE):
+        """map_version: of the map flown (default the spec's grid's); off_route: UavMission's k;
+        takeoff: when it may first leave the ground (uav_agent.core.takeoff)."""
         self.spec, self.index, self.k = spec, int(index), int(spec.episode_index)
         self.uav_id = agent_name(index)
         self.participant = participant
@@ -110,6 +115,8 @@ class AgentEpisode:
         self.dropout = int(spec.dropout_tick[index])
         self.tasks = {task_name(t.task_id): t for t in spec.tasks}
         self.mission = UavMission(lookahead, off_route)
+        # a rule that clears every UAV at tick 0 holds none: in the air from the start
+        self.takeoff, self.airborne = takeoff, takeoff.gap == 0 and takeoff.clearance == 0
         self.mission.map_version = int(spec.grid.version if map_version is None else map_version)
         self.blocked = spec.grid.blocked()
         self.plan_rng = rng_for(spec.seed, spec.episode_index, "planner", index)
@@ -289,17 +296,23 @@ class AgentEpisode:
         return False
 
     # ---- acting ---------------------------------------------------------------------------
-    def steer(self) -> Optional[Cell]:
-        """The local goal of this tick's action (once per tick), None when not flying."""
+    def steer(self, others: Iterable = ()) -> Optional[Cell]:
+        """The local goal of this tick's action (once per tick), None when not flying: no task,
+        or on the ground until the take-off rule clears it (others: cells of UAVs in the air)."""
         if not self.mission.flying:
             return None
+        if not self.airborne:
+            self.airborne = self.takeoff.cleared(self.index, self.tick.t, self.tick.me.cell, others)
+            if not self.airborne:
+                self.stats["takeoff_holds"] += 1
+                return None
         return self.mission.local_goal(self.tick.me.cell)
 
     def act(self, action: int) -> Intent:
         """This tick's answer: the policy's action (0 when not flying) and the mission."""
         tick, mission = self.tick, self.mission
         tick.answered = True
-        flying = mission.flying
+        flying = mission.flying and self.airborne
         new = self._new_target and flying
         intent = Intent(int(action) if flying else 0, flying, new, mission.goal or (0, 0), 0.0,
                         flying and self._used_planner)

@@ -13,7 +13,9 @@ a few cells ahead when guidance is on):
   energy_left  normalized energy left at the end
 run_episodes also returns per UAV episode: conflicts (steps it shared a cell with another UAV
 that acted; conflicts_departure: within its first DEPARTURE moves), replans, and failure
-(failure_kinds: dead_end, out_of_energy, timeout, crashed; "" for a success).
+(failure_kinds: dead_end, out_of_energy, timeout, crashed; "" for a success); reach_ticks
+(ticks from the episode's start to arrival: reach_steps plus the ticks held on the ground by
+the take-off rule, uav_agent.core.takeoff).
 """
 from __future__ import annotations
 
@@ -24,8 +26,9 @@ from sim_world.core.config import ScenarioConfig
 from sim_world.core.distance import distance_field
 from sim_world.core.observation import observe, observer_for
 from sim_world.core.scenario import FixedMap, sample_episode
-from uav_agent.core.mission import UavMission
+from uav_agent.core.mission import STALL, UavMission
 from uav_agent.core.policy import fit_spec
+from uav_agent.core.takeoff import TakeoffRule
 from uav_crowd_common.seeding import rng_for
 
 VAL_SEED = 1_000_001
@@ -48,7 +51,7 @@ class _Guide:
     again from where it is when UavMission.replan_reason says so (off route, blocked). Each
     plan draws its seed from the UAV's own "planner" stream, as AgentEpisode does."""
 
-    def __init__(self, specs, world, algorithm, time_budget_s, lookahead):
+    def __init__(self, specs, world, algorithm, time_budget_s, lookahead, stall):
         from planner_node.core.plan import plan_route  # the planner core, no ROS
         rngs = [[rng_for(s.seed, s.episode_index, "planner", n) for n in range(s.n_uavs)] for s in specs]
 
@@ -61,7 +64,7 @@ class _Guide:
         for b, s in enumerate(specs):
             row = []
             for n in range(s.n_uavs):
-                mission = UavMission(lookahead)
+                mission = UavMission(lookahead, stall=stall)
                 mission.assign("guided", tuple(int(v) for v in world.targets[b, n]))
                 self._route(b, n, mission, tuple(int(v) for v in s.starts[n]))
                 row.append(mission)
@@ -122,22 +125,38 @@ def failure_kinds(arrived, alive, energy, recent_cells) -> np.ndarray:
     return kinds
 
 
+def _take_off(world, rule: TakeoffRule, grounded: np.ndarray) -> None:
+    """Lets the grounded UAVs that the rule clears take off (each sees the UAVs in the air
+    at the start of the tick, as agents deciding at once do)."""
+    air = world.active
+    for b, n in zip(*np.nonzero(grounded & world.alive)):
+        if rule.cleared(n, int(world.tick[b]), world.positions[b, n], world.positions[b][air[b]]):
+            world.activate([b], [n])
+            grounded[b, n] = False
+
+
 def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
-                 time_budget_s: float = 0.2) -> dict:
-    """Fly every spec to the end (one BatchWorld); per-UAV-episode metric arrays."""
+                 time_budget_s: float = 0.2, takeoff: TakeoffRule = TakeoffRule(),
+                 stall: int | None = STALL) -> dict:
+    """Fly every spec to the end (one BatchWorld); per-UAV-episode metric arrays. takeoff:
+    when each UAV leaves the depot (takeoff.ALL_AT_ONCE: all at tick 0); stall: UavMission's."""
     world = BatchWorld(specs)
+    grounded = np.ones((world.B, world.N), bool)
+    world.set_enabled(~grounded)
     spec = fit_spec(policy, world.action_set)  # what the policy reads, or refused
     full = world.distance_fields().copy()
     b_idx, n_idx = np.arange(world.B)[:, None], np.arange(world.N)[None, :]
     pos0 = world.positions
     shortest = full[b_idx, n_idx, pos0[..., 0], pos0[..., 1]].astype(np.float64)
-    guide = _Guide(specs, world, guidance, time_budget_s, lookahead) if guidance else None
+    guide = _Guide(specs, world, guidance, time_budget_s, lookahead, stall) if guidance else None
     observer = observer_for(spec)
     conflicts = np.zeros((world.B, world.N), np.int64)
     early = np.zeros_like(conflicts)
     recent = _Recent(world)
     for _ in range(world.T):
-        if not world.active.any():
+        if grounded.any():
+            _take_off(world, takeoff, grounded)
+        if not world.active.any() and not (grounded & world.alive).any():
             break
         if guide is None:
             obs = observe(world, spec, full, observer=observer)
@@ -155,6 +174,7 @@ def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
     steps = world.steps.reshape(-1).astype(np.float64)
     reach = np.where(success > 0, steps, np.nan)
     return {"success": success, "reach_steps": reach,
+            "reach_ticks": np.where(success > 0, world.reach_tick.reshape(-1), np.nan),
             "reach_ratio": reach / np.maximum(shortest.reshape(-1), 1.0),
             "coll": world.collisions.reshape(-1) / np.maximum(steps, 1.0),
             "energy_left": world.energy.reshape(-1).astype(np.float64),

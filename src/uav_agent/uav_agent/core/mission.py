@@ -13,6 +13,11 @@ Cell = tuple[int, int]
 # sees only its window (benchmarks/policy_quality.py's sweep on mazes: L = 1 0.763, 2 0.907,
 # 3 0.517); edge_context policies read the BFS progress to any waypoint and keep 3
 LOOKAHEAD = {"edge_context": 3, "local": 2}
+# after this many ticks without reaching a further route cell the local goal is the route's
+# next cell (L = 1) until the UAV gains ground: a UAV stuck in a dead end beside its route
+# that it cannot see out of (its own trace, no map oracle; policy_quality on mazes, local
+# rl_astar: 0.923 without it, 0.967 with it)
+STALL = 10
 
 
 @dataclass(frozen=True)
@@ -45,14 +50,19 @@ class UavMission:
     k cells (Chebyshev) from the rest of it, or a cell of it up to the local goal is blocked,
     or it was planned for another map version; a route of an old map version is never
     followed (the local goal is then the task goal until the new route comes).
+    stall m: after m local_goal calls (ticks) in a row without a further route cell reached,
+    the local goal is the next route cell until one is (None: never).
     """
 
-    def __init__(self, lookahead: int = 3, off_route: int = 2):
+    def __init__(self, lookahead: int = 3, off_route: int = 2, stall: Optional[int] = STALL):
         if lookahead < 1:
             raise ValueError(f"lookahead: must be >= 1, got {lookahead!r}")
         if off_route < 1:
             raise ValueError(f"off_route: must be >= 1, got {off_route!r}")
-        self.lookahead, self.off_route = lookahead, off_route
+        if stall is not None and stall < 1:
+            raise ValueError(f"stall: must be >= 1 or None, got {stall!r}")
+        self.lookahead, self.off_route, self.stall = lookahead, off_route, stall
+        self.stalled = 0        # ticks since a further route cell was reached
         self.task_id: Optional[str] = None
         self.goal: Optional[Cell] = None
         self.route: Optional[list[Cell]] = None
@@ -80,7 +90,7 @@ class UavMission:
         self.route = [tuple(map(int, c)) for c in route] if route else None
         self.planned = bool(planned)
         self.route_version = self.map_version if map_version is None else int(map_version)
-        self.progress = 0
+        self.progress = self.stalled = 0
 
     def withdraw(self) -> Optional[str]:
         """The orchestrator took the task back; returns its id."""
@@ -111,15 +121,18 @@ class UavMission:
 
     def local_goal(self, cell: Cell) -> Optional[Cell]:
         """The cell the policy steers to: the route cell `lookahead` past the furthest
-        route cell reached, or the task goal (no route, or one of an old map version)."""
+        route cell reached (1 past it once stalled), or the task goal (no route, or one of an
+        old map version). Called once per tick."""
         if self.route is None or self._stale():
             return self.goal
         here = (int(cell[0]), int(cell[1]))
+        self.stalled += 1
         for j in range(len(self.route) - 1, self.progress, -1):
             if self.route[j] == here:
-                self.progress = j
+                self.progress, self.stalled = j, 0
                 break
-        return self.route[min(self.progress + self.lookahead, len(self.route) - 1)]
+        ahead = 1 if self.stall is not None and self.stalled >= self.stall else self.lookahead
+        return self.route[min(self.progress + ahead, len(self.route) - 1)]
 
     def after_step(self, flags: StepFlags) -> Optional[Outcome]:
         """Book one world step; returns the task's outcome when the step ended it."""
