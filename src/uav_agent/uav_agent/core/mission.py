@@ -10,13 +10,13 @@ from typing import Optional
 
 Cell = tuple[int, int]
 # lookahead L per observation mode: 3 cells ahead is often across a wall for a policy that
-# sees only its window (benchmarks/policy_quality.py's sweep on mazes: L = 1 0.763, 2 0.907,
-# 3 0.517); edge_context policies read the BFS progress to any waypoint and keep 3
+# sees only its window (benchmarks/policy_quality.py's sweep on mazes: L = 1 0.807, 2 0.967,
+# 3 0.897); edge_context policies read the BFS progress to any waypoint and keep 3
 LOOKAHEAD = {"edge_context": 3, "local": 2}
 # after this many ticks without reaching a further route cell the local goal is the route's
 # next cell (L = 1) until the UAV gains ground: a UAV stuck in a dead end beside its route
 # that it cannot see out of (its own trace, no map oracle; policy_quality on mazes, local
-# rl_astar: 0.923 without it, 0.967 with it)
+# rl_astar with the take-off rule: 0.923 without it, 0.967 with it)
 STALL = 10
 
 
