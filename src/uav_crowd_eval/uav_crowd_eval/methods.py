@@ -62,7 +62,7 @@ class MethodConfig:
             raise ValueError(f"lookahead: must be >= 1, got {self.lookahead!r}")
         if not 0 < self.planner_budget_s <= 3600:
             raise ValueError(f"planner_budget_s: must be in (0, 3600], got {self.planner_budget_s!r}")
-        self.takeoff  # noqa: B018 (refused here, naming the field, not when an agent starts)
+        TakeoffRule(self.takeoff_gap, self.takeoff_clearance)   # refused here, naming the field
 
     @property
     def takeoff(self) -> TakeoffRule:
