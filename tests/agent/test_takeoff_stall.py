@@ -30,8 +30,11 @@ def test_no_take_off_while_a_uav_in_the_air_is_within_the_clearance():
 
 @pytest.mark.parametrize("field, kwargs", [("gap", {"gap": -1}), ("clearance", {"clearance": 1.5})])
 def test_a_bad_rule_is_refused_naming_the_field(field, kwargs):
-    with pytest.raises(ValueError, match=f"takeoff.{field}"):
+    with pytest.raises(ValueError, match=f"takeoff_{field}"):
         TakeoffRule(**kwargs)
+    from uav_crowd_eval.methods import MethodConfig
+    with pytest.raises(ValueError, match=f"takeoff_{field}"):   # a method is refused when made
+        MethodConfig("m", "M", "crowd", "ppo8", **{f"takeoff_{k}": v for k, v in kwargs.items()})
 
 
 def test_a_stalled_uav_steers_to_the_next_route_cell_until_it_gains_one():

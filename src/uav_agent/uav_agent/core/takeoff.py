@@ -27,7 +27,7 @@ class TakeoffRule:
         for name in ("gap", "clearance"):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 0:
-                raise ValueError(f"takeoff.{name}: must be an int >= 0, got {v!r}")
+                raise ValueError(f"takeoff_{name}: must be an int >= 0, got {v!r}")
 
     def slot(self, index: int) -> int:
         """The first tick UAV `index` may take off."""
