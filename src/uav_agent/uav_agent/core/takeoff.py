@@ -7,7 +7,8 @@ the air: it neither acts nor counts in a conflict) until
   its slot     tick >= index * gap (the UAVs leave in index order, `gap` ticks apart), and
   clear sky    no UAV in the air within `clearance` cells (Chebyshev) of its cell, read from
                what its local window shows (the other-UAVs-in-the-air channel).
-Once in the air it stays in the air. One rule for every driver (uav_agent.core.evaluation).
+Once in the air it stays in the air. One rule for every driver: AgentEpisode (the runner and
+the agent node) and the evaluator (uav_agent.core.evaluation.run_episodes).
 """
 from __future__ import annotations
 
