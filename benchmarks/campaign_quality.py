@@ -10,6 +10,8 @@
     python benchmarks/campaign_quality.py --sweep probation --sweep-seeds 0 1 2 3 4 5 6 7
         # rule x gate_fallback x probation_wait (seeds 0-3 leave no task unassigned)
     python benchmarks/campaign_quality.py --sweep eta --sweep-seeds 0 1 ... 15  # Eq. (3)'s rate
+    python benchmarks/campaign_quality.py --sweep schedule --sweep-seeds 0 1 ... 15
+        # Eq. (3)'s rate eta x eta_n0: early outcomes averaged (incentives.reliability_rate)
 
 Every dispatch rule of uav_crowd_eval.methods.CAMPAIGN_METHODS flies the same campaigns
 (same pools, maps, tasks and stressor draws per (seed, episode): common random numbers) and
@@ -58,7 +60,8 @@ def args_parser() -> argparse.ArgumentParser:
     p.add_argument("--failure", type=float, nargs=2, default=(0.2, 0.6),
                    help="range of an unreliable UAV's delivery-failure probability")
     p.add_argument("--over-declare", type=float, default=0.25, help="share of over-declaring owners")
-    p.add_argument("--sweep", choices=("gate", "pheromone", "oracle", "judge", "probation", "eta"))
+    p.add_argument("--sweep", choices=("gate", "pheromone", "oracle", "judge", "probation", "eta",
+                                       "schedule"))
     p.add_argument("--sweep-seeds", type=int, nargs="+", default=list(SWEEP_SEEDS))
     p.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "campaign_rep.png"))
     p.add_argument("--no-progress", action="store_true")
@@ -125,8 +128,10 @@ def summary(cs) -> dict:
 def sweep(kind, scenario, episodes, options, progress, seeds=SWEEP_SEEDS) -> None:
     base = CAMPAIGN_METHODS[{"gate": "aco_rep", "judge": "aco_rep", "pheromone": CAMPAIGN_PROPOSED,
                              "oracle": "oracle", "probation": CAMPAIGN_PROPOSED,
-                             "eta": CAMPAIGN_PROPOSED}[kind]]
-    if kind == "eta":   # Eq. (3)'s rate; gate_after = the fewest successes lifting prior 0.5 over 0.8
+                             "eta": CAMPAIGN_PROPOSED, "schedule": CAMPAIGN_PROPOSED}[kind]]
+    if kind == "schedule":   # eta_n = max(eta, 1 / (eta_n0 + n)); eta_n0 0: the paper's constant eta
+        grid = [(("eta", e), ("eta_n0", n0)) for e in (0.25, 0.15, 0.1) for n0 in (0.0, 1.0, 2.0, 4.0)]
+    elif kind == "eta":   # Eq. (3)'s rate; gate_after = the fewest successes lifting prior 0.5 over 0.8
         grid = [(("eta", e), ("gate_after", math.ceil(math.log(0.2 / 0.5) / math.log(1 - e))))
                 for e in (0.1, 0.15, 0.2, 0.25, 0.3)]
     elif kind == "probation":  # a gated UAV re-admitted to a task no ungated UAV took in time
@@ -151,10 +156,10 @@ def sweep(kind, scenario, episodes, options, progress, seeds=SWEEP_SEEDS) -> Non
         for pairs in grid:
             d = dict(pairs)
             own = CAMPAIGN_METHODS[d.pop("rule")] if "rule" in d else base
-            eta = d.pop("eta", own.eta)
-            if kind in ("probation", "eta"):   # the rule's own dispatch, the row's fields set
+            eta, eta_n0 = d.pop("eta", own.eta), d.pop("eta_n0", own.eta_n0)
+            if kind in ("probation", "eta", "schedule"):   # the rule's own dispatch, the row's fields set
                 keep = tuple(x for x in own.dispatch if x[0] not in d)
-                m = replace(own, name="sweep", dispatch=keep + tuple(d.items()), eta=eta)
+                m = replace(own, name="sweep", dispatch=keep + tuple(d.items()), eta=eta, eta_n0=eta_n0)
             else:
                 m = replace(base, name="sweep", dispatch=tuple(d.items()), eta=eta)
             s = summary(play(scenario, seeds, episodes, m, options, bar))

@@ -9,6 +9,10 @@ outcomes and WorldTicks are buffered per tick; once WorldTick t and every expect
 t are in, or tick_timeout_s (wall clock) passed since WorldTick t came, tick t is applied in
 the canonical order and AssignmentArray t (+ TaskArray t; payments and metrics at the end)
 is published. Messages for an applied tick or an older episode are refused and counted.
+In a campaign (`campaign_id`) one facade (core.lockstep.open_campaign, as the runner's
+uav_crowd_eval.campaign) plays every episode (next_episode): rep, outcome counts and the trail
+carry over, and its ledger, verified when the node starts, gives each UAV's rep back after a
+restart. The campaign's ledger genesis is bound to the operator secret (authority.bind).
 """
 from __future__ import annotations
 
@@ -20,7 +24,9 @@ from rclpy.task import Future
 from uav_crowd_msgs.msg import Cell, GridMap as GridMapMsg, TaskAssignment, WorldTick
 
 from edge_orchestrator import conversions as conv
-from edge_orchestrator.core.lockstep import LockstepEpisode, lockstep_config, open_episode, tick_uav
+from edge_orchestrator.core.ledger import Ledger, campaign_genesis
+from edge_orchestrator.core.lockstep import (LockstepEpisode, dispatch_fields, lockstep_config,
+                                             next_episode, open_campaign, open_episode, tick_uav)
 from edge_orchestrator.secure_reports import admit_report
 from uav_crowd_common import names, qos
 
@@ -39,6 +45,7 @@ class LockstepMixin:
         self._early: dict[int, list] = collections.defaultdict(list)
         self._waiters: dict[int, list] = collections.defaultdict(list)   # (Future, deadline)
         self._tick_seen: dict[int, float] = {}    # tick -> monotonic time WorldTick came
+        self._campaign = self._check_campaign()    # the campaign facade, opened on the first map
         self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP)
         self.create_subscription(WorldTick, names.WORLD_TICK, self._on_world_tick, qos.LOCKSTEP,
                                  event_callbacks=qos.QUIET_SUB)
@@ -60,8 +67,16 @@ class LockstepMixin:
             p = self.params
             cfg = lockstep_config(int(msg.size), int(msg.t_max), int(msg.action_set),
                                   self._core_mode, p["gating"], p["redispatch_failed"],
-                                  p["ledger_path"])
-            self.ep, self.episode = open_episode(cfg, self.authority, p["seed"], k), k
+                                  p["ledger_path"], eta=p["eta"] or None, eta_n0=p["eta_n0"],
+                                  campaign_id=self._campaign and self._campaign[0],
+                                  **dispatch_fields(p["dispatch"]))
+            if self._campaign is None:
+                self.ep = open_episode(cfg, self.authority, p["seed"], k)
+            else:
+                if self._campaign[1] is None:
+                    self._campaign = (self._campaign[0], open_campaign(cfg, self.authority))
+                self.ep = next_episode(self._campaign[1], p["seed"], k)
+            self.episode = k
             self.orch = self.ep.orch
             self._tick_seen = {}
             self.get_logger().info(f"episode {k}: G {msg.size}, t_max {msg.t_max}, "
@@ -76,6 +91,23 @@ class LockstepMixin:
                     fut.set_result(False)
         for fn, m in held:
             fn(m)
+
+    def _check_campaign(self):
+        """(campaign name, None) in a campaign, else None; a campaign's ledger is verified now
+        (the node refuses to start on a bad one, naming its first bad entry)."""
+        p = self.params
+        dispatch_fields(p["dispatch"])   # refused at start, naming the field
+        if not p["campaign_id"]:
+            return None
+        name = self.authority.bind(p["campaign_id"])
+        if p["ledger_path"]:
+            try:
+                ledger = Ledger(p["ledger_path"], campaign_genesis(name))
+            except ValueError as err:
+                raise ValueError(f"ledger_path: {err}") from None
+            self.get_logger().info(f"campaign {p['campaign_id']}: ledger {p['ledger_path']}, "
+                                   f"{ledger.count} entries verified, rep of {len(ledger.reps())} UAVs resumed")
+        return (name, None)
 
     async def _episode_ready(self, k: int) -> bool:
         """True once episode k's facade is up (waits up to tick_timeout_s for its map)."""

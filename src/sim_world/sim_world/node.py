@@ -21,7 +21,7 @@ from edge_orchestrator.conversions import metrics_from_msg
 from edge_orchestrator.core.metrics import format_table
 from sim_world.conversions import grid_map_to_msg, task_msg, tick_msg
 from sim_world.core.lockstep import Intent, WorldStepper
-from sim_world.core.scenario import sample_episode
+from sim_world.core.campaign import EpisodeSource
 from sim_world.core.scenario_io import resolve_scenarios
 from sim_world.params import WORLD
 from uav_crowd_common import names, qos
@@ -55,6 +55,7 @@ class WorldNode(Node):
         self.record = v["record"]
         self.exit_code = 0
         self.scenarios = resolve_scenarios(self.scenario_path or None, n_uavs=self.n_uavs)
+        self.source = EpisodeSource(self.scenarios, self.seed, v["campaign"])   # a campaign: one pool
         self._expected_peers = [names.NODE_ORCHESTRATOR] + [names.NODE_PLANNER] * self.wait_for_planner + [
             names.NODE_VIZ] * v["wait_for_viz"] + [
             names.agent_name(i) for i in range(self.n_uavs)]
@@ -171,7 +172,7 @@ class WorldNode(Node):
 
     def _start_episode(self) -> None:
         self.episode += 1
-        spec = sample_episode(self.scenarios[self.episode % len(self.scenarios)], self.seed, self.episode)
+        spec = self.source.episode(self.episode)
         spec.grid.version = self.episode + 1
         self.stepper = WorldStepper(spec)
         cfg = spec.config

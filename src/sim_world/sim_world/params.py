@@ -12,6 +12,7 @@ WORLD = NodeParams("sim_world", "world_node", "Owns simulated time, the map and 
     Param("seed", 0, "base seed of every random draw", low=0, high=2**31 - 1, read_only=True),
     Param("episodes", 1, "episodes to run before the node finishes; 0: a discovery check only", low=0, high=1_000_000, read_only=True),
     Param("first_episode", 0, "index of the first episode", low=0, high=2**31 - 1, read_only=True),
+    Param("campaign", "", "a campaign (issue 13): JSON object of its pool options ('{}': defaults; sim_world.core.campaign.campaign_options), one pool flies every episode; empty: none", read_only=True),
     Param("n_uavs", 5, "UAV agents taking part (overrides the scenario's n_uavs)", low=1, high=MAX_UAVS, read_only=True),
     Param("method", "proposed", "method name written into the metrics", read_only=True),
     Param("tick_timeout_s", 2.0, "wall-clock wait for a tick's answers before they count as lost", low=0.001, high=60.0),
@@ -31,6 +32,7 @@ VIZ = NodeParams("sim_world", "viz", "An observer: the run in standard ROS types
     Param("scenario", "", "the run's scenario file or folder (owner kinds); empty: the embedded default", read_only=True),
     Param("seed", 0, "the run's base seed (owner kinds)", low=0, high=2**31 - 1, read_only=True),
     Param("n_uavs", 5, "the run's UAV count (owner kinds)", low=1, high=MAX_UAVS, read_only=True),
+    Param("campaign", "", "the run's campaign pool options, as the world's (owner kinds)", read_only=True),
     Param("live", "", "[HOST:]PORT of a Foxglove WebSocket server for every topic (host 127.0.0.1 if omitted); empty: none", read_only=True),
     # lowered once the first tick came, not before: starved while starting up, the node could
     # miss the first ticks (the world does not wait for an observer); off by default: a niced

@@ -29,7 +29,7 @@ from edge_orchestrator.core.credentials import CredentialAuthority, load_secret
 from edge_orchestrator.core.messages import Participant
 from sim_world.conversions import grid_map_from_msg
 from sim_world.core.distance import distance_field
-from sim_world.core.scenario import sample_episode
+from sim_world.core.campaign import EpisodeSource
 from sim_world.core.scenario_io import resolve_scenarios
 from uav_agent import conversions as conv, shared
 from uav_agent.core.agent_core import STATS, AgentEpisode
@@ -58,6 +58,7 @@ class AgentNode(Node):
         if self.uav_index >= self.n_uavs:
             raise ValueError(f"uav_index: must be in [0, {self.n_uavs - 1}] (n_uavs = {self.n_uavs}), got {self.uav_index}")
         self.scenarios = resolve_scenarios(self.scenario_path or None, n_uavs=self.n_uavs)
+        self.source = EpisodeSource(self.scenarios, self.seed, v["campaign"])   # a campaign: its declared profile
         self.policy = load_policy(self.policy_name)
         for src in self.scenarios:   # the checkpoint's mode and R, or refused naming both
             self.obs_spec = fit_spec(self.policy, int(getattr(src, "config", src).action_set))
@@ -126,7 +127,7 @@ class AgentNode(Node):
             self.ep.on_map_version(self._map_version, grid_map_from_msg(msg).blocked())
         if self.ep is not None and k <= self.ep.k:
             return
-        spec = sample_episode(self.scenarios[k % len(self.scenarios)], self.seed, k)
+        spec = self.source.episode(k)
         self._check_map(msg, spec)
         if self.ep is not None:
             self.ep.abandon_tick()

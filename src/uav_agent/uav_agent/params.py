@@ -13,6 +13,7 @@ AGENT = NodeParams("uav_agent", "agent", "One UAV of the lockstep system (node a
     Param("scenario", "", "scenario file or folder (as the world's); empty: the paper default", read_only=True),
     Param("seed", 0, "base seed of every random draw (as the world's)", low=0, high=2**31 - 1, read_only=True),
     Param("n_uavs", 5, "UAVs of the scenario (as the world's)", low=1, high=MAX_UAVS, read_only=True),
+    Param("campaign", "", "the run's campaign pool options, as the world's (this UAV's declared profile)", read_only=True),
     Param("policy", "ppo8", "navigation policy checkpoint", choices=SHIPPED + LOCAL_SHIPPED, read_only=True),
     Param("planner", "GA_ACO", "route planner the policy follows; none: fly to the task goal", choices=PLANNERS, read_only=True),
     Param("lookahead", 3, "local goal = the route cell this many cells past the furthest reached", low=1, high=1000, read_only=True),

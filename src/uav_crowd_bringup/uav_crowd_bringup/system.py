@@ -7,6 +7,7 @@ from collections import defaultdict
 
 from uav_crowd_common import names
 
+from uav_crowd_bringup.campaign import add_campaign_arguments, campaign_method, campaign_parameters
 from uav_crowd_bringup.launcher import NodeSpec
 
 
@@ -42,6 +43,7 @@ def add_system_arguments(parser: argparse.ArgumentParser) -> None:
                         help=argparse.SUPPRESS)   # benchmarks/system_ticks.py only: no keystore
     parser.add_argument("--live", default="", metavar="[HOST:]PORT",
                         help="serve every topic to Foxglove (WebSocket) on HOST:PORT, 127.0.0.1 if no HOST")
+    add_campaign_arguments(parser)
 
 
 def ledger_path(args: argparse.Namespace) -> str:
@@ -99,14 +101,16 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
                         {**remaps.get("all", {}), **remaps.get(name, {})}, required, node_class,
                         dict(extra or {}))
 
-    m = method_parameters(args.method)
-    episode = {"seed": args.seed, "scenario": args.scenario, "n_uavs": args.uavs}
+    campaign = getattr(args, "campaign", 0)   # a campaign: its pool, name and rule (campaign.py)
+    m = method_parameters(campaign_method(args) if campaign else args.method, args if campaign else None)
+    episodes = campaign or args.episodes
+    episode = {"seed": args.seed, "scenario": args.scenario, "n_uavs": args.uavs, **m["campaign"]["episode"]}
     tick0 = first_tick_wait(args.uavs)
     specs = []
     if "world" in wanted:
         specs.append(spec("sim_world", "world_node", names.NODE_WORLD,
                           "sim_world.node:WorldNode", required=True,
-                          extra={**episode, "episodes": args.episodes, "method": args.method,
+                          extra={**episode, "episodes": episodes, "method": m["name"],
                                  "record": args.record,
                                  # launched without the planner: do not wait for it
                                  **({} if "planner" in wanted else {"wait_for_planner": False}),
@@ -119,7 +123,8 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
     if "orchestrator" in wanted:
         specs.append(spec("edge_orchestrator", "orchestrator", names.NODE_ORCHESTRATOR,
                           "edge_orchestrator.node:OrchestratorNode",
-                          extra={"seed": args.seed, "method": args.method, **m["orchestrator"],
+                          extra={"seed": args.seed, "method": m["name"], **m["orchestrator"],
+                                 **m["campaign"]["orchestrator"],
                                  "ledger_path": ledger_path(args), **tick0}))
     if "planner" in wanted:
         specs.append(spec("planner_node", "planner", names.NODE_PLANNER,
@@ -154,15 +159,17 @@ def check_live(args: argparse.Namespace) -> None:
         probe.close()
 
 
-def method_parameters(name: str) -> dict:
-    """The node parameters that make a method of the evaluation (uav_crowd_eval.methods)."""
-    from uav_crowd_eval.methods import get_method
+def method_parameters(name: str, campaign_args=None) -> dict:
+    """The node parameters that make a method of the evaluation (uav_crowd_eval.methods); with
+    a campaign's launch options its rules too, and "campaign": what campaign_parameters sets."""
+    from uav_crowd_eval.methods import campaign_method as rule, get_method
 
     try:
-        m = get_method(name)
+        m = rule(name) if campaign_args is not None else get_method(name)
     except ValueError as err:
         raise SystemExit(f"--method: {err}") from err
-    return {"orchestrator": {"mode": m.mode, "gating": m.gating,
+    return {"name": m.name, "campaign": campaign_parameters(campaign_args, m),
+            "orchestrator": {"mode": m.mode, "gating": m.gating,
                              "redispatch_failed": m.redispatch_failed},
             "agent": {"policy": m.policy, "planner": m.planner or "none",
                       "lookahead": m.lookahead, "planner_budget_s": m.planner_budget_s}}

@@ -47,6 +47,7 @@ class MethodConfig:
     redispatch_failed: bool = False
     dispatch: tuple = ()      # (field, value) pairs of DispatchParams (campaign rules)
     eta: Optional[float] = None   # Eq. (3)'s rate; None: IncentiveParams' default
+    eta_n0: float = 0.0       # Eq. (3)'s averaging start (incentives.reliability_rate); 0: none
     oracle: bool = False      # the campaign runner hands the pool's truth to Eq. (11)
 
     def __post_init__(self):
@@ -68,7 +69,8 @@ class MethodConfig:
         orchestrator node builds it from its parameters and the map)."""
         c = scenario_config
         return lockstep_config(c.grid_size, c.t_max, c.action_set, self.mode, self.gating,
-                               self.redispatch_failed, eta=self.eta, **dict(self.dispatch))
+                               self.redispatch_failed, eta=self.eta, eta_n0=self.eta_n0,
+                               **dict(self.dispatch))
 
 
 _PROPOSED = MethodConfig("proposed", "Proposed (Crowdsourced)", "crowd", "ppo8", "GA_ACO", True,

@@ -90,6 +90,12 @@ class CredentialAuthority:
     def _derive_key(self, uav_id: str, nonce: str) -> bytes:
         return hmac.new(self._secret, f"msgkey|{uav_id}|{nonce}".encode(), hashlib.sha256).digest()
 
+    def bind(self, campaign_id: str) -> str:
+        """A campaign's name bound to this operator secret: the node's campaign ledger starts
+        from its genesis, so a ledger written under another secret is refused at line 1, as
+        another campaign's is (core.ledger.campaign_genesis)."""
+        return _mac(self._secret, f"campaign|{campaign_id}".encode())[:32]
+
     def issue(self, uav_id: str, issued_at: float, nonce: Optional[str] = None) -> Credential:
         """A token bound to uav_id, issue time and a nonce, plus its message key."""
         check_id("uav_id", uav_id)

@@ -12,7 +12,8 @@ tasks, which is what keeps the payment Gini low. The flag gives the alternative.
 Defaults (nominal: most tasks succeed, few collisions/dropouts):
     w_d = 0.2, w_e = 0.2, w_u = 0.3, w_s = 1.0, w_c = 1.0, w_drop = 1.0
     d_max = 2 * 16 (twice the default grid side), e_max = 1.0
-    eta (reliability rate of Eq. (3)) = 0.2
+    eta (reliability rate of Eq. (3)) = 0.2, eta_n0 = 0 (the paper's constant rate; see
+    reliability_rate for the averaging start a campaign uses)
     R_base = 1.0, alpha = 1.0, beta = 0.5, sigma = tanh
 R_base carries most of each payment, so at nominal the successful participants are paid
 within ~20% of each other (Gini well under 0.2); alpha <= R_base keeps every R_i >= 0.
@@ -39,6 +40,7 @@ class IncentiveParams:
     e_max: float = 1.0
     reward_distance: bool = True
     eta: float = 0.2             # reliability update rate of Eq. (3), in (0, 1]
+    eta_n0: float = 0.0          # > 0: Eq. (3) averages the first outcomes (reliability_rate)
     r_base: float = 1.0
     alpha: float = 1.0           # payment sensitivity to contribution, Eq. (4)
     beta: float = 0.5            # payment sensitivity to reliability, Eq. (4)
@@ -57,6 +59,8 @@ class IncentiveParams:
             raise ValueError("d_max and e_max must be > 0")
         if not 0.0 < self.eta <= 1.0:
             raise ValueError(f"eta must be in (0, 1], got {self.eta!r}")
+        if not (math.isfinite(self.eta_n0) and self.eta_n0 >= 0):
+            raise ValueError(f"eta_n0 must be finite and >= 0, got {self.eta_n0!r}")
         if self.sigma not in ("tanh", "clip"):
             raise ValueError(f"sigma must be 'tanh' or 'clip', got {self.sigma!r}")
         if not self.eps > 0:
@@ -81,9 +85,27 @@ def contribution(d: float, e: float, urgency: float, success: bool, collision: b
             + p.w_s * float(success) - p.w_c * float(collision) - p.w_drop * float(dropout))
 
 
+def reliability_rate(n: int, p: IncentiveParams) -> float:
+    """The rate of Eq. (3) at a UAV's n-th settled outcome (n >= 1): eta_n = max(eta, 1 / (n0 + n)).
+
+    n0 = 0 (eta_n0, the default) is the paper's constant eta. With n0 > 0 the first outcomes
+    are averaged: while 1 / (n0 + n) > eta, rep after n outcomes is the running mean
+    (n0 rep_prior + sum of r_hat) / (n0 + n), the declared prior weighing as n0 outcomes;
+    then Eq. (3) goes on as the paper's exponential average with rate eta. Why (issue 13): a
+    constant eta of 0.25 moves rep by a quarter of each outcome from the first on, so a few
+    early outcomes put it far from the truth, and the gate, which stops sending a UAV right
+    after a failure, freezes it there; averaging first settles rep near the observed success
+    share before the gate judges it (docs/campaigns.md: the sweep and its figures). Only
+    outcomes move rep; the schedule reads nothing else."""
+    if p.eta_n0 <= 0:
+        return p.eta
+    return max(p.eta, 1.0 / (p.eta_n0 + max(int(n), 1)))
+
+
 def reliability_update(rep: float, success: bool, collision: bool, dropout: bool,
                        eta: float) -> float:
-    """Eq. (3): rep <- (1 - eta) rep + eta r_hat, r_hat = 1[success](1 - 1[collision])(1 - 1[dropout])."""
+    """Eq. (3): rep <- (1 - eta) rep + eta r_hat, r_hat = 1[success](1 - 1[collision])(1 - 1[dropout]);
+    eta: the rate of this outcome (reliability_rate)."""
     r_hat = float(success) * (1.0 - float(collision)) * (1.0 - float(dropout))
     return (1.0 - eta) * rep + eta * r_hat
 

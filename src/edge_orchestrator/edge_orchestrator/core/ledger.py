@@ -1,6 +1,8 @@
 """The reliability record L of Algorithm 1: an append-only, hash-chained JSON-lines file.
 
-Each line is one entry {seq, time, uav, task, rep, contribution, payment, prev_hash, hash}:
+Each line is one entry {seq, time, uav, task, rep, contribution, payment, goal, delivered,
+prev_hash, hash} (goal: the task's goal cell, delivered: the outcome Eq. (14) deposits for;
+from them a restarted orchestrator rebuilds its pheromone trail):
     hash = SHA-256 of the canonical JSON (sorted keys, no spaces) of the entry without "hash"
     prev_hash = the previous entry's hash (64 zeros for the first); seq counts 0, 1, 2, ...
 `verify` recomputes the chain and names the first bad line: an edited entry breaks its own
@@ -10,7 +12,8 @@ also catch entries cut from the end. The chain shows tampering to anyone holding
 file; it does not stop someone who rewrites the whole chain and its head.
 A campaign's ledger starts from its own genesis, `campaign_genesis(campaign_id)`, instead of
 64 zeros, so a ledger of another campaign fails verification at its first line; `reps`
-gives the last rep_i of each UAV, from which a restarted orchestrator resumes.
+gives the last rep_i of each UAV and `entries` every settlement, from which a restarted
+orchestrator resumes.
 """
 from __future__ import annotations
 
@@ -21,7 +24,8 @@ from dataclasses import dataclass
 from typing import Optional
 
 GENESIS = "0" * 64
-FIELDS = ("seq", "time", "uav", "task", "rep", "contribution", "payment", "prev_hash", "hash")
+FIELDS = ("seq", "time", "uav", "task", "rep", "contribution", "payment", "goal", "delivered",
+          "prev_hash", "hash")
 
 
 def campaign_genesis(campaign_id: str) -> str:
@@ -71,7 +75,8 @@ def verify(path: str, genesis: str = GENESIS) -> VerifyReport:
                 return VerifyReport(False, count, lineno, seq, "entry edited (hash mismatch)")
             if count == 0 and entry["prev_hash"] != genesis:
                 return VerifyReport(False, count, lineno, seq,
-                                    "another campaign's ledger (first prev_hash is not this campaign's genesis)")
+                                    "another campaign's ledger, or one written under another operator secret "
+                                    "(first prev_hash is not this campaign's genesis)")
             if entry["prev_hash"] != prev:
                 return VerifyReport(False, count, lineno, seq,
                                     "chain broken (prev_hash mismatch: entry removed, inserted or reordered before it)")
@@ -107,23 +112,29 @@ class Ledger:
                     self.last_hash = json.loads(line)["hash"]
                     self.count += 1
 
+    def entries(self) -> list:
+        """Every entry, in order (verified when the ledger was opened)."""
+        if not os.path.exists(self.path):
+            return []
+        with open(self.path, "r", encoding="utf-8") as fh:
+            return [json.loads(line) for line in fh]
+
     def reps(self) -> dict:
         """uav -> (rep_i of its last entry, its number of entries): what a restarted
         orchestrator resumes from."""
         out = {}
-        if os.path.exists(self.path):
-            with open(self.path, "r", encoding="utf-8") as fh:
-                for line in fh:
-                    e = json.loads(line)
-                    out[e["uav"]] = (float(e["rep"]), out.get(e["uav"], (0.0, 0))[1] + 1)
+        for e in self.entries():
+            out[e["uav"]] = (float(e["rep"]), out.get(e["uav"], (0.0, 0))[1] + 1)
         return out
 
     def append(self, *, uav: str, task: str, time: float, rep: float, contribution: float,
-               payment: float) -> dict:
+               payment: float, goal=None, delivered=None) -> dict:
         """Add one (rep_i, C_i, R_i) record, chained to the previous one."""
         entry = {"seq": self.count, "time": float(time), "uav": uav, "task": task,
                  "rep": float(rep), "contribution": float(contribution),
-                 "payment": float(payment), "prev_hash": self.last_hash}
+                 "payment": float(payment), "prev_hash": self.last_hash,
+                 "goal": None if goal is None else [int(v) for v in goal],
+                 "delivered": None if delivered is None else bool(delivered)}
         entry["hash"] = entry_hash(entry)
         with open(self.path, "a", encoding="utf-8") as fh:
             fh.write(json.dumps(entry, sort_keys=True, separators=(",", ":")) + "\n")

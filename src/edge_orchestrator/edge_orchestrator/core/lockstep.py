@@ -11,6 +11,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import functools
+import json
 from dataclasses import dataclass, field
 from typing import NamedTuple, Optional
 
@@ -33,19 +34,40 @@ def uav_order(uav_id: str) -> tuple:
 
 def lockstep_config(grid_size: int, t_max: int, action_set: int, mode: str, gating: bool,
                     redispatch_failed: bool, ledger_path: Optional[str] = None,
-                    eta: Optional[float] = None, **dispatch) -> OrchestratorConfig:
+                    eta: Optional[float] = None, campaign_id: Optional[str] = None,
+                    eta_n0: float = 0.0, **dispatch) -> OrchestratorConfig:
     """THE facade config of a lockstep episode: the facade's defaults, the world's grid, horizon
     and action set, and the method's choices (uav_crowd_eval MethodConfig and the node's
-    parameters both come here). eta: Eq. (3)'s rate (None: the default); dispatch: further
-    DispatchParams fields (a campaign rule's rep_threshold, gamma, rule, pheromone, ...)."""
+    parameters both come here). eta: Eq. (3)'s rate (None: the default), eta_n0: its averaging
+    start (incentives.reliability_rate; 0: none, the paper's); dispatch: further
+    DispatchParams fields (a campaign rule's rep_threshold, gamma, rule, pheromone, ...);
+    campaign_id: names a campaign's ledger (OrchestratorConfig.campaign_id)."""
     incentives = IncentiveParams(d_max=2.0 * grid_size)
     if eta is not None:
         incentives = dataclasses.replace(incentives, eta=float(eta))
+    incentives = dataclasses.replace(incentives, eta_n0=float(eta_n0))
     return OrchestratorConfig(
         grid_size=grid_size, mode=mode, t_max=t_max,
         dispatch=DispatchParams(gating=gating, action_set=action_set, **dispatch),
         incentives=incentives, redispatch_failed=redispatch_failed,
-        ledger_path=ledger_path or None)
+        ledger_path=ledger_path or None, campaign_id=campaign_id or None)
+
+
+def dispatch_fields(text: str) -> dict:
+    """The node's `dispatch` parameter: '' or a JSON object of DispatchParams fields (a campaign
+    rule's, as uav_crowd_eval.methods sets them) -> the dict lockstep_config takes."""
+    known = {f.name for f in dataclasses.fields(DispatchParams)} - {"gating", "action_set"}
+    try:
+        given = json.loads(text) if text else {}
+    except ValueError as err:
+        raise ValueError(f"dispatch: not a JSON object ({err})") from None
+    if not isinstance(given, dict) or set(given) - known:
+        raise ValueError(f"dispatch: must be a JSON object with keys from {sorted(known)}, got {text!r}")
+    try:
+        DispatchParams(**given)   # a bad value is refused now, naming its field
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"dispatch: {err}") from None
+    return given
 
 
 def open_episode(config: OrchestratorConfig, authority, seed: int, episode: int) -> "LockstepEpisode":

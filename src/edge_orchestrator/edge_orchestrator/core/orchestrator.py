@@ -126,6 +126,10 @@ class Orchestrator:
         resumed = self.ledger.reps() if self.ledger is not None and config.campaign_id else {}
         self.resumed_rep = {u: rep for u, (rep, _) in resumed.items()}
         self._resumed_outcomes = {u: n for u, (_, n) in resumed.items()}
+        if resumed and self.trail is not None:   # the trail again, settlement by settlement
+            for e in self.ledger.entries():
+                if e["goal"] is not None:
+                    self.trail.update(e["goal"], e["uav"], e["delivered"])
         self.rejections: collections.Counter = collections.Counter()
         self.rejection_log: collections.deque = collections.deque(maxlen=config.rejection_log_size)
         self.new_episode(0.0)

@@ -5,7 +5,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from .dispatch import DispatchParams, pheromone_update
-from .incentives import IncentiveParams, contribution, payment, reliability_update
+from .incentives import IncentiveParams, contribution, payment, reliability_rate, reliability_update
 from .ledger import Ledger
 
 
@@ -35,10 +35,12 @@ def settle(rec, task, now: float, d: float, e: float, success: bool, collision: 
         return Settlement(rec.uav_id, task.task_id, now, success, collision, dropout, d, e,
                           None, rec.status.rep, None)
     c = contribution(d, e, task.urgency, success, collision, dropout, ip)
-    rec.status.rep = reliability_update(rec.status.rep, success, collision, dropout, ip.eta)
+    rec.status.rep = reliability_update(rec.status.rep, success, collision, dropout,
+                                        reliability_rate(rec.outcomes + 1, ip))   # its n-th outcome
     r = payment(c, rec.status.rep, ip)
     if ledger is not None:
         ledger.append(uav=rec.uav_id, task=task.task_id, time=now, rep=rec.status.rep,
+                      goal=task.goal, delivered=success and not collision,
                       contribution=c, payment=r)
     return Settlement(rec.uav_id, task.task_id, now, success, collision, dropout, d, e, c,
                       rec.status.rep, r)

@@ -13,7 +13,8 @@ stressors' timings are drawn per episode (`campaign_episode`).
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass, replace
+import json
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -108,3 +109,42 @@ def campaign_episode(source, pool: ParticipantPool, episode_index: int) -> Episo
     """Episode k of the campaign: the episode's own map, starts, tasks and stressor timings,
     flown by the pool (declared profiles, unreliable flags, failure probabilities)."""
     return sample_episode(source, pool.seed, int(episode_index), pool=pool)
+
+
+def campaign_options(text: str):
+    """The nodes' `campaign` parameter: '' (no campaign) -> None, else a JSON object of
+    PoolOptions fields ('{}': the defaults), e.g. '{"failure": [0.2, 0.6], "over_declare": 0.25}'."""
+    if not text:
+        return None
+    try:
+        given = json.loads(text)
+    except ValueError as err:
+        raise ValueError(f"campaign: not a JSON object of pool options ({err})") from None
+    known = {f.name for f in fields(PoolOptions)}
+    if not isinstance(given, dict) or set(given) - known:
+        raise ValueError(f"campaign: must be a JSON object with keys from {sorted(known)}, got {text!r}")
+    return PoolOptions(**{k: tuple(v) if isinstance(v, list) else v for k, v in given.items()})
+
+
+def options_text(options: PoolOptions) -> str:
+    """PoolOptions as the nodes' `campaign` parameter (campaign_options reads it back)."""
+    return json.dumps({f.name: getattr(options, f.name) for f in fields(PoolOptions)})
+
+
+class EpisodeSource:
+    """Where the world, agent and viz nodes draw episode k from, as the runner does: without a
+    campaign sample_episode of the run's scenarios (episode k of scenario k mod their count);
+    in a campaign (`campaign` parameter, campaign_options) campaign_episode of the one pool
+    drawn from the one scenario. The agents and viz read only its declared profiles."""
+
+    def __init__(self, scenarios, seed: int, campaign: str = ""):
+        self.scenarios, self.seed = list(scenarios), int(seed)
+        options = campaign_options(campaign)
+        if options is not None and len(self.scenarios) != 1:
+            raise ValueError(f"campaign: a campaign flies one scenario, got {len(self.scenarios)}")
+        self.pool = None if options is None else draw_pool(self.scenarios[0], self.seed, options)
+
+    def episode(self, k: int) -> EpisodeSpec:
+        if self.pool is not None:
+            return campaign_episode(self.scenarios[0], self.pool, k)
+        return sample_episode(self.scenarios[k % len(self.scenarios)], self.seed, k)

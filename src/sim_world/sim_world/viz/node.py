@@ -24,7 +24,7 @@ import sys
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from sim_world.core.scenario import sample_episode
+from sim_world.core.campaign import EpisodeSource
 from sim_world.core.scenario_io import resolve_scenarios
 from sim_world.params import VIZ
 from sim_world.recording.recorder import import_message_type
@@ -51,7 +51,7 @@ class VizNode(Node):
         super().__init__(node_name, **kwargs)
         v = declare_all(self, VIZ)
         scenario, self.seed, n_uavs, live, self.niceness = (v[k] for k in ("scenario", "seed", "n_uavs", "live", "niceness"))
-        self.scenarios = resolve_scenarios(scenario or None, n_uavs=n_uavs)
+        self.source = EpisodeSource(resolve_scenarios(scenario or None, n_uavs=n_uavs), self.seed, v["campaign"])
         self.scene = Scene()
         self.pub_map = self.create_publisher(messages.OccupancyGrid, names.VIZ_MAP, qos.MAP)
         self.pub_uavs = self.create_publisher(messages.MarkerArray, names.VIZ_UAVS, VIEW, event_callbacks=qos.QUIET_PUB)
@@ -97,7 +97,7 @@ class VizNode(Node):
                 self.pub_routes[uav_id].publish(messages.path(routes[uav_id], stamp))
 
     def _owner_kinds(self, episode: int) -> None:
-        spec = sample_episode(self.scenarios[episode % len(self.scenarios)], self.seed, episode)
+        spec = self.source.episode(episode)
         self.scene.set_owner_kinds({f"{names.NODE_AGENT_PREFIX}{i}": u.owner_kind
                                     for i, u in enumerate(spec.uavs)})
 
