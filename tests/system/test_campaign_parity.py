@@ -112,6 +112,7 @@ def test_a_launched_campaign_equals_the_runners_and_a_restart_resumes_from_its_l
 
 @pytest.mark.parametrize("option,field", [(("--uavs", "0"), "--uavs 0"),
                                           (("--campaign", "-2"), "--campaign -2"),
+                                          (("--episodes", "5"), "--episodes 5"),
                                           (("--campaign-over-declare", "2"), "--campaign-over-declare"),
                                           (("--method", "oracle"), "--method oracle")])
 def test_a_bad_campaign_is_refused_in_one_line_naming_the_option(tmp_path, option, field):

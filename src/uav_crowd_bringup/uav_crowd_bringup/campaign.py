@@ -52,6 +52,9 @@ def campaign_parameters(args: argparse.Namespace, method) -> dict:
         return {"episode": {}, "orchestrator": {}}
     if args.campaign < 0:
         raise SystemExit(f"--campaign {args.campaign}: must be >= 1 episodes")
+    if args.episodes not in (1, args.campaign):   # 1: the default
+        raise SystemExit(f"--episodes {args.episodes}: a campaign flies its --campaign {args.campaign} "
+                         "episodes (drop --episodes)")
     if args.uavs < 1:
         raise SystemExit(f"--uavs {args.uavs}: a campaign needs at least one UAV")
     if method.oracle:
