@@ -146,9 +146,9 @@ def get_method(method) -> MethodConfig:
 
 
 def campaign_method(method) -> MethodConfig:
-    """A MethodConfig, or the CAMPAIGN_METHODS (or METHODS) entry of a name. The campaign rules
-    are in-process only: the nodes' parameters carry no dispatch rule, so the launcher's
-    --method (get_method) does not take them."""
+    """A MethodConfig, or the CAMPAIGN_METHODS (or METHODS) entry of a name. The launcher takes
+    the campaign rules with --campaign only (uav_crowd_bringup.campaign: their dispatch fields
+    and Eq. (3) rate become orchestrator parameters); the oracle stays in-process."""
     if isinstance(method, MethodConfig) or method in METHODS:
         return get_method(method)
     if method not in CAMPAIGN_METHODS:
