@@ -130,7 +130,9 @@ def sweep(kind, scenario, episodes, options, progress, seeds=SWEEP_SEEDS) -> Non
                              "oracle": "oracle", "probation": CAMPAIGN_PROPOSED,
                              "eta": CAMPAIGN_PROPOSED, "schedule": CAMPAIGN_PROPOSED}[kind]]
     if kind == "schedule":   # eta_n = max(eta, 1 / (eta_n0 + n)); eta_n0 0: the paper's constant eta
-        grid = [(("eta", e), ("eta_n0", n0)) for e in (0.25, 0.15, 0.1) for n0 in (0.0, 1.0, 2.0, 4.0)]
+        grid = [(("eta", 0.25), ("eta_n0", 0.0))] + [(("eta", e), ("eta_n0", n0))
+                                                     for e in (0.25, 0.15, 0.1) for n0 in (1.0, 2.0)
+                                                     if (e, n0) != (0.25, 2.0)]
     elif kind == "eta":   # Eq. (3)'s rate; gate_after = the fewest successes lifting prior 0.5 over 0.8
         grid = [(("eta", e), ("gate_after", math.ceil(math.log(0.2 / 0.5) / math.log(1 - e))))
                 for e in (0.1, 0.15, 0.2, 0.25, 0.3)]

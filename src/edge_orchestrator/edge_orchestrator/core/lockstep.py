@@ -11,10 +11,10 @@ from __future__ import annotations
 import collections
 import dataclasses
 import functools
-import json
 from dataclasses import dataclass, field
 from typing import NamedTuple, Optional
 
+from uav_crowd_common.json_fields import json_fields
 from uav_crowd_common.names import agent_index
 from uav_crowd_common.seeding import rng_for
 
@@ -56,18 +56,7 @@ def lockstep_config(grid_size: int, t_max: int, action_set: int, mode: str, gati
 def dispatch_fields(text: str) -> dict:
     """The node's `dispatch` parameter: '' or a JSON object of DispatchParams fields (a campaign
     rule's, as uav_crowd_eval.methods sets them) -> the dict lockstep_config takes."""
-    known = {f.name for f in dataclasses.fields(DispatchParams)} - {"gating", "action_set"}
-    try:
-        given = json.loads(text) if text else {}
-    except ValueError as err:
-        raise ValueError(f"dispatch: not a JSON object ({err})") from None
-    if not isinstance(given, dict) or set(given) - known:
-        raise ValueError(f"dispatch: must be a JSON object with keys from {sorted(known)}, got {text!r}")
-    try:
-        DispatchParams(**given)   # a bad value is refused now, naming its field
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"dispatch: {err}") from None
-    return given
+    return json_fields("dispatch", text, DispatchParams, exclude=("gating", "action_set"))
 
 
 def open_episode(config: OrchestratorConfig, authority, seed: int, episode: int) -> "LockstepEpisode":

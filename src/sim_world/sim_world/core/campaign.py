@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass, fields, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from uav_crowd_common.json_fields import json_fields
 from uav_crowd_common.seeding import rng_for
 
 from .config import ScenarioConfig
@@ -114,21 +115,12 @@ def campaign_episode(source, pool: ParticipantPool, episode_index: int) -> Episo
 def campaign_options(text: str):
     """The nodes' `campaign` parameter: '' (no campaign) -> None, else a JSON object of
     PoolOptions fields ('{}': the defaults), e.g. '{"failure": [0.2, 0.6], "over_declare": 0.25}'."""
-    if not text:
-        return None
-    try:
-        given = json.loads(text)
-    except ValueError as err:
-        raise ValueError(f"campaign: not a JSON object of pool options ({err})") from None
-    known = {f.name for f in fields(PoolOptions)}
-    if not isinstance(given, dict) or set(given) - known:
-        raise ValueError(f"campaign: must be a JSON object with keys from {sorted(known)}, got {text!r}")
-    return PoolOptions(**{k: tuple(v) if isinstance(v, list) else v for k, v in given.items()})
+    return PoolOptions(**json_fields("campaign", text, PoolOptions)) if text else None
 
 
 def options_text(options: PoolOptions) -> str:
     """PoolOptions as the nodes' `campaign` parameter (campaign_options reads it back)."""
-    return json.dumps({f.name: getattr(options, f.name) for f in fields(PoolOptions)})
+    return json.dumps(asdict(options))
 
 
 class EpisodeSource:
