@@ -109,10 +109,13 @@ ALIASES = {"full": "proposed"}
 PROBATION = (("gate_fallback", True), ("probation_wait", 20))
 CAMPAIGN_GATE = (("rep_threshold", 0.8), ("gamma", 4.0), ("gate_after", 4)) + PROBATION
 CAMPAIGN_ETA = 0.25
+# --sweep schedule / sampling: averaging the first outcomes (eta_n0 > 0) never lowered
+# rep_mae@20 below the constant rate's (docs/campaigns.md), so the paper's constant eta stays
+CAMPAIGN_ETA_N0 = 0.0
 CAMPAIGN_TRAIL = (("pheromone", "uav_region"),)
 ORACLE_DISPATCH = (("rep_threshold", 0.9), ("gamma", 4.0)) + PROBATION
 _RULE = replace(_PROPOSED, name="aco_rep", label="Eqs. (11)-(14) with rep", dispatch=CAMPAIGN_GATE,
-                eta=CAMPAIGN_ETA)
+                eta=CAMPAIGN_ETA, eta_n0=CAMPAIGN_ETA_N0)
 CAMPAIGN_METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     replace(_RULE, name="random", label="Random feasible", gating=False, dispatch=(("rule", "random"),)),
     replace(_RULE, name="nearest", label="Nearest feasible", gating=False, dispatch=(("rule", "nearest"),)),

@@ -13,7 +13,7 @@ Defaults (nominal: most tasks succeed, few collisions/dropouts):
     w_d = 0.2, w_e = 0.2, w_u = 0.3, w_s = 1.0, w_c = 1.0, w_drop = 1.0
     d_max = 2 * 16 (twice the default grid side), e_max = 1.0
     eta (reliability rate of Eq. (3)) = 0.2, eta_n0 = 0 (the paper's constant rate; see
-    reliability_rate for the averaging start a campaign uses)
+    reliability_rate for the averaging start, an option)
     R_base = 1.0, alpha = 1.0, beta = 0.5, sigma = tanh
 R_base carries most of each payment, so at nominal the successful participants are paid
 within ~20% of each other (Gini well under 0.2); alpha <= R_base keeps every R_i >= 0.
@@ -91,12 +91,12 @@ def reliability_rate(n: int, p: IncentiveParams) -> float:
     n0 = 0 (eta_n0, the default) is the paper's constant eta. With n0 > 0 the first outcomes
     are averaged: while 1 / (n0 + n) > eta, rep after n outcomes is the running mean
     (n0 rep_prior + sum of r_hat) / (n0 + n), the declared prior weighing as n0 outcomes;
-    then Eq. (3) goes on as the paper's exponential average with rate eta. Why (issue 13): a
-    constant eta of 0.25 moves rep by a quarter of each outcome from the first on, so a few
-    early outcomes put it far from the truth, and the gate, which stops sending a UAV right
-    after a failure, freezes it there; averaging first settles rep near the observed success
-    share before the gate judges it (docs/campaigns.md: the sweep and its figures). Only
-    outcomes move rep; the schedule reads nothing else."""
+    then Eq. (3) goes on as the paper's exponential average with rate eta. Only outcomes move
+    rep; the schedule reads nothing else. Tried for issue 13's rep error (a constant 0.25
+    moves rep a quarter of the way on the first outcome already) and not used by default:
+    on the campaign sweeps it never beat the constant rate (the gate then stops sending a UAV
+    as soon as its mean dips under the threshold, freezing rep just under it; the error is
+    mostly UAVs with 1-4 outcomes: docs/campaigns.md, `campaign_quality.py --sweep schedule`)."""
     if p.eta_n0 <= 0:
         return p.eta
     return max(p.eta, 1.0 / (p.eta_n0 + max(int(n), 1)))
