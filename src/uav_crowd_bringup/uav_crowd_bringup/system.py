@@ -7,6 +7,7 @@ from collections import defaultdict
 
 from uav_crowd_common import names
 
+from uav_crowd_bringup.campaign import add_campaign_arguments, campaign_method, campaign_parameters
 from uav_crowd_bringup.launcher import NodeSpec
 from uav_crowd_bringup.operations import add_operations_arguments, operations_launch
 
@@ -44,6 +45,7 @@ def add_system_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--live", default="", metavar="[HOST:]PORT",
                         help="serve every topic to Foxglove (WebSocket) on HOST:PORT, 127.0.0.1 if no HOST")
     add_operations_arguments(parser)
+    add_campaign_arguments(parser)
 
 
 def ledger_path(args: argparse.Namespace) -> str:
@@ -101,15 +103,19 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
                         {**remaps.get("all", {}), **remaps.get(name, {})}, required, node_class,
                         dict(extra or {}))
 
-    m = method_parameters(args.method)
+    campaign = getattr(args, "campaign", 0)   # a campaign: its pool, name and rule (campaign.py)
+    if campaign and getattr(args, "operations", False):
+        raise SystemExit("--campaign and --operations: one at a time (a campaign is of episodes, operations one stream)")
+    m = method_parameters(campaign_method(args) if campaign else args.method, args if campaign else None)
     ops = operations_launch(args)   # operations mode: args.scenario is now its scenario file
-    episode = {"seed": args.seed, "scenario": args.scenario, "n_uavs": args.uavs}
+    episodes = campaign or args.episodes
+    episode = {"seed": args.seed, "scenario": args.scenario, "n_uavs": args.uavs, **m["campaign"]["episode"]}
     tick0 = first_tick_wait(args.uavs)
     specs = []
     if "world" in wanted:
         specs.append(spec("sim_world", "world_node", names.NODE_WORLD,
                           "sim_world.node:WorldNode", required=True,
-                          extra={**episode, "episodes": args.episodes, "method": args.method,
+                          extra={**episode, "episodes": episodes, "method": m["name"],
                                  "record": args.record,
                                  # launched without the planner: do not wait for it
                                  **({} if "planner" in wanted else {"wait_for_planner": False}),
@@ -122,7 +128,8 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
     if "orchestrator" in wanted:
         specs.append(spec("edge_orchestrator", "orchestrator", names.NODE_ORCHESTRATOR,
                           "edge_orchestrator.node:OrchestratorNode",
-                          extra={"seed": args.seed, "method": args.method, **m["orchestrator"],
+                          extra={"seed": args.seed, "method": m["name"], **m["orchestrator"],
+                                 **m["campaign"]["orchestrator"],
                                  "ledger_path": ledger_path(args), **ops, **tick0}))
     if "planner" in wanted:
         specs.append(spec("planner_node", "planner", names.NODE_PLANNER,
@@ -157,15 +164,17 @@ def check_live(args: argparse.Namespace) -> None:
         probe.close()
 
 
-def method_parameters(name: str) -> dict:
-    """The node parameters that make a method of the evaluation (uav_crowd_eval.methods)."""
-    from uav_crowd_eval.methods import get_method
+def method_parameters(name: str, campaign_args=None) -> dict:
+    """The node parameters that make a method of the evaluation (uav_crowd_eval.methods); with
+    a campaign's launch options its rules too, and "campaign": what campaign_parameters sets."""
+    from uav_crowd_eval.methods import campaign_method as rule, get_method
 
     try:
-        m = get_method(name)
+        m = rule(name) if campaign_args is not None else get_method(name)
     except ValueError as err:
         raise SystemExit(f"--method: {err}") from err
-    return {"orchestrator": {"mode": m.mode, "gating": m.gating,
+    return {"name": m.name, "campaign": campaign_parameters(campaign_args, m),
+            "orchestrator": {"mode": m.mode, "gating": m.gating,
                              "redispatch_failed": m.redispatch_failed},
             "agent": {"policy": m.policy, "planner": m.planner or "none",
                       "lookahead": m.lookahead, "planner_budget_s": m.planner_budget_s,

@@ -49,6 +49,7 @@ class MethodConfig:
     redispatch_failed: bool = False
     dispatch: tuple = ()      # (field, value) pairs of DispatchParams (campaign rules)
     eta: Optional[float] = None   # Eq. (3)'s rate; None: IncentiveParams' default
+    eta_n0: float = 0.0       # Eq. (3)'s averaging start (incentives.reliability_rate); 0: none
     oracle: bool = False      # the campaign runner hands the pool's truth to Eq. (11)
     takeoff_gap: int = 0
     takeoff_clearance: int = 0
@@ -77,7 +78,8 @@ class MethodConfig:
         orchestrator node builds it from its parameters and the map)."""
         c = scenario_config
         return lockstep_config(c.grid_size, c.t_max, c.action_set, self.mode, self.gating,
-                               self.redispatch_failed, eta=self.eta, **dict(self.dispatch))
+                               self.redispatch_failed, eta=self.eta, eta_n0=self.eta_n0,
+                               **dict(self.dispatch))
 
 
 _PROPOSED = MethodConfig("proposed", "Proposed (Crowdsourced)", "crowd", "ppo8", "GA_ACO", True,
@@ -116,10 +118,13 @@ ALIASES = {"full": "proposed"}
 PROBATION = (("gate_fallback", True), ("probation_wait", 20))
 CAMPAIGN_GATE = (("rep_threshold", 0.8), ("gamma", 4.0), ("gate_after", 4)) + PROBATION
 CAMPAIGN_ETA = 0.25
+# --sweep schedule / sampling: averaging the first outcomes (eta_n0 > 0) never lowered
+# rep_mae@20 below the constant rate's (docs/campaigns.md), so the paper's constant eta stays
+CAMPAIGN_ETA_N0 = 0.0
 CAMPAIGN_TRAIL = (("pheromone", "uav_region"),)
 ORACLE_DISPATCH = (("rep_threshold", 0.9), ("gamma", 4.0)) + PROBATION
 _RULE = replace(_PROPOSED, name="aco_rep", label="Eqs. (11)-(14) with rep", dispatch=CAMPAIGN_GATE,
-                eta=CAMPAIGN_ETA)
+                eta=CAMPAIGN_ETA, eta_n0=CAMPAIGN_ETA_N0)
 CAMPAIGN_METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     replace(_RULE, name="random", label="Random feasible", gating=False, dispatch=(("rule", "random"),)),
     replace(_RULE, name="nearest", label="Nearest feasible", gating=False, dispatch=(("rule", "nearest"),)),
@@ -153,9 +158,9 @@ def get_method(method) -> MethodConfig:
 
 
 def campaign_method(method) -> MethodConfig:
-    """A MethodConfig, or the CAMPAIGN_METHODS (or METHODS) entry of a name. The campaign rules
-    are in-process only: the nodes' parameters carry no dispatch rule, so the launcher's
-    --method (get_method) does not take them."""
+    """A MethodConfig, or the CAMPAIGN_METHODS (or METHODS) entry of a name. The launcher takes
+    the campaign rules with --campaign only (uav_crowd_bringup.campaign: their dispatch fields
+    and Eq. (3) rate become orchestrator parameters); the oracle stays in-process."""
     if isinstance(method, MethodConfig) or method in METHODS:
         return get_method(method)
     if method not in CAMPAIGN_METHODS:

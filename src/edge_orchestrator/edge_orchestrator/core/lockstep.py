@@ -14,6 +14,7 @@ import functools
 from dataclasses import dataclass, field
 from typing import NamedTuple, Optional
 
+from uav_crowd_common.json_fields import json_fields
 from uav_crowd_common.names import agent_index
 from uav_crowd_common.seeding import rng_for
 
@@ -34,19 +35,29 @@ def uav_order(uav_id: str) -> tuple:
 
 def lockstep_config(grid_size: int, t_max: int, action_set: int, mode: str, gating: bool,
                     redispatch_failed: bool, ledger_path: Optional[str] = None,
-                    eta: Optional[float] = None, **dispatch) -> OrchestratorConfig:
+                    eta: Optional[float] = None, campaign_id: Optional[str] = None,
+                    eta_n0: float = 0.0, **dispatch) -> OrchestratorConfig:
     """THE facade config of a lockstep episode: the facade's defaults, the world's grid, horizon
     and action set, and the method's choices (uav_crowd_eval MethodConfig and the node's
-    parameters both come here). eta: Eq. (3)'s rate (None: the default); dispatch: further
-    DispatchParams fields (a campaign rule's rep_threshold, gamma, rule, pheromone, ...)."""
+    parameters both come here). eta: Eq. (3)'s rate (None: the default), eta_n0: its averaging
+    start (incentives.reliability_rate; 0: none, the paper's); dispatch: further
+    DispatchParams fields (a campaign rule's rep_threshold, gamma, rule, pheromone, ...);
+    campaign_id: names a campaign's ledger (OrchestratorConfig.campaign_id)."""
     incentives = IncentiveParams(d_max=2.0 * grid_size)
     if eta is not None:
         incentives = dataclasses.replace(incentives, eta=float(eta))
+    incentives = dataclasses.replace(incentives, eta_n0=float(eta_n0))
     return OrchestratorConfig(
         grid_size=grid_size, mode=mode, t_max=t_max,
         dispatch=DispatchParams(gating=gating, action_set=action_set, **dispatch),
         incentives=incentives, redispatch_failed=redispatch_failed,
-        ledger_path=ledger_path or None)
+        ledger_path=ledger_path or None, campaign_id=campaign_id or None)
+
+
+def dispatch_fields(text: str) -> dict:
+    """The node's `dispatch` parameter: '' or a JSON object of DispatchParams fields (a campaign
+    rule's, as uav_crowd_eval.methods sets them) -> the dict lockstep_config takes."""
+    return json_fields("dispatch", text, DispatchParams, exclude=("gating", "action_set"))
 
 
 def open_episode(config: OrchestratorConfig, authority, seed: int, episode: int) -> "LockstepEpisode":
