@@ -9,6 +9,7 @@ checks every inbound message gets on the way (finite floats, bounded size).
 from __future__ import annotations
 
 import json
+import operator
 import struct
 import time
 
@@ -45,18 +46,23 @@ def signed_bytes(signer: str, seq: int, payload: bytes) -> bytes:
 _FIELDS: dict = {}
 
 
-def _fields(cls) -> tuple:
-    names = _FIELDS.get(cls)
-    if names is None:
-        names = tuple(f for f in cls.get_fields_and_field_types() if f != SEAL_FIELD)
-        _FIELDS[cls] = names
-    return names
+def _fields(cls):
+    """A C-level getter of cls's fields but the seal, in declaration order: it reads the
+    rosidl slots (`_<field>`) directly, not through the generated Python properties."""
+    get = _FIELDS.get(cls)
+    if get is None:
+        names = [f"_{f}" for f in cls.get_fields_and_field_types() if f != SEAL_FIELD]
+        one = operator.attrgetter(*names) if names else (lambda _: ())
+        get = (lambda m: (one(m),)) if len(names) == 1 else one
+        _FIELDS[cls] = get
+    return get
 
 
 def _plain(value):
     """json's hook for what it cannot encode itself (called from its C encoder: fast)."""
-    if hasattr(value, "get_fields_and_field_types"):
-        return [getattr(value, f) for f in _fields(type(value))]
+    get = _FIELDS.get(type(value))
+    if get is not None or hasattr(value, "get_fields_and_field_types"):
+        return (get or _fields(type(value)))(value)
     if hasattr(value, "tolist"):   # numpy (fixed arrays) and array.array (numeric sequences)
         return value.tolist()
     if isinstance(value, (bytes, bytearray)):
