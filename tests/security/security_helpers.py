@@ -19,7 +19,7 @@ def guards(path: str, n_uavs: int = 2, clock=None) -> dict:
     out = {}
     for ident in ("world", "orchestrator", "planner", *(f"uav_{i}" for i in range(n_uavs))):
         ks = Keystore(path, ident)
-        out[ident] = Guard(ks.identity(), ks.directory(), ks.policy(), clock or Clock())
+        out[ident] = Guard.of(ks, clock or Clock())
     return out
 
 

@@ -30,7 +30,7 @@ class Rogue(Node):
     def __init__(self, keystore: str, recording: str):
         super().__init__("rogue")
         ks = Keystore(keystore, "uav_1")   # a stolen UAV key
-        self.stolen = Guard(ks.identity(), ks.directory(), ks.policy())
+        self.stolen = Guard.of(ks)
         self.pubs = {t: self.create_publisher(ty, t, q) for t, ty, q in (
             (names.ORCH_ASSIGNMENTS, AssignmentArray, qos.LOCKSTEP), (names.UAV_ACTION, UavAction, qos.LOCKSTEP),
             (names.WORLD_TICK, WorldTick, qos.LOCKSTEP), (names.WORLD_MAP, GridMap, qos.MAP),

@@ -43,7 +43,7 @@ class SecureNode:
                                       "any participant on this domain may speak for any other")
             return
         ks = self.keystore
-        self.guard = Guard(ks.identity(), ks.directory(), ks.policy())
+        self.guard = Guard.of(ks)
         self._pub = node.create_publisher(SecurityCounters, REFUSALS, qos.EPISODE_RESULTS)
         node.create_timer(WATCH_PERIOD_S, self._on_timer)
 
@@ -51,10 +51,10 @@ class SecureNode:
     def enabled(self) -> bool:
         return self.guard is not None
 
-    def seal(self, name: str, msg, bound: bytes = b""):
+    def seal(self, name: str, msg, bound: bytes = b"", side: str = PUBLISH):
         """msg with its seal filled (in place); returned for publish(...)."""
         if self.guard is not None:
-            signer, seq, sig = self.guard.seal(name, msg, bound)
+            signer, seq, sig = self.guard.seal(name, msg, bound, side)
             msg.seal = Seal(signer=signer, seq=seq, signature=sig)
         return msg
 
@@ -74,7 +74,7 @@ class SecureNode:
         return self.admit(name, req, REQUEST)
 
     def seal_reply(self, name: str, res, req):
-        return self.seal(name, res, request_digest(req))
+        return self.seal(name, res, request_digest(req), SERVE)
 
     def admit_reply(self, name: str, res, req) -> bool:
         return self.admit(name, res, SERVE, request_digest(req))

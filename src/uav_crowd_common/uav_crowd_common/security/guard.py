@@ -8,6 +8,9 @@ is the wall clock's microseconds at sealing, or one more than the last when that
 so a recording of an earlier launch under the same keystore is refused from the first message),
 rate_limited (token bucket per signer and name, after the signature so a forger cannot spend
 an honest sender's budget). A check never raises.
+On a "uav_mac" name (policy.py) what a UAV sends is authenticated by HMAC-SHA256 under its MAC
+key instead of Ed25519 (one verify was most of the world's per-action cost); the signer binding
+and every other check are the same, and a UAV holds only its own MAC key.
 """
 from __future__ import annotations
 
@@ -15,12 +18,12 @@ import collections
 import threading
 import time
 from dataclasses import dataclass
-from typing import Optional
+from typing import Mapping, Optional
 
 from uav_crowd_common.security import keys
 from uav_crowd_common.security.framing import BadField, canonical, first_seq, next_seq, signed_bytes
-from uav_crowd_common.security.keystore import Directory, Identity
-from uav_crowd_common.security.policy import Policy
+from uav_crowd_common.security.keystore import Directory, Identity, Keystore
+from uav_crowd_common.security.policy import UAV_MAC, Policy
 
 UNSIGNED, UNKNOWN_SIGNER, NOT_PERMITTED = "unsigned", "unknown_signer", "not_permitted"
 BAD_FIELD, BAD_SIGNATURE, REPLAYED = "bad_field", "bad_signature", "replayed"
@@ -47,8 +50,9 @@ class Guard:
     """One participant's signer and verifier. `identity` None: it can check but not seal."""
 
     def __init__(self, identity: Optional[Identity], directory: Directory, policy: Policy,
-                 clock=time.monotonic):
+                 clock=time.monotonic, mac_keys: Mapping[str, bytes] = None):
         self.identity, self.directory, self.policy, self._clock = identity, directory, policy, clock
+        self._mac_keys = dict(mac_keys or {})          # uav id -> MAC key (never printed)
         self.counts = collections.Counter(dict.fromkeys(REASONS, 0))
         self.by_name = collections.Counter()          # (name, reason) -> n
         self._next = collections.Counter()            # name -> last seq sealed
@@ -57,15 +61,31 @@ class Guard:
         self._bucket: dict = {}                       # (signer, name) -> (tokens, time)
         self._lock = threading.Lock()                 # a multi-threaded executor (the planner)
 
+    @classmethod
+    def of(cls, keystore: Keystore, clock=time.monotonic) -> "Guard":
+        """The guard of a keystore's enclave: its identity, the directory, the policy, MAC keys."""
+        return cls(keystore.identity(), keystore.directory(), keystore.policy(), clock, keystore.mac_keys())
+
+    def _by_mac(self, name: str, signer: str, side: str) -> bool:
+        """Whether what `signer` sends on `name` (side) carries a MAC rather than Ed25519."""
+        rule = self.policy.rule(name)
+        return (rule is not None and rule.scheme == UAV_MAC and side != SERVE
+                and self.directory.roles.get(signer) == "uav")
+
     # ---- sending ----------------------------------------------------------------------------
-    def seal(self, name: str, msg, bound: bytes = b"") -> tuple:
-        """(signer, seq, signature) for msg on `name`; `bound`: bytes the signature also
-        covers (a reply's request)."""
+    def seal(self, name: str, msg, bound: bytes = b"", side: str = PUBLISH) -> tuple:
+        """(signer, seq, signature) for msg sent on `name` (a topic's publish or a service's
+        request/serve side); `bound`: bytes the signature also covers (a reply's request)."""
         with self._lock:
             seq = next_seq(self._next[name])
             self._next[name] = seq
-        data = signed_bytes(self.identity.id, seq, self._payload(name, msg, bound, finite=False))
-        return self.identity.id, seq, keys.sign(self.identity.key, data)
+        me = self.identity.id
+        data = signed_bytes(me, seq, self._payload(name, msg, bound, finite=False))
+        if self._by_mac(name, me, side):
+            if me not in self._mac_keys:
+                raise ValueError(f"keystore: {name} is sealed by MAC but enclave {me} has no MAC key")
+            return me, seq, keys.mac(self._mac_keys[me], data)
+        return me, seq, keys.sign(self.identity.key, data)
 
     @staticmethod
     def _payload(name: str, msg, bound: bytes, finite: bool) -> bytes:
@@ -106,7 +126,15 @@ class Guard:
             payload = self._payload(name, msg, bound, rule.finite)
         except BadField as err:
             return Refusal(BAD_FIELD, f"{name}: {err}")
-        if not keys.verify(public, signature, signed_bytes(signer, int(seq), payload)):
+        data = signed_bytes(signer, int(seq), payload)
+        if self._by_mac(name, signer, side):
+            key = self._mac_keys.get(signer)
+            if key is None:
+                return Refusal(UNKNOWN_SIGNER, f"{name}: this enclave holds no MAC key of {signer}")
+            ok = keys.verify_mac(key, signature, data)
+        else:
+            ok = keys.verify(public, signature, data)
+        if not ok:
             return Refusal(BAD_SIGNATURE, f"{name}: signature of {signer} does not verify")
         return self._fresh(name, signer, int(seq), rule, limit=True)
 

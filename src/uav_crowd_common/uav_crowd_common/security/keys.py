@@ -1,13 +1,18 @@
-"""Ed25519 keys (the `cryptography` package): an enclave's signing key and its public half."""
+"""Ed25519 keys (the `cryptography` package): an enclave's signing key and its public half;
+and the UAVs' MAC keys (HMAC-SHA256), which only a UAV and the infrastructure hold."""
 from __future__ import annotations
 
+import hashlib
+import hmac
 import os
+import secrets
 
 from cryptography.exceptions import InvalidSignature
 from cryptography.hazmat.primitives import serialization
 from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey, Ed25519PublicKey
 
 SIGNATURE_HEX = 128   # 64 bytes
+MAC_HEX = 64          # HMAC-SHA256: 32 bytes
 
 
 def generate() -> Ed25519PrivateKey:
@@ -36,6 +41,21 @@ def verify(public: Ed25519PublicKey, signature: str, data: bytes) -> bool:
     except (InvalidSignature, ValueError):
         return False
     return True
+
+
+def generate_mac_key() -> bytes:
+    return secrets.token_bytes(32)
+
+
+def mac(key: bytes, data: bytes) -> str:
+    return hmac.new(key, data, hashlib.sha256).hexdigest()
+
+
+def verify_mac(key: bytes, tag: str, data: bytes) -> bool:
+    """True when `tag` (hex) is key's MAC over data (constant-time); never raises."""
+    if not isinstance(tag, str) or len(tag) != MAC_HEX:
+        return False
+    return hmac.compare_digest(mac(key, data), tag)
 
 
 def write_private(path: str, key: Ed25519PrivateKey) -> None:

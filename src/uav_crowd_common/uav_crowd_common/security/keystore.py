@@ -6,6 +6,9 @@
     DIR/operator/root.key           the root's private key: the operator's only, never a node's
     DIR/enclaves/<id>/key.pem       the enclave's private key (0600)
     DIR/enclaves/<id>/root.pub      the root public key the enclave trusts
+    DIR/enclaves/<uav>/mac.key      the UAV's MAC key (32 bytes, 0600): what it sends on
+                                    a "uav_mac" name (policy.py) carries HMAC-SHA256, not Ed25519
+    DIR/enclaves/<infra>/uav_mac.json   every UAV's MAC key, for world, orchestrator, planner
     DIR/enclaves/<id>/...           files an enrolment adds (a UAV's credential, the
                                     orchestrator's operator secret)
 A node given DIR and its enclave id reads only its own enclave, the public part and the
@@ -24,6 +27,7 @@ from uav_crowd_common.security import keys
 from uav_crowd_common.security.policy import Policy, default_policy
 
 KEYSTORE_ENV = "UAV_CROWD_KEYSTORE"    # as ROS_SECURITY_KEYSTORE
+MAC_KEY_FILE, UAV_MAC_FILE = "mac.key", "uav_mac.json"
 ROLES = {names.NODE_WORLD: "world", names.NODE_ORCHESTRATOR: "orchestrator",
          names.NODE_PLANNER: "planner"}
 
@@ -66,6 +70,7 @@ def create_keystore(path: str, identities: list, policy: Optional[Policy] = None
     root = keys.generate()
     keys.write_private(os.path.join(path, "operator", "root.key"), root)
     doc = {"version": 1, "root": keys.public_hex(root), "identities": {}}
+    macs = {i: keys.generate_mac_key() for i in identities if role_of(i) == "uav"}
     for ident in identities:
         enclave = os.path.join(path, "enclaves", ident)
         os.makedirs(enclave, mode=0o700)
@@ -73,7 +78,12 @@ def create_keystore(path: str, identities: list, policy: Optional[Policy] = None
         keys.write_private(os.path.join(enclave, "key.pem"), key)
         with open(os.path.join(enclave, "root.pub"), "w") as fh:
             fh.write(doc["root"] + "\n")
-        for name, data in (enrol(ident) if enrol else {}).items():
+        files = dict(enrol(ident) if enrol else {})
+        if ident in macs:
+            files[MAC_KEY_FILE] = macs[ident]
+        elif ident in ROLES:
+            files[UAV_MAC_FILE] = json.dumps({u: k.hex() for u, k in macs.items()}).encode()
+        for name, data in files.items():
             fd = os.open(os.path.join(enclave, name), os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
             with os.fdopen(fd, "wb") as fh:
                 fh.write(data)
@@ -117,6 +127,14 @@ class Keystore:
         ids = doc["identities"]
         return Directory({i: d["role"] for i, d in ids.items()},
                          {i: keys.public_from_hex(d["public_key"]) for i, d in ids.items()})
+
+    def mac_keys(self) -> dict:
+        """uav id -> MAC key this enclave holds: a UAV its own, the infrastructure every UAV's,
+        none in a keystore made before MAC keys (its policy names no "uav_mac" scheme)."""
+        own, table = self.read(MAC_KEY_FILE), self.read(UAV_MAC_FILE)
+        if own is not None:
+            return {self.enclave: own}
+        return {u: bytes.fromhex(k) for u, k in json.loads(table).items()} if table else {}
 
     def policy(self) -> Policy:
         return Policy.load(os.path.join(self.path, "policy.json"))

@@ -7,6 +7,9 @@ policy.json maps a topic or service name to a rule:
                                   only for itself); a dotted path reaches into a field
     "scheme": "credential"        checked with the UAV's enrolment HMAC key by the
                                   orchestrator core (status, outcome), not with a seal
+    "scheme": "uav_mac"           a seal, but what a UAV sends carries HMAC-SHA256 under its
+                                  MAC key (keystore.py), not Ed25519: only the infrastructure
+                                  checks it (actions, route requests); replies stay Ed25519
     "rate_hz", "burst"            per-signer token bucket (defaults: the file's "rate")
     "finite": false               non-finite floats allowed (results that may be NaN)
     "max_age_s"                   older seals are stale (default 30; a receiver also refuses
@@ -25,6 +28,7 @@ from uav_crowd_common import names
 POLICY_VERSION = 1
 DEFAULT_RATE = (5000.0, 1000.0)   # messages/s and burst per signer and name
 DEFAULT_MAX_AGE_S = 30.0
+UAV_MAC = "uav_mac"               # the scheme of names only the infrastructure receives from UAVs
 REFUSALS = "/security/refusals"   # each node's refusal counters (SecurityCounters)
 
 
@@ -103,11 +107,11 @@ def default_policy() -> Policy:
     rules = {t: Rule(publish=world) for t in (names.WORLD_TICK, names.WORLD_MAP)}
     rules.update({t: Rule(publish=orch) for t in (names.ORCH_ASSIGNMENTS, names.ORCH_TASKS)})
     rules.update({t: Rule(publish=orch, finite=False) for t in (names.ORCH_PAYMENTS, names.ORCH_METRICS)})
-    rules[names.UAV_ACTION] = Rule(publish=uav, bind="uav_id")
+    rules[names.UAV_ACTION] = Rule(publish=uav, bind="uav_id", scheme=UAV_MAC)
     for t in (names.UAV_STATUS, names.UAV_OUTCOME):
         rules[t] = Rule(publish=uav, bind="uav_id", scheme="credential")
     rules[names.SRV_REGISTER_UAV] = Rule(request=uav, serve=orch, bind="profile.uav_id")
     rules[names.SRV_SUBMIT_TASK] = Rule(request=world, serve=orch)
-    rules[names.SRV_PLAN_ROUTE] = Rule(request=uav, serve=planner, finite=False)
+    rules[names.SRV_PLAN_ROUTE] = Rule(request=uav, serve=planner, finite=False, scheme=UAV_MAC)
     rules[REFUSALS] = Rule(publish=("role:*",), bind="node")
     return Policy(rules)
