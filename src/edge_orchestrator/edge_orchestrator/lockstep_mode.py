@@ -203,9 +203,10 @@ class LockstepMixin:
         out.withdrawals = [self._withdrawal(uid, tid, res.tick, stamp) for uid, tid in res.withdrawals]
         if res.done:
             self._publish_results(res.report, stamp)
+        self.pub_assign.publish(self.secure.seal(names.ORCH_ASSIGNMENTS, out))
+        # the pool (views, recording) after the answer the tick waits for, as dispatch_round
         self.pub_tasks.publish(self.secure.seal(names.ORCH_TASKS, conv.tasks_to_msg(
             orch.pool.tasks.values(), ep.episode, res.tick, stamp)))
-        self.pub_assign.publish(self.secure.seal(names.ORCH_ASSIGNMENTS, out))
         for a in res.assignments:
             self.get_logger().info(f"t {res.tick}: {a.task_id} -> {a.uav_id}"
                                    + (" (re-dispatch)" if a.reassignment else ""))
