@@ -70,12 +70,16 @@ def _plain(value):
     raise TypeError(f"unexpected type {type(value).__name__}")
 
 
+# one encoder each, made once: json.dumps with options builds a new encoder per call
+_ENCODERS = {finite: json.JSONEncoder(default=_plain, separators=(",", ":"), allow_nan=not finite,
+                                      check_circular=False) for finite in (True, False)}
+
+
 def canonical(msg, finite: bool = True) -> bytes:
     """The bytes a sealed message is signed over (its seal excluded); raises BadField."""
     name = type(msg).__name__
     try:
-        text = json.dumps([name, msg], default=_plain, separators=(",", ":"), allow_nan=not finite,
-                          check_circular=False)
+        text = _ENCODERS[finite].encode([name, msg])
     except ValueError:
         raise BadField(name, "a float field is NaN or inf") from None
     except TypeError as err:
