@@ -32,6 +32,7 @@ Fleets (--fleets, default 100,200): agents in containers, benchmarks/fleet_scale
 busy_tick_over_floor_n10 = the busy tick at N = 10 in processes / twice the 10-way fan-out.
 Usage: python benchmarks/system_ticks.py [--quick] [--uavs 3,10,50] [--modes processes,in_process]
        [--fleets 100,200]
+       python benchmarks/system_ticks.py --uavs '' --fleets 100,200     # the fleets only
        python benchmarks/system_ticks.py --viz-overhead [--viz-repeats 2]
        python benchmarks/system_ticks.py --security-overhead [--viz-repeats 2]
 Last line: one JSON object.
@@ -308,7 +309,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pong", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--quick", action="store_true", help="N = 3, 10 and fewer ticks")
-    parser.add_argument("--uavs", default=None, help="comma-separated N (default 3,10,50)")
+    parser.add_argument("--uavs", default=None, help="comma-separated N (default 3,10,50; '' none)")
     parser.add_argument("--modes", default="processes,in_process")
     parser.add_argument("--trips", type=int, default=None, help="ping-pong round trips")
     parser.add_argument("--fleets", default=None, help="comma-separated fleets in agent containers "
@@ -332,7 +333,8 @@ def main() -> None:
             s = security_overhead(10, 60, pathlib.Path(tmpdir), args.viz_repeats)
         print(json.dumps({"security_overhead_ratio_n10": None if s["ratio"] is None else round(s["ratio"], 3)}))
         return
-    ns = [int(x) for x in (args.uavs or ("3,10" if args.quick else "3,10,50")).split(",")]
+    uavs = args.uavs if args.uavs is not None else ("3,10" if args.quick else "3,10,50")
+    ns = [int(x) for x in uavs.split(",") if x]   # --uavs '': the fleets only
     modes = args.modes.split(",")
     from fleet_scale import FLEETS, fleet_figures, run_fleets
 

@@ -16,7 +16,7 @@ from typing import Iterable, Optional
 
 from uav_crowd_msgs.msg import Seal, SecurityCounters
 
-from uav_crowd_common import qos
+from uav_crowd_common import graph_looks, qos
 from uav_crowd_common.security.framing import canonical
 from uav_crowd_common.security.guard import FOREIGN_ENDPOINT, PUBLISH, REASONS, REQUEST, SERVE, Guard
 from uav_crowd_common.security.keystore import KEYSTORE_ENV, Keystore
@@ -122,9 +122,9 @@ class SecureNode:
         node, policy = self.node, self.guard.policy
         topics = [n for n in self._owned if policy.rule(n) and policy.rule(n).publish]
         services = [n for n in self._owned if policy.rule(n) and policy.rule(n).serve]
-        for name in topics:
-            for info in node.get_publishers_info_by_topic(name):
-                self._foreign_if(info.node_name, name, policy.rule(name).publish)
+        for name in topics:   # one query per process for all its nodes (agent containers)
+            for other, _ in graph_looks.topic_publishers(node, name, WATCH_PERIOD_S / 2):
+                self._foreign_if(other, name, policy.rule(name).publish)
         if services:
             for other, ns in node.get_node_names_and_namespaces():
                 try:

@@ -22,6 +22,7 @@ from .writer import COMPRESSIONS, McapBagWriter
 DEFAULT_EXCLUDE = ("/rosout", "/parameter_events")
 # rmw value when the middleware does not fill a sequence number.
 _SEQ_UNSUPPORTED = 0xFFFFFFFFFFFFFFFF
+COUNT_PERIOD_S = 1.0   # publishers per recorded topic: a second publisher only ends seq tracking
 
 RECORDER = NodeParams("sim_world", "recorder", "Records every topic (or `topics`) to one MCAP "
                       "file until SIGINT/SIGTERM.", (
@@ -102,6 +103,7 @@ class GraphRecorder:
         self._stats: Dict[str, TopicStats] = {}
         self._skipped: Dict[str, str] = {}
         self._lock = threading.Lock()
+        self._counted = float("-inf")   # when discover() last counted the publishers
         self._timer = node.create_timer(discovery_period_s, self.discover)
         self.discover()
 
@@ -122,6 +124,10 @@ class GraphRecorder:
             if not infos:
                 continue  # only subscribers so far: wait for a publisher to learn its QoS
             self._subscribe(topic, types[0], [i.qos_profile for i in infos])
+        now = time.monotonic()   # counts once a second: ~N topics at N UAVs, in the world's executor
+        if now - self._counted < COUNT_PERIOD_S:
+            return
+        self._counted = now
         with self._lock:
             for topic, st in self._stats.items():
                 n = self.node.count_publishers(topic)
