@@ -4,7 +4,8 @@ Every SecureNode looks at the graph once a second (who publishes the names it ow
 of a container (uav_agent.container) share one context, so one DDS participant and one view of
 the graph, and each asked for the same thing: K agents x N publishers of /uav/action, each an
 rclpy TopicEndpointInfo built in Python, every second. At N = 100 (10 agents a process) that
-was two thirds of a container's CPU (cProfile). Here the first node that asks queries; the
+was two thirds of a container's CPU under cProfile, 45 ms CPU a second unprofiled
+(benchmarks/graph_watch.py; 9 ms shared). Here the first node that asks queries; the
 others of its context reuse the answer while it is younger than `max_age_s`, so a look is at
 most that much older than it was.
 """
