@@ -120,3 +120,23 @@ def test_cells_are_checked_against_the_map_of_their_episode():
     assert lim.admit(names.UAV_ACTION, _action(episode=4, target=Cell(x=12, y=0)))       # its map not seen yet
     assert lim.admit(names.WORLD_MAP, msgs.GridMap(episode=2, size=4, t_max=50, action_set=8))   # an old map
     assert lim.grid_of(_action(episode=3)) == 10 and len(warned) == 1 and "target.x" in warned[0]
+
+
+def test_a_shared_message_is_walked_once_per_process_and_again_for_another_grid(monkeypatch):
+    from uav_crowd_common import field_limits
+    from uav_crowd_common.field_limits import FieldLimits
+
+    walks = []
+    real = field_limits.limits.check
+    monkeypatch.setattr(field_limits.limits, "check", lambda msg, grid: walks.append(grid) or real(msg, grid))
+    logger = type("L", (), {"warning": staticmethod(lambda text: None)})
+    secure = type("S", (), {"enabled": False, "node": type("N", (), {"get_logger": staticmethod(lambda: logger)})})
+    agents = [FieldLimits(secure) for _ in range(3)]   # three agents of one container
+    shared = _action(episode=5, target=Cell(x=9, y=0))
+    assert all(lim.admit(names.UAV_ACTION, shared) for lim in agents)
+    assert walks == [names.MAX_GRID]                   # one walk for the three
+    assert agents[0].admit(names.UAV_ACTION, _action(episode=5, target=Cell(x=9, y=0)))   # a copy
+    assert len(walks) == 2
+    agents[1].learn(5, 8)                              # this agent knows episode 5's map: 8 x 8
+    assert not agents[1].admit(names.UAV_ACTION, shared)
+    assert walks[-1] == 8

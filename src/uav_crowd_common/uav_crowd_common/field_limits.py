@@ -15,6 +15,10 @@ from uav_crowd_common.security import limits
 from uav_crowd_common.security.guard import PUBLISH
 
 _LOGGED_PER_REASON = 20   # warnings per (name, reason) when unsecured (SecureNode bounds its own)
+# name -> (message, grid) last found within limits in this process: the K agents of a container
+# take one shared message object (uav_agent.shared), walked once, not K times (the object is
+# held here, so its id cannot be reused)
+_PASSED: dict = {}
 
 
 class FieldLimits:
@@ -33,8 +37,11 @@ class FieldLimits:
         it with their reasons (and count it among the orchestrator's rejected inputs)."""
         if side != PUBLISH and not self.secure.enabled:
             return True
-        refusal = limits.check(msg, self.grid_of(msg))
+        grid = self.grid_of(msg)
+        held = _PASSED.get(name)
+        refusal = None if held is not None and held[0] is msg and held[1] == grid else limits.check(msg, grid)
         if refusal is None:
+            _PASSED[name] = (msg, grid)
             if name == names.WORLD_MAP:
                 self.learn(msg.episode, msg.size)
             return True

@@ -47,6 +47,27 @@ def _field(msg, path: str):
     return msg
 
 
+class _Verdicts:
+    """The last good Ed25519 verdict per name in this process. The K agents of a container
+    take one shared message object (uav_agent.shared), so it is verified once, not K times. A
+    verdict is reused only for that very object (held here, so its id cannot be reused) under
+    the same seal, bound bytes, finiteness rule and signer public key; every other check (policy,
+    binding, replay, staleness, rate) is still each guard's own."""
+
+    def __init__(self):
+        self._last: dict = {}   # name -> (message, key): one reference, swapped whole (threads)
+
+    def holds(self, name: str, msg, key: tuple) -> bool:
+        held = self._last.get(name)
+        return held is not None and held[0] is msg and held[1] == key
+
+    def keep(self, name: str, msg, key: tuple) -> None:
+        self._last[name] = (msg, key)
+
+
+VERDICTS = _Verdicts()   # one per process
+
+
 class Guard:
     """One participant's signer and verifier. `identity` None: it can check but not seal."""
 
@@ -61,6 +82,7 @@ class Guard:
         self._born = first_seq()                      # nothing sealed before this is fresh
         self._bucket: dict = {}                       # (signer, name) -> (tokens, time)
         self._lock = threading.Lock()                 # a multi-threaded executor (the planner)
+        self._public_hex: dict = {}                   # signer -> its public key (VERDICTS' key)
 
     @classmethod
     def of(cls, keystore: Keystore, clock=time.monotonic) -> "Guard":
@@ -123,12 +145,19 @@ class Guard:
         if rule.bind and _field(msg, rule.bind) != signer:
             return Refusal(NOT_PERMITTED, f"{name}: {signer} signed for {rule.bind} "
                                           f"{str(_field(msg, rule.bind))[:64]!r}")
+        by_mac = self._by_mac(name, signer, side)
+        if not by_mac:
+            if signer not in self._public_hex:
+                self._public_hex[signer] = keys.public_hex(public)
+            verdict = (signer, int(seq), signature, bound, rule.finite, self._public_hex[signer])
+            if VERDICTS.holds(name, msg, verdict):
+                return self._fresh(name, signer, int(seq), rule, limit=True)
         try:
             payload = self._payload(name, msg, bound, rule.finite)
         except BadField as err:
             return Refusal(BAD_FIELD, f"{name}: {err}")
         data = signed_bytes(signer, int(seq), payload)
-        if self._by_mac(name, signer, side):
+        if by_mac:
             key = self._mac_keys.get(signer)
             if key is None:
                 return Refusal(UNKNOWN_SIGNER, f"{name}: this enclave holds no MAC key of {signer}")
@@ -137,6 +166,8 @@ class Guard:
             ok = keys.verify(public, signature, data)
         if not ok:
             return Refusal(BAD_SIGNATURE, f"{name}: signature of {signer} does not verify")
+        if not by_mac:
+            VERDICTS.keep(name, msg, verdict)
         return self._fresh(name, signer, int(seq), rule, limit=True)
 
     def _fresh(self, name: str, signer: str, seq: int, rule, limit: bool) -> Optional[Refusal]:
