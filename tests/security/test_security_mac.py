@@ -88,3 +88,24 @@ def test_a_keystore_without_mac_keys_cannot_seal_a_mac_name(g):
     no_keys = Guard(ks.identity(), ks.directory(), ks.policy())
     with pytest.raises(ValueError, match="no MAC key"):
         no_keys.seal(names.UAV_ACTION, action("uav_0"))
+
+
+def test_a_signed_message_refused_for_its_fields_does_not_take_the_senders_sequence(g):
+    from uav_crowd_common.security import limits
+    from uav_crowd_msgs.msg import Cell
+
+    world = g["world"]
+    honest = sealed(g["uav_0"], names.UAV_ACTION, action("uav_0", t=20))     # sealed first
+    rogue = action("uav_0", t=20)
+    rogue.target = Cell(x=63, y=0)                                            # off a 16 x 16 map
+    rogue = sealed(g["uav_0"], names.UAV_ACTION, rogue)                       # a later sequence
+    assert rogue.seal.seq > honest.seal.seq
+
+    def fields_of(msg):
+        return lambda: limits.check(msg, 16)
+
+    s = rogue.seal
+    refused = world.check(names.UAV_ACTION, rogue, s.signer, s.seq, s.signature, fields=fields_of(rogue))
+    assert refused is not None and refused.reason == "out_of_range"
+    s = honest.seal   # arrives after the refused one: not a replay of it
+    assert world.check(names.UAV_ACTION, honest, s.signer, s.seq, s.signature, fields=fields_of(honest)) is None

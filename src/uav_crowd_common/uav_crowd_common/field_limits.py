@@ -1,8 +1,8 @@
 """The ROS side of the per-field limits (uav_crowd_common.security.limits): one per node.
 
-SecureNode.admit ends with `self.limits.admit(name, msg, side)`: a message that passed its
-seal (or, unsecured, any topic message) has effect only when every field is within its type's
-table. A refusal is counted with the guard's other reasons (so it is on /security/refusals and
+SecureNode.admit has the guard ask `refusal` after a message's signature and before its
+sequence is taken (unsecured: `admit`, any topic message): it has effect only when every field
+is within its type's table. A refusal is counted with the guard's other reasons (so it is on /security/refusals and
 in the metrics table) and logged, bounded. Cells are checked against the grid of the latest episode whose map
 this node admitted (the world: `learn`s its own).
 """
@@ -31,19 +31,32 @@ class FieldLimits:
         if self.episode is None or episode >= self.episode:
             self.grid, self.episode = int(size), int(episode)
 
-    def admit(self, name: str, msg, side: str = PUBLISH) -> bool:
-        """True when every field of msg is within its limits; else counted and logged.
+    def refusal(self, name: str, msg, side: str = PUBLISH):
+        """The Refusal of msg's first field outside its limits; None when every field is within.
         Unsecured, a service's request goes to its core as it is: the core's own checks answer
         it with their reasons (and count it among the orchestrator's rejected inputs)."""
         if side != PUBLISH and not self.secure.enabled:
-            return True
+            return None
         grid = self.grid_of(msg)
         held = _PASSED.get(name)
-        refusal = None if held is not None and held[0] is msg and held[1] == grid else limits.check(msg, grid)
+        if held is not None and held[0] is msg and held[1] == grid:
+            return None
+        refusal = limits.check(msg, grid)
         if refusal is None:
             _PASSED[name] = (msg, grid)
-            if name == names.WORLD_MAP:
-                self.learn(msg.episode, msg.size)
+        return refusal
+
+    def admitted(self, name: str, msg) -> None:
+        """msg passed every check: a map sets the grid of its episode."""
+        if name == names.WORLD_MAP:
+            self.learn(msg.episode, msg.size)
+
+    def admit(self, name: str, msg, side: str = PUBLISH) -> bool:
+        """True when every field of msg is within its limits; else counted and logged (the
+        secured topics ask `refusal` from inside the guard's check instead: SecureNode.admit)."""
+        refusal = self.refusal(name, msg, side)
+        if refusal is None:
+            self.admitted(name, msg)
             return True
         if self.secure.enabled:
             self.secure.count(name, refusal.reason, refusal.text)

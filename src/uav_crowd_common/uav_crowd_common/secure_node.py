@@ -65,9 +65,11 @@ class SecureNode:
         if self.guard is None:
             return self.limits.admit(name, msg, side)
         s = msg.seal
-        refusal = self.guard.check(name, msg, s.signer, s.seq, s.signature, side, bound)
+        refusal = self.guard.check(name, msg, s.signer, s.seq, s.signature, side, bound,
+                                   fields=lambda: self.limits.refusal(name, msg, side))
         if refusal is None:
-            return self.limits.admit(name, msg, side)
+            self.limits.admitted(name, msg)
+            return True
         if self.guard.by_name[(name, refusal.reason)] <= _LOGGED_PER_REASON:
             self.node.get_logger().warning(f"refused ({refusal.reason}): {refusal.text}")
         return False

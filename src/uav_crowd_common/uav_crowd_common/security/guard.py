@@ -116,11 +116,13 @@ class Guard:
 
     # ---- receiving --------------------------------------------------------------------------
     def check(self, name: str, msg, signer, seq, signature, side: str = PUBLISH,
-              bound: bytes = b"") -> Optional[Refusal]:
-        """None when msg may have effect; else the counted Refusal."""
+              bound: bytes = b"", fields=None) -> Optional[Refusal]:
+        """None when msg may have effect; else the counted Refusal. fields: () -> the Refusal
+        of a field outside its limits (field_limits), asked after the signature and before the
+        sequence is taken, so a sender's refused message never makes its next one a replay."""
         try:
             with self._lock:
-                refusal = self._check(name, msg, signer, seq, signature, side, bound)
+                refusal = self._check(name, msg, signer, seq, signature, side, bound, fields)
         except Exception as exc:   # a malformed message object: refused, never raised
             refusal = Refusal(BAD_FIELD, f"{type(exc).__name__}: {exc}")
         if refusal is not None:
@@ -132,7 +134,7 @@ class Guard:
             self.counts[reason] += 1
             self.by_name[(name, reason)] += 1
 
-    def _check(self, name, msg, signer, seq, signature, side, bound) -> Optional[Refusal]:
+    def _check(self, name, msg, signer, seq, signature, side, bound, fields) -> Optional[Refusal]:
         if not signer or not signature:
             return Refusal(UNSIGNED, f"{name}: no seal")
         public = self.directory.public.get(signer)
@@ -145,13 +147,19 @@ class Guard:
         if rule.bind and _field(msg, rule.bind) != signer:
             return Refusal(NOT_PERMITTED, f"{name}: {signer} signed for {rule.bind} "
                                           f"{str(_field(msg, rule.bind))[:64]!r}")
+        refusal = self._signature(name, msg, signer, seq, signature, side, bound, rule, public)
+        if refusal is None and fields is not None:
+            refusal = fields()
+        return refusal or self._fresh(name, signer, int(seq), rule, limit=True)
+
+    def _signature(self, name, msg, signer, seq, signature, side, bound, rule, public) -> Optional[Refusal]:
         by_mac = self._by_mac(name, signer, side)
         if not by_mac:
             if signer not in self._public_hex:
                 self._public_hex[signer] = keys.public_hex(public)
             verdict = (signer, int(seq), signature, bound, rule.finite, self._public_hex[signer])
             if VERDICTS.holds(name, msg, verdict):
-                return self._fresh(name, signer, int(seq), rule, limit=True)
+                return None
         try:
             payload = self._payload(name, msg, bound, rule.finite)
         except BadField as err:
@@ -168,7 +176,7 @@ class Guard:
             return Refusal(BAD_SIGNATURE, f"{name}: signature of {signer} does not verify")
         if not by_mac:
             VERDICTS.keep(name, msg, verdict)
-        return self._fresh(name, signer, int(seq), rule, limit=True)
+        return None
 
     def _fresh(self, name: str, signer: str, seq: int, rule, limit: bool) -> Optional[Refusal]:
         key = (signer, name)
