@@ -132,8 +132,13 @@ def test_a_rogue_without_keys_or_with_a_uav_key_changes_no_outcome(clean):
     assert world["out_of_range"] > 0, world
     columns = _refusal_columns(text)   # the metrics table counts them too, one column per reason
     assert list(columns) == list(REASONS) and sum(columns["unsigned"]) > 0, columns
-    recorded = _recorded_refusals(str(d / "attacked.mcap"))   # and so does the recording
-    assert recorded["world"]["unsigned"] > 0 and recorded["orchestrator"]["unsigned"] > 0, recorded
+    # and so does the recording: the recorder's own node's (each node publishes its counters once
+    # a second, so another node's last second may fall after the recording closed: a prefix)
+    recorded = _recorded_refusals(str(d / "attacked.mcap"))
+    assert recorded["world"]["unsigned"] > 0, recorded
+    for node, counts in recorded.items():
+        final = _refused(text, node)
+        assert all(n <= final[reason] for reason, n in counts.items()), (node, counts, final)
     assert orch["unsigned"] > 0 and orch["bad_signature"] > 0 and orch["foreign_endpoint"] > 0, orch
     assert _refused(text, "uav_0")["unsigned"] > 0, text[-3000:]
     assert re.search(r"node 'rogue' is publishing or serving", text)
