@@ -13,12 +13,10 @@ import collections
 from uav_crowd_common import names
 from uav_crowd_common.security import limits
 from uav_crowd_common.security.guard import PUBLISH
+from uav_crowd_common.security.verdicts import SharedVerdicts
 
 _LOGGED_PER_REASON = 20   # warnings per (name, reason) when unsecured (SecureNode bounds its own)
-# name -> (message, grid) last found within limits in this process: the K agents of a container
-# take one shared message object (uav_agent.shared), walked once, not K times (the object is
-# held here, so its id cannot be reused)
-_PASSED: dict = {}
+_PASSED = SharedVerdicts()   # one walk per process of a shared message, per grid
 
 
 class FieldLimits:
@@ -38,12 +36,11 @@ class FieldLimits:
         if side != PUBLISH and not self.secure.enabled:
             return None
         grid = self.grid_of(msg)
-        held = _PASSED.get(name)
-        if held is not None and held[0] is msg and held[1] == grid:
+        if _PASSED.holds(name, msg, grid):
             return None
         refusal = limits.check(msg, grid)
         if refusal is None:
-            _PASSED[name] = (msg, grid)
+            _PASSED.keep(name, msg, grid)
         return refusal
 
     def admitted(self, name: str, msg) -> None:

@@ -24,6 +24,7 @@ from uav_crowd_common.security import keys
 from uav_crowd_common.security.framing import BadField, canonical, first_seq, next_seq, signed_bytes
 from uav_crowd_common.security.keystore import Directory, Identity, Keystore
 from uav_crowd_common.security.policy import UAV_MAC, Policy
+from uav_crowd_common.security.verdicts import SharedVerdicts
 
 UNSIGNED, UNKNOWN_SIGNER, NOT_PERMITTED = "unsigned", "unknown_signer", "not_permitted"
 BAD_FIELD, BAD_SIGNATURE, REPLAYED = "bad_field", "bad_signature", "replayed"
@@ -47,25 +48,10 @@ def _field(msg, path: str):
     return msg
 
 
-class _Verdicts:
-    """The last good Ed25519 verdict per name in this process. The K agents of a container
-    take one shared message object (uav_agent.shared), so it is verified once, not K times. A
-    verdict is reused only for that very object (held here, so its id cannot be reused) under
-    the same seal, bound bytes, finiteness rule and signer public key; every other check (policy,
-    binding, replay, staleness, rate) is still each guard's own."""
-
-    def __init__(self):
-        self._last: dict = {}   # name -> (message, key): one reference, swapped whole (threads)
-
-    def holds(self, name: str, msg, key: tuple) -> bool:
-        held = self._last.get(name)
-        return held is not None and held[0] is msg and held[1] == key
-
-    def keep(self, name: str, msg, key: tuple) -> None:
-        self._last[name] = (msg, key)
-
-
-VERDICTS = _Verdicts()   # one per process
+# one Ed25519 verdict per process for a shared object, under the same seal, bound bytes,
+# finiteness rule and signer public key; policy, binding, replay, staleness and rate stay each
+# guard's own
+VERDICTS = SharedVerdicts()
 
 
 class Guard:
