@@ -10,8 +10,10 @@ Without a keystore the node runs unsecured (SROS2 without ROS_SECURITY_ENABLE) a
 """
 from __future__ import annotations
 
+import array
 import hashlib
 import os
+import time
 from typing import Iterable, Optional
 
 from uav_crowd_msgs.msg import Seal, SecurityCounters
@@ -24,6 +26,8 @@ from uav_crowd_common.security.keystore import KEYSTORE_ENV, Keystore
 from uav_crowd_common.security.policy import REFUSALS
 
 WATCH_PERIOD_S = 1.0
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
+UNKNOWN_LOOKS_S = 10.0
 _LOGGED_PER_REASON = 20   # warnings per (name, reason); the counters keep counting
 
 
@@ -39,6 +43,8 @@ class SecureNode:
         self.keystore = Keystore(path, node.get_name()) if path else None
         self.guard: Optional[Guard] = None
         self._owned, self._foreign, self._sent = tuple(owned), set(), None
+        self._unknown_since: dict = {}   # name -> when an unnamed endpoint was first seen on it
+        self._unknown_now: set = set()   # names with one in the current look
         self.limits = FieldLimits(self)   # every field within its type's limits
         if self.keystore is None:
             node.get_logger().warning(f"no keystore ({KEYSTORE_ENV} unset): running unsecured, "
@@ -56,8 +62,9 @@ class SecureNode:
     def seal(self, name: str, msg, bound: bytes = b"", side: str = PUBLISH):
         """msg with its seal filled (in place); returned for publish(...)."""
         if self.guard is not None:
-            signer, seq, sig = self.guard.seal(name, msg, bound, side)
-            msg.seal = Seal(signer=signer, seq=seq, signature=sig)
+            signer, seq, sig, tag_for, tag_bytes = self.guard.seal_tagged(name, msg, bound, side)
+            msg.seal = Seal(signer=signer, seq=seq, signature=sig, tag_for=tag_for,
+                            tags=array.array("B", tag_bytes))
         return msg
 
     def admit(self, name: str, msg, side: str = PUBLISH, bound: bytes = b"") -> bool:
@@ -66,7 +73,8 @@ class SecureNode:
             return self.limits.admit(name, msg, side)
         s = msg.seal
         refusal = self.guard.check(name, msg, s.signer, s.seq, s.signature, side, bound,
-                                   fields=lambda: self.limits.refusal(name, msg, side))
+                                   fields=lambda: self.limits.refusal(name, msg, side),
+                                   tag_for=s.tag_for, tag_bytes=s.tags)
         if refusal is None:
             self.limits.admitted(name, msg)
             return True
@@ -126,6 +134,7 @@ class SecureNode:
         node, policy = self.node, self.guard.policy
         topics = [n for n in self._owned if policy.rule(n) and policy.rule(n).publish]
         services = [n for n in self._owned if policy.rule(n) and policy.rule(n).serve]
+        self._unknown_now = set()
         for name in topics:   # one query per process for all its nodes (agent containers)
             for other, _ in graph_looks.topic_publishers(node, name, WATCH_PERIOD_S / 2):
                 self._foreign_if(other, name, policy.rule(name).publish)
@@ -139,8 +148,18 @@ class SecureNode:
                 for name in services:
                     if name in served:
                         self._foreign_if(other, name, policy.rule(name).serve)
+        self._unknown_since = {n: t for n, t in self._unknown_since.items() if n in self._unknown_now}
+
+    def _unknown_for_long(self, name: str) -> bool:
+        """rmw names an endpoint so while its participant's node list has not arrived (every
+        start-up): foreign only if still so UNKNOWN_LOOKS_S after it was first seen."""
+        self._unknown_now.add(name)
+        first = self._unknown_since.setdefault(name, time.monotonic())
+        return time.monotonic() - first > UNKNOWN_LOOKS_S
 
     def _foreign_if(self, other: str, name: str, entries) -> None:
+        if other == UNKNOWN_NODE and not self._unknown_for_long(name):
+            return
         if self._permitted(other, entries) or (other, name) in self._foreign:
             return
         self._foreign.add((other, name))

@@ -11,6 +11,8 @@ an honest sender's budget). A check never raises.
 On a "uav_mac" name (policy.py) what a UAV sends is authenticated by HMAC-SHA256 under its MAC
 key instead of Ed25519 (one verify was most of the world's per-action cost); the signer binding
 and every other check are the same, and a UAV holds only its own MAC key.
+On a "uav_tags" name (the world's tick, the orchestrator's assignments) a UAV that finds its own
+tag checks that instead of the signature (tags.py); every other receiver checks the signature.
 """
 from __future__ import annotations
 
@@ -20,7 +22,8 @@ import time
 from dataclasses import dataclass
 from typing import Mapping, Optional
 
-from uav_crowd_common.security import keys
+from uav_crowd_common import names
+from uav_crowd_common.security import keys, tags
 from uav_crowd_common.security.framing import BadField, canonical, first_seq, next_seq, signed_bytes
 from uav_crowd_common.security.keystore import Directory, Identity, Keystore
 from uav_crowd_common.security.policy import UAV_MAC, Policy
@@ -42,6 +45,9 @@ class Refusal:
     text: str
 
 
+_TAG_HOLDS = object()   # the receiver's own tag verified (Guard._tag)
+
+
 def _field(msg, path: str):
     for part in path.split("."):
         msg = getattr(msg, part)
@@ -52,15 +58,21 @@ def _field(msg, path: str):
 # finiteness rule and signer public key; policy, binding, replay, staleness and rate stay each
 # guard's own
 VERDICTS = SharedVerdicts()
+# one digest per process of a shared tagged object's signed bytes: each agent of a container
+# checks its own tag over it
+DIGESTS = SharedVerdicts()
 
 
 class Guard:
     """One participant's signer and verifier. `identity` None: it can check but not seal."""
 
     def __init__(self, identity: Optional[Identity], directory: Directory, policy: Policy,
-                 clock=time.monotonic, mac_keys: Mapping[str, bytes] = None):
+                 clock=time.monotonic, mac_keys: Mapping[str, bytes] = None,
+                 tag_keys: Mapping[str, bytes] = None):
         self.identity, self.directory, self.policy, self._clock = identity, directory, policy, clock
         self._mac_keys = dict(mac_keys or {})          # uav id -> MAC key (never printed)
+        self._tag_keys = dict(tag_keys or {})          # peer -> pair key of tags (never printed)
+        self._tag_uavs = {p: k for p, k in self._tag_keys.items() if directory.roles.get(p) == "uav"}
         self.counts = collections.Counter(dict.fromkeys(REASONS, 0))
         self.by_name = collections.Counter()          # (name, reason) -> n
         self._next = collections.Counter()            # name -> last seq sealed
@@ -73,7 +85,8 @@ class Guard:
     @classmethod
     def of(cls, keystore: Keystore, clock=time.monotonic) -> "Guard":
         """The guard of a keystore's enclave: its identity, the directory, the policy, MAC keys."""
-        return cls(keystore.identity(), keystore.directory(), keystore.policy(), clock, keystore.mac_keys())
+        return cls(keystore.identity(), keystore.directory(), keystore.policy(), clock,
+                   keystore.mac_keys(), keystore.tag_keys())
 
     def _by_mac(self, name: str, signer: str, side: str) -> bool:
         """Whether what `signer` sends on `name` (side) carries a MAC rather than Ed25519."""
@@ -85,6 +98,11 @@ class Guard:
     def seal(self, name: str, msg, bound: bytes = b"", side: str = PUBLISH) -> tuple:
         """(signer, seq, signature) for msg sent on `name` (a topic's publish or a service's
         request/serve side); `bound`: bytes the signature also covers (a reply's request)."""
+        return self.seal_tagged(name, msg, bound, side)[:3]
+
+    def seal_tagged(self, name: str, msg, bound: bytes = b"", side: str = PUBLISH) -> tuple:
+        """seal's (signer, seq, signature) and the per-UAV tags (ids, bytes) of a "uav_tags"
+        name, ((), b"") on any other."""
         with self._lock:
             seq = next_seq(self._next[name])
             self._next[name] = seq
@@ -93,8 +111,11 @@ class Guard:
         if self._by_mac(name, me, side):
             if me not in self._mac_keys:
                 raise ValueError(f"keystore: {name} is sealed by MAC but enclave {me} has no MAC key")
-            return me, seq, keys.mac(self._mac_keys[me], data)
-        return me, seq, keys.sign(self.identity.key, data)
+            return me, seq, keys.mac(self._mac_keys[me], data), (), b""
+        rule = self.policy.rule(name)
+        tag_for, tag_bytes = (tags.make(self._tag_uavs, data) if rule is not None and rule.uav_tags
+                              and side == PUBLISH and self._tag_uavs else ((), b""))
+        return me, seq, keys.sign(self.identity.key, data), tag_for, tag_bytes
 
     @staticmethod
     def _payload(name: str, msg, bound: bytes, finite: bool) -> bytes:
@@ -102,13 +123,15 @@ class Guard:
 
     # ---- receiving --------------------------------------------------------------------------
     def check(self, name: str, msg, signer, seq, signature, side: str = PUBLISH,
-              bound: bytes = b"", fields=None) -> Optional[Refusal]:
+              bound: bytes = b"", fields=None, tag_for=(), tag_bytes=b"") -> Optional[Refusal]:
         """None when msg may have effect; else the counted Refusal. fields: () -> the Refusal
         of a field outside its limits (field_limits), asked after the signature and before the
-        sequence is taken, so a sender's refused message never makes its next one a replay."""
+        sequence is taken, so a sender's refused message never makes its next one a replay.
+        tag_for, tag_bytes: a "uav_tags" message's tags (tags.py)."""
         try:
             with self._lock:
-                refusal = self._check(name, msg, signer, seq, signature, side, bound, fields)
+                refusal = self._check(name, msg, signer, seq, signature, side, bound, fields,
+                                      (tag_for, tag_bytes))
         except Exception as exc:   # a malformed message object: refused, never raised
             refusal = Refusal(BAD_FIELD, f"{type(exc).__name__}: {exc}")
         if refusal is not None:
@@ -120,7 +143,7 @@ class Guard:
             self.counts[reason] += 1
             self.by_name[(name, reason)] += 1
 
-    def _check(self, name, msg, signer, seq, signature, side, bound, fields) -> Optional[Refusal]:
+    def _check(self, name, msg, signer, seq, signature, side, bound, fields, tagged) -> Optional[Refusal]:
         if not signer or not signature:
             return Refusal(UNSIGNED, f"{name}: no seal")
         public = self.directory.public.get(signer)
@@ -133,10 +156,35 @@ class Guard:
         if rule.bind and _field(msg, rule.bind) != signer:
             return Refusal(NOT_PERMITTED, f"{name}: {signer} signed for {rule.bind} "
                                           f"{str(_field(msg, rule.bind))[:64]!r}")
-        refusal = self._signature(name, msg, signer, seq, signature, side, bound, rule, public)
+        by_tag = (self._tag(name, msg, signer, seq, bound, rule, *tagged)
+                  if rule.uav_tags and side == PUBLISH and signer in self._tag_keys else None)
+        if by_tag is None:   # no tag for this receiver: the signature decides
+            refusal = self._signature(name, msg, signer, seq, signature, side, bound, rule, public)
+        else:
+            refusal = None if by_tag is _TAG_HOLDS else by_tag
         if refusal is None and fields is not None:
             refusal = fields()
         return refusal or self._fresh(name, signer, int(seq), rule, limit=True)
+
+    def _tag(self, name, msg, signer, seq, bound, rule, tag_for, tag_bytes):
+        """_TAG_HOLDS, a Refusal, or None when msg carries no tag for this receiver."""
+        me = self.identity.id if self.identity is not None else ""
+        if len(tag_for) > names.MAX_UAVS:   # before a scan of it
+            return Refusal(OVERSIZED, f"{name}: {len(tag_for)} tags exceed {names.MAX_UAVS}")
+        if me not in tag_for:
+            return None
+        key = (signer, int(seq), bound, rule.finite)
+        d = DIGESTS.kept(name, msg, key)
+        if d is None:
+            try:
+                payload = self._payload(name, msg, bound, rule.finite)
+            except BadField as err:
+                return Refusal(BAD_FIELD, f"{name}: {err}")
+            d = tags.digest(signed_bytes(signer, int(seq), payload))
+            DIGESTS.keep(name, msg, key, d)
+        if not tags.check(self._tag_keys[signer], me, tag_for, tag_bytes, d):
+            return Refusal(BAD_SIGNATURE, f"{name}: the tag of {signer} for {me} does not verify")
+        return _TAG_HOLDS
 
     def _signature(self, name, msg, signer, seq, signature, side, bound, rule, public) -> Optional[Refusal]:
         by_mac = self._by_mac(name, signer, side)

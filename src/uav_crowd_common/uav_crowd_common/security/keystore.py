@@ -9,6 +9,9 @@
     DIR/enclaves/<uav>/mac.key      the UAV's MAC key (32 bytes, 0600): what it sends on
                                     a "uav_mac" name (policy.py) carries HMAC-SHA256, not Ed25519
     DIR/enclaves/<infra>/uav_mac.json   every UAV's MAC key, for world, orchestrator, planner
+    DIR/enclaves/<id>/uav_tags.json the pair keys of its broadcasts' per-UAV tags (tags.py): a
+                                    broadcaster (world, orchestrator) holds one per UAV, a UAV
+                                    one per broadcaster; no third enclave holds a pair's key
     DIR/enclaves/<id>/...           files an enrolment adds (a UAV's credential, the
                                     orchestrator's operator secret)
 A node given DIR and its enclave id reads only its own enclave, the public part and the
@@ -27,7 +30,8 @@ from uav_crowd_common.security import keys
 from uav_crowd_common.security.policy import Policy, default_policy
 
 KEYSTORE_ENV = "UAV_CROWD_KEYSTORE"    # as ROS_SECURITY_KEYSTORE
-MAC_KEY_FILE, UAV_MAC_FILE = "mac.key", "uav_mac.json"
+MAC_KEY_FILE, UAV_MAC_FILE, TAG_KEY_FILE = "mac.key", "uav_mac.json", "uav_tags.json"
+BROADCASTERS = (names.NODE_WORLD, names.NODE_ORCHESTRATOR)   # what they send reaches every UAV
 ROLES = {names.NODE_WORLD: "world", names.NODE_ORCHESTRATOR: "orchestrator",
          names.NODE_PLANNER: "planner"}
 
@@ -71,6 +75,7 @@ def create_keystore(path: str, identities: list, policy: Optional[Policy] = None
     keys.write_private(os.path.join(path, "operator", "root.key"), root)
     doc = {"version": 1, "root": keys.public_hex(root), "identities": {}}
     macs = {i: keys.generate_mac_key() for i in identities if role_of(i) == "uav"}
+    pairs = {(b, u): keys.generate_mac_key() for b in BROADCASTERS if b in identities for u in macs}
     for ident in identities:
         enclave = os.path.join(path, "enclaves", ident)
         os.makedirs(enclave, mode=0o700)
@@ -83,6 +88,9 @@ def create_keystore(path: str, identities: list, policy: Optional[Policy] = None
             files[MAC_KEY_FILE] = macs[ident]
         elif ident in ROLES:
             files[UAV_MAC_FILE] = json.dumps({u: k.hex() for u, k in macs.items()}).encode()
+        tag_keys = {(u if b == ident else b): k.hex() for (b, u), k in pairs.items() if ident in (b, u)}
+        if tag_keys:
+            files[TAG_KEY_FILE] = json.dumps(tag_keys, sort_keys=True).encode()
         for name, data in files.items():
             fd = os.open(os.path.join(enclave, name), os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
             with os.fdopen(fd, "wb") as fh:
@@ -135,6 +143,12 @@ class Keystore:
         if own is not None:
             return {self.enclave: own}
         return {u: bytes.fromhex(k) for u, k in json.loads(table).items()} if table else {}
+
+    def tag_keys(self) -> dict:
+        """peer id -> pair key of per-UAV tags (tags.py): a broadcaster's one per UAV, a UAV's
+        one per broadcaster; none in a keystore made before tags (then the signature decides)."""
+        table = self.read(TAG_KEY_FILE)
+        return {p: bytes.fromhex(k) for p, k in json.loads(table).items()} if table else {}
 
     def policy(self) -> Policy:
         return Policy.load(os.path.join(self.path, "policy.json"))

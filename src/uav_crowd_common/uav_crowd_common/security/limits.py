@@ -18,6 +18,7 @@ from typing import Optional
 
 from uav_crowd_common import names
 from uav_crowd_common.security.guard import OUT_OF_RANGE, OVERSIZED, Refusal
+from uav_crowd_common.security.tags import TAG_BYTES
 
 MAX_ID_LEN = 64
 ID_RE = re.compile(r"[A-Za-z0-9_.:\-]+")   # uav, task, method and node ids
@@ -96,6 +97,15 @@ class Many:
         return None
 
 
+@dataclass(frozen=True)
+class Sized:
+    """Bytes of at most max_len (each byte is meaningful)."""
+    max_len: int
+
+    def check(self, value, grid: int) -> Optional[Refusal]:
+        return None if len(value) <= self.max_len else Refusal(OVERSIZED, f": {len(value)} bytes exceeds {self.max_len}")
+
+
 FREE = None   # a field every value of whose type is meaningful (bools, stamps, seeds)
 ID, MAYBE_ID = Text(MAX_ID_LEN, ID_RE), Text(MAX_ID_LEN, ID_RE, empty=True)
 UNIT, UNIT_OR_NAN, TICK = Num(0.0, 1.0), Num(0.0, 1.0, nan=True), Num(0, MAX_TICK)
@@ -106,7 +116,8 @@ CELLS = Many(MAX_CELLS)
 SEAL = Sub()
 
 TABLES: dict = {
-    "Seal": {"signer": MAYBE_ID, "seq": FREE, "signature": Text(128, HEX_RE, empty=True)},
+    "Seal": {"signer": MAYBE_ID, "seq": FREE, "signature": Text(128, HEX_RE, empty=True),
+             "tag_for": Many(names.MAX_UAVS, ID), "tags": Sized(names.MAX_UAVS * TAG_BYTES)},
     "Cell": {"x": COORD, "y": COORD},
     "WorldTick": {"stamp": FREE, "episode": FREE, "tick": TICK, "t_max": Num(1, names.MAX_T_MAX),
                   "map_version": FREE, "uav_steps": Num(0, names.MAX_UAVS * MAX_TICK),

@@ -10,6 +10,8 @@ policy.json maps a topic or service name to a rule:
     "scheme": "uav_mac"           a seal, but what a UAV sends carries HMAC-SHA256 under its
                                   MAC key (keystore.py), not Ed25519: only the infrastructure
                                   checks it (actions, route requests); replies stay Ed25519
+    "uav_tags": true              a broadcast to every UAV: besides its seal it carries one tag
+                                  per UAV (tags.py), and a UAV checks its tag, not Ed25519
     "rate_hz", "burst"            per-signer token bucket (defaults: the file's "rate")
     "finite": false               non-finite floats allowed (results that may be NaN)
     "max_age_s"                   older seals are stale (default 30; a receiver also refuses
@@ -43,6 +45,7 @@ class Rule:
     burst: float = DEFAULT_RATE[1]
     finite: bool = True
     max_age_s: float = DEFAULT_MAX_AGE_S
+    uav_tags: bool = False
 
 
 @dataclass
@@ -65,6 +68,8 @@ class Policy:
                 d["scheme"] = r.scheme
             if not r.finite:
                 d["finite"] = False
+            if r.uav_tags:
+                d["uav_tags"] = True
             if r.max_age_s != DEFAULT_MAX_AGE_S:
                 d["max_age_s"] = r.max_age_s
             if (r.rate_hz, r.burst) != DEFAULT_RATE:
@@ -80,14 +85,14 @@ class Policy:
         rules = {}
         for name, d in data.get("rules", {}).items():
             unknown = set(d) - {"publish", "request", "serve", "bind", "scheme", "rate_hz",
-                                "burst", "finite", "max_age_s"}
+                                "burst", "finite", "max_age_s", "uav_tags"}
             if unknown:
                 raise ValueError(f"policy: {name}: unknown keys {sorted(unknown)}")
             rules[name] = Rule(tuple(d.get("publish", ())), tuple(d.get("request", ())),
                                tuple(d.get("serve", ())), d.get("bind", ""),
                                d.get("scheme", "seal"), float(d.get("rate_hz", rate[0])),
                                float(d.get("burst", rate[1])), bool(d.get("finite", True)),
-                               float(d.get("max_age_s", DEFAULT_MAX_AGE_S)))
+                               float(d.get("max_age_s", DEFAULT_MAX_AGE_S)), bool(d.get("uav_tags", False)))
         return cls(rules)
 
     def save(self, path: str) -> None:
@@ -104,8 +109,8 @@ class Policy:
 def default_policy() -> Policy:
     """The system's own policy: each broadcaster publishes its topics, a UAV only its own."""
     world, orch, planner, uav = (names.NODE_WORLD,), (names.NODE_ORCHESTRATOR,), (names.NODE_PLANNER,), ("role:uav",)
-    rules = {t: Rule(publish=world) for t in (names.WORLD_TICK, names.WORLD_MAP)}
-    rules.update({t: Rule(publish=orch) for t in (names.ORCH_ASSIGNMENTS, names.ORCH_TASKS)})
+    rules = {names.WORLD_TICK: Rule(publish=world, uav_tags=True), names.WORLD_MAP: Rule(publish=world),
+             names.ORCH_ASSIGNMENTS: Rule(publish=orch, uav_tags=True), names.ORCH_TASKS: Rule(publish=orch)}
     rules.update({t: Rule(publish=orch, finite=False) for t in (names.ORCH_PAYMENTS, names.ORCH_METRICS)})
     rules[names.UAV_ACTION] = Rule(publish=uav, bind="uav_id", scheme=UAV_MAC)
     for t in (names.UAV_STATUS, names.UAV_OUTCOME):
