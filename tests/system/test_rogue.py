@@ -184,6 +184,6 @@ def test_no_private_key_reaches_the_output_or_the_recording(clean):
             secrets += [cred.message_key, cred.message_key.hex().encode()]
         if ident == "orchestrator":
             secrets.append(secret_from(ks))
-        secrets += [v for k in ks.mac_keys().values() for v in (k, k.hex().encode())]
+        secrets += [v for k in (*ks.mac_keys().values(), *ks.tag_keys().values()) for v in (k, k.hex().encode())]
         for s in secrets:
             assert s not in blob and s.decode("latin-1") not in text, ident
