@@ -15,6 +15,8 @@
         # Eq. (3)'s rate eta x eta_n0: early outcomes averaged (incentives.reliability_rate)
     python benchmarks/campaign_quality.py --sweep sampling --sweep-seeds 0 1 ... 7
         # how often a low-rep UAV is tried (gamma, probation_wait) and a heavier prior (eta_n0 4)
+    python benchmarks/campaign_quality.py --sweep trial --sweep-seeds 0 1 ... 15
+        # trial_after x probation_pick: every participant tried; probation seeking information
 
 Every dispatch rule of uav_crowd_eval.methods.CAMPAIGN_METHODS flies the same campaigns
 (same pools, maps, tasks and stressor draws per (seed, episode): common random numbers) and
@@ -68,7 +70,7 @@ def args_parser() -> argparse.ArgumentParser:
                    help="range of an unreliable UAV's delivery-failure probability")
     p.add_argument("--over-declare", type=float, default=0.25, help="share of over-declaring owners")
     p.add_argument("--sweep", choices=("gate", "pheromone", "oracle", "judge", "probation", "eta",
-                                       "schedule", "sampling"))
+                                       "schedule", "sampling", "trial"))
     p.add_argument("--sweep-seeds", type=int, nargs="+", default=list(SWEEP_SEEDS))
     p.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "campaign_rep.png"))
     p.add_argument("--no-progress", action="store_true")
@@ -141,8 +143,11 @@ def sweep(kind, scenario, episodes, options, progress, seeds=SWEEP_SEEDS) -> Non
     base = CAMPAIGN_METHODS[{"gate": "aco_rep", "judge": "aco_rep", "pheromone": CAMPAIGN_PROPOSED,
                              "oracle": "oracle", "probation": CAMPAIGN_PROPOSED,
                              "eta": CAMPAIGN_PROPOSED, "schedule": CAMPAIGN_PROPOSED,
-                             "sampling": CAMPAIGN_PROPOSED}[kind]]
-    if kind == "sampling":   # rep is learned only from the UAVs dispatch sends: send the doubtful more
+                             "sampling": CAMPAIGN_PROPOSED, "trial": CAMPAIGN_PROPOSED}[kind]]
+    if kind == "trial":   # rep is learned from the UAVs sent: try each once; probation to the least known
+        grid = [(("trial_after", n), ("probation_pick", pick)) for n in (0, 1, 2)
+                for pick in ("best", "fewest")]
+    elif kind == "sampling":   # rep is learned only from the UAVs dispatch sends: send the doubtful more
         grid = [(("eta", e), ("eta_n0", n0), ("gamma", g), ("probation_wait", w)) for e, n0, g, w in
                 ((0.1, 4.0, 4.0, 20), (0.15, 4.0, 4.0, 20), (0.25, 0.0, 2.0, 20), (0.25, 0.0, 4.0, 10),
                  (0.25, 0.0, 2.0, 10), (0.15, 4.0, 4.0, 10), (0.1, 4.0, 4.0, 10))]
@@ -176,7 +181,7 @@ def sweep(kind, scenario, episodes, options, progress, seeds=SWEEP_SEEDS) -> Non
             d = dict(pairs)
             own = CAMPAIGN_METHODS[d.pop("rule")] if "rule" in d else base
             eta, eta_n0 = d.pop("eta", own.eta), d.pop("eta_n0", own.eta_n0)
-            if kind in ("probation", "eta", "schedule", "sampling"):   # the rule's own dispatch, the row's fields set
+            if kind in ("probation", "eta", "schedule", "sampling", "trial"):   # the rule's own dispatch, the row's fields set
                 keep = tuple(x for x in own.dispatch if x[0] not in d)
                 m = replace(own, name="sweep", dispatch=keep + tuple(d.items()), eta=eta, eta_n0=eta_n0)
             else:

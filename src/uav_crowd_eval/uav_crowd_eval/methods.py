@@ -116,7 +116,11 @@ ALIASES = {"full": "proposed"}
 # Probation (--sweep probation): a task no ungated idle UAV has taken within 20 ticks may go
 # to a gated one, so no task waits forever while a UAV idles and a gated UAV's rep can recover.
 PROBATION = (("gate_fallback", True), ("probation_wait", 20))
-CAMPAIGN_GATE = (("rep_threshold", 0.8), ("gamma", 4.0), ("gate_after", 4)) + PROBATION
+# Sampling for rep (--sweep trial): every participant is tried once (trial_after 1: an untried
+# UAV enters Eq. (11) at rep 1), and probation sends the gated UAV with the fewest outcomes:
+# the lowest rep_mae@20 at first-attempt success within 0.003 of the best.
+CAMPAIGN_SAMPLING = (("trial_after", 1), ("probation_pick", "fewest"))
+CAMPAIGN_GATE = (("rep_threshold", 0.8), ("gamma", 4.0), ("gate_after", 4)) + PROBATION + CAMPAIGN_SAMPLING
 CAMPAIGN_ETA = 0.25
 # --sweep schedule / sampling: averaging the first outcomes (eta_n0 > 0) never lowered
 # rep_mae@20 below the constant rate's (docs/campaigns.md), so the paper's constant eta stays

@@ -48,6 +48,7 @@ import numpy as np
 from .auction import NO_TASK, auction_assign
 
 RULES = ("aco", "random", "nearest", "auction")
+PICKS = ("best", "fewest")
 PHEROMONES = ("task", "region", "uav_region")
 _SQRT2_M1 = math.sqrt(2.0) - 1.0
 
@@ -66,6 +67,10 @@ class DispatchParams:
     gate_fallback: bool = False   # a task no ungated UAV can take this round may go to a
     #                               gated one (rep^gamma still prefers the best of them)
     probation_wait: int = 0   # ticks such a task waits for an ungated UAV first (the fallback)
+    probation_pick: str = "best"  # who probation sends: "best" (rep^gamma of Eq. 11 among the
+    #                               gated) or "fewest" (the gated UAVs with the fewest outcomes)
+    trial_after: int = 0      # a UAV with fewer settled outcomes enters Eq. (11) as if
+    #                           rep_i = 1, so each participant is tried (0: off); module doc
     rho_t: float = 0.1        # task pheromone decay in (14)
     kappa_s: float = 1.0      # (14) deposit on success
     kappa_f: float = 0.1      # (14) deposit on failure/collision/dropout (< kappa_s)
@@ -96,6 +101,10 @@ class DispatchParams:
             raise ValueError(f"bid_window must be an int >= 0, got {self.bid_window!r}")
         if not (isinstance(self.probation_wait, int) and self.probation_wait >= 0):
             raise ValueError(f"probation_wait must be an int >= 0, got {self.probation_wait!r}")
+        if self.probation_pick not in PICKS:
+            raise ValueError(f"probation_pick must be one of {PICKS}, got {self.probation_pick!r}")
+        if not (isinstance(self.trial_after, int) and self.trial_after >= 0):
+            raise ValueError(f"trial_after must be an int >= 0, got {self.trial_after!r}")
         if not 0.0 < self.rho_t <= 1.0:
             raise ValueError(f"rho_t must be in (0, 1], got {self.rho_t!r}")
         if not 0.0 < self.tau_min <= self.tau0 <= self.tau_max:
@@ -143,13 +152,18 @@ def heuristic_eta(dist: np.ndarray, battery: np.ndarray, energy_capacity: np.nda
 
 def attractiveness(tau: np.ndarray, eta: np.ndarray, rep: np.ndarray, urgency: np.ndarray,
                    feasible: np.ndarray, params: DispatchParams,
-                   judged: np.ndarray | None = None, waited: np.ndarray | None = None) -> np.ndarray:
+                   judged: np.ndarray | None = None, waited: np.ndarray | None = None,
+                   outcomes: np.ndarray | None = None) -> np.ndarray:
     """Eq. (11): A_ij = tau_j^alpha * eta_ij^beta * rep_i^gamma * u_j^delta (0 where infeasible).
 
     tau is (m,) (tau_j) or (N, m) (a trail per (UAV, region) edge, tau_ij).
     Gating off uses gamma = 0 and no rep threshold. waited: (m,) ticks each task has been
-    open (the probation fallback; None: as if every task had waited long enough)."""
+    open (the probation fallback; None: as if every task had waited long enough);
+    outcomes: (N,) settled outcomes per UAV (trial_after, probation_pick "fewest"; None: both off)."""
     gamma = params.gamma if params.gating else 0.0
+    rep = np.asarray(rep, dtype=np.float64)
+    if params.gating and params.trial_after and outcomes is not None:   # untried: tried at rep 1
+        rep = np.where(np.asarray(outcomes) < params.trial_after, 1.0, rep)
     col = np.asarray(tau) ** params.alpha * urgency ** params.delta
     a = np.where(feasible, (eta ** params.beta) * (rep ** gamma)[:, None]
                  * (col if col.ndim == 2 else col[None, :]), 0.0)
@@ -162,7 +176,16 @@ def attractiveness(tau: np.ndarray, eta: np.ndarray, rep: np.ndarray, urgency: n
         if waited is not None:
             orphan &= np.asarray(waited) >= params.probation_wait
         gated[:, orphan] = a[:, orphan]
+        if params.probation_pick == "fewest" and outcomes is not None and orphan.any():
+            gated[:, orphan] = _fewest(a[:, orphan], np.asarray(outcomes))
     return gated
+
+
+def _fewest(a: np.ndarray, outcomes: np.ndarray) -> np.ndarray:
+    """Probation that seeks information: per task (column), only the UAVs with the fewest
+    settled outcomes among those that can take it keep their A_ij."""
+    n = np.where(a > 0, outcomes[:, None], np.iinfo(np.int64).max)
+    return np.where(n == n.min(axis=0, keepdims=True), a, 0.0)
 
 
 def selection_probabilities(a: np.ndarray) -> np.ndarray:
@@ -256,12 +279,14 @@ def dispatch_decision(uav_cells: np.ndarray, battery: np.ndarray, payload_capaci
                       payload_req: np.ndarray, urgency: np.ndarray, tau: np.ndarray,
                       zone_safe: np.ndarray, params: DispatchParams, rng: np.random.Generator,
                       mode: str = "crowd", allowed: np.ndarray | None = None,
-                      judged: np.ndarray | None = None, waited: np.ndarray | None = None) -> np.ndarray:
+                      judged: np.ndarray | None = None, waited: np.ndarray | None = None,
+                      outcomes: np.ndarray | None = None) -> np.ndarray:
     """One round of Algorithm 3 (mode "crowd") or the baseline (mode "centralized").
 
     `allowed` is an optional (N, m) mask of pairs permitted (e.g. a UAV that dropped a task);
     `judged` an optional (N,) mask of the UAVs the gate applies to (gate_after); `waited`
-    (m,) the ticks each task has been open (probation_wait).
+    (m,) the ticks each task has been open (probation_wait); `outcomes` (N,) each UAV's
+    settled outcomes (trial_after, probation_pick "fewest"; None: both off).
     Returns (N,) task column per UAV, NO_TASK for none."""
     dist = travel_distance(uav_cells, task_cells, params.action_set)
     feasible = feasibility_mask(battery, payload_capacity, payload_req, zone_safe, params.b_min)
@@ -274,7 +299,7 @@ def dispatch_decision(uav_cells: np.ndarray, battery: np.ndarray, payload_capaci
         return centralized_assign(dist, feasible & (eta > 0), urgency)
     if params.rule == "random":   # every reachable feasible pair alike: the no-skill reference
         return sample_conflict_free((feasible & (eta > 0)).astype(np.float64), rng)
-    a = attractiveness(tau, eta, rep, urgency, feasible, params, judged, waited)
+    a = attractiveness(tau, eta, rep, urgency, feasible, params, judged, waited, outcomes)
     if params.rule == "auction":   # who may bid: Eq. (13) and the gate (with its probation)
         closed = None if waited is None else np.asarray(waited) >= params.bid_window
         bidders = (a > 0) if closed is None else (a > 0) & closed[None, :]

@@ -300,7 +300,8 @@ class Orchestrator:
             np.array([t.goal for t in tasks]), np.array([t.payload_req for t in tasks]),
             np.array([t.urgency for t in tasks]), tau,
             np.array([t.zone_safe for t in tasks]), self.config.dispatch, self.rng,
-            self.config.mode, allowed, judged, np.array([now - t.history[-1].time for t in tasks]))
+            self.config.mode, allowed, judged, np.array([now - t.history[-1].time for t in tasks]),
+            None if self.oracle is not None else np.array([r.outcomes for r in uavs]))
         out = []
         for i in np.flatnonzero(choice != NO_TASK):
             rec, task = uavs[i], tasks[choice[i]]
