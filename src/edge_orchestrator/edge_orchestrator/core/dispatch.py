@@ -27,6 +27,8 @@ rep_i^gamma; off -> gamma = 0 and no threshold (the ablation). A gate that judge
 by its declared prior alone shuts a reliable UAV whose owner under-declared out for good
 (it never flies, so its rep never moves): with gate_after = n the gate applies only to UAVs
 with at least n settled outcomes (`judged`); untried ones compete through rep_i^gamma.
+Who is tried (trial_after) and probation for gated UAVs (gate_fallback, probation_wait,
+probation_pick): gate.py.
 
 Pheromone (14): as written, tau_j lives on task T_j. A task is dispatched once (once more
 after a failure or dropout) and each episode brings new tasks at tau0, so tau_j is read at
@@ -46,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .auction import NO_TASK, auction_assign
+from .gate import gate, trial_rep
 
 RULES = ("aco", "random", "nearest", "auction")
 PICKS = ("best", "fewest")
@@ -161,31 +164,11 @@ def attractiveness(tau: np.ndarray, eta: np.ndarray, rep: np.ndarray, urgency: n
     open (the probation fallback; None: as if every task had waited long enough);
     outcomes: (N,) settled outcomes per UAV (trial_after, probation_pick "fewest"; None: both off)."""
     gamma = params.gamma if params.gating else 0.0
-    rep = np.asarray(rep, dtype=np.float64)
-    if params.gating and params.trial_after and outcomes is not None:   # untried: tried at rep 1
-        rep = np.where(np.asarray(outcomes) < params.trial_after, 1.0, rep)
+    rep = trial_rep(rep, params, outcomes)
     col = np.asarray(tau) ** params.alpha * urgency ** params.delta
     a = np.where(feasible, (eta ** params.beta) * (rep ** gamma)[:, None]
                  * (col if col.ndim == 2 else col[None, :]), 0.0)
-    if not params.gating:
-        return a
-    passed = rep >= params.rep_threshold
-    gated = np.where((passed if judged is None else passed | ~judged)[:, None], a, 0.0)
-    if params.gate_fallback:   # probation: a task no ungated idle UAV can take goes to the gated
-        orphan = ~(gated > 0).any(axis=0)   # ones, once it has waited probation_wait ticks
-        if waited is not None:
-            orphan &= np.asarray(waited) >= params.probation_wait
-        gated[:, orphan] = a[:, orphan]
-        if params.probation_pick == "fewest" and outcomes is not None and orphan.any():
-            gated[:, orphan] = _fewest(a[:, orphan], np.asarray(outcomes))
-    return gated
-
-
-def _fewest(a: np.ndarray, outcomes: np.ndarray) -> np.ndarray:
-    """Probation that seeks information: per task (column), only the UAVs with the fewest
-    settled outcomes among those that can take it keep their A_ij."""
-    n = np.where(a > 0, outcomes[:, None], np.iinfo(np.int64).max)
-    return np.where(n == n.min(axis=0, keepdims=True), a, 0.0)
+    return gate(a, rep, params, judged, waited, outcomes) if params.gating else a
 
 
 def selection_probabilities(a: np.ndarray) -> np.ndarray:
