@@ -68,7 +68,7 @@ class DispatchParams:
     gate_after: int = 0       # the gate judges a UAV once it has this many settled outcomes
     #                           (0: from registration, as the paper); see the module doc
     gate_fallback: bool = False   # a task no ungated UAV can take this round may go to a
-    #                               gated one (rep^gamma still prefers the best of them)
+    #                               gated one (probation; probation_pick says which)
     probation_wait: int = 0   # ticks such a task waits for an ungated UAV first (the fallback)
     probation_pick: str = "best"  # who probation sends: "best" (rep^gamma of Eq. 11 among the
     #                               gated) or "fewest" (the gated UAVs with the fewest outcomes)
