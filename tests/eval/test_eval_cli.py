@@ -63,9 +63,11 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     assert all((r["p_vs_full"] == "") == (r["method"] == "full") for r in fam)
     assert "## Ablation per map family" in doc and "seeds 1000101 (held out" in doc
     assert "Paper:" in doc and "λ_pay = 0.1" in doc and "Success with several tasks" in doc
-    assert main(ARGS + ["--out", str(b)], policies=DOUBLES) == 0
+    assert main(ARGS + ["--out", str(b), "--campaign", "4"], policies=DOUBLES) == 0
     for name in csvs:
         assert (a / "episodes" / name).read_bytes() == (b / "episodes" / name).read_bytes()
+    assert "(1 x 2 episodes" in (a / "campaign.md").read_text()   # --campaign K: the campaigns' length
+    assert "(1 x 4 episodes" in (b / "campaign.md").read_text()
 
 
 def test_training_seeds_are_refused(capsys):
@@ -73,3 +75,6 @@ def test_training_seeds_are_refused(capsys):
     with pytest.raises(SystemExit):
         main(["--quick", "--seeds", "0,1000101"])
     assert "held-out seeds > 999999" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--quick", "--campaign", "1"])
+    assert "--campaign: a campaign needs K >= 2" in capsys.readouterr().err

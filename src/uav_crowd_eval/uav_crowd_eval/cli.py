@@ -55,6 +55,8 @@ def parse_args(argv=None):
     p.add_argument("--episodes", type=int, default=None, help="episodes per seed per row (default 60; quick 4)")
     p.add_argument("--family-episodes", type=int, default=None,
                    help="episodes per seed per row of the per-family ablation (default 20; quick 2; 0: none)")
+    p.add_argument("--campaign", type=int, default=None, metavar="K",
+                   help="episodes per campaign of the campaign table (default 20; quick 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_debug(p)
     a = p.parse_args(argv)
@@ -69,6 +71,8 @@ def parse_args(argv=None):
     a.episodes = preset["episodes"] if a.episodes is None else a.episodes
     if a.episodes < 1:
         p.error(f"--episodes: must be >= 1, got {a.episodes}")
+    if a.campaign is not None and a.campaign < 2:
+        p.error(f"--campaign: a campaign needs K >= 2 episodes (a second half to judge), got {a.campaign}")
     a.family_episodes = preset["family_episodes"] if a.family_episodes is None else a.family_episodes
     if a.family_episodes < 0:
         p.error(f"--family-episodes: must be >= 0, got {a.family_episodes}")
@@ -207,6 +211,7 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     figures.fig12_trajectories(traj, out / "fig12_trajectories.png")
     from .campaign_table import campaign_rows, write_campaign
     c_seeds, c_k = CAMPAIGNS["quick" if args.quick else "full"]
+    c_k = args.campaign or c_k
     write_campaign(out, campaign_rows(scenario, c_seeds, c_k, policies), c_seeds, c_k)
     from .operations import OPS_DEFAULTS, operations_rows, write_operations
     o_seeds, o_ticks, o_rates = OPERATIONS["quick" if args.quick else "full"]
