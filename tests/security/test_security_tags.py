@@ -9,7 +9,6 @@ import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
 from uav_crowd_common import names
-from uav_crowd_common.security import guard as guard_module
 from uav_crowd_common.security import tags
 from uav_crowd_common.security.framing import signed_bytes
 from uav_crowd_common.security.guard import Guard
@@ -26,19 +25,6 @@ UAVS = ("uav_0", "uav_1", "uav_2")
 def g(tmp_path):
     path = str(tmp_path / "keystore")
     return {**guards(path, n_uavs=3), "_path": path}
-
-
-@pytest.fixture()
-def verifies(monkeypatch):
-    calls = []
-    real = guard_module.keys.verify
-
-    def counted(public, signature, data):
-        calls.append(signature)
-        return real(public, signature, data)
-
-    monkeypatch.setattr(guard_module.keys, "verify", counted)
-    return calls
 
 
 def tick(t: int) -> WorldTick:

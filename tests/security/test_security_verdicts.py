@@ -9,7 +9,6 @@ import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
 from uav_crowd_common import names
-from uav_crowd_common.security import guard as guard_module
 from uav_crowd_msgs.msg import UavObservation, WorldTick
 
 from security_helpers import check, guards, sealed
@@ -18,19 +17,6 @@ from security_helpers import check, guards, sealed
 @pytest.fixture()
 def g(tmp_path):
     return guards(str(tmp_path / "keystore"), n_uavs=3)
-
-
-@pytest.fixture()
-def verifies(monkeypatch):
-    calls = []
-    real = guard_module.keys.verify
-
-    def counted(public, signature, data):
-        calls.append(signature)
-        return real(public, signature, data)
-
-    monkeypatch.setattr(guard_module.keys, "verify", counted)
-    return calls
 
 
 def tick(t: int) -> WorldTick:
