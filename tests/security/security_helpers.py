@@ -1,7 +1,10 @@
 """Guards of a throwaway keystore, one per enclave, on a clock the test moves."""
 from __future__ import annotations
 
+import pytest
+
 from uav_crowd_bringup.keystore_cli import create_system_keystore
+from uav_crowd_common.security import guard as guard_module
 from uav_crowd_common.security.guard import Guard
 from uav_crowd_common.security.keystore import Keystore
 
@@ -39,3 +42,18 @@ def check(guard: Guard, name: str, msg, side: str = "publish", bound: bytes = b"
     s = msg.seal
     r = guard.check(name, msg, s.signer, s.seq, s.signature, side, bound, tag_for=s.tag_for, tag_bytes=s.tags)
     return None if r is None else r.reason
+
+
+@pytest.fixture()
+def verifies(monkeypatch):
+    """The signatures the guards verify with Ed25519 during a test, in order (a fixture: import
+    it into the test module)."""
+    calls = []
+    real = guard_module.keys.verify
+
+    def counted(public, signature, data):
+        calls.append(signature)
+        return real(public, signature, data)
+
+    monkeypatch.setattr(guard_module.keys, "verify", counted)
+    return calls

@@ -16,7 +16,7 @@ from uav_crowd_common.security.keystore import TAG_KEY_FILE, Keystore
 from uav_crowd_common.security.policy import Policy, default_policy
 from uav_crowd_msgs.msg import AssignmentArray, UavObservation, WorldTick
 
-from security_helpers import check, guards, sealed
+from security_helpers import check, guards, sealed, verifies  # noqa: F401 (a fixture)
 
 UAVS = ("uav_0", "uav_1", "uav_2")
 

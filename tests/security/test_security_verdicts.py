@@ -11,7 +11,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from uav_crowd_common import names
 from uav_crowd_msgs.msg import UavObservation, WorldTick
 
-from security_helpers import check, guards, sealed
+from security_helpers import check, guards, sealed, verifies  # noqa: F401 (a fixture)
 
 
 @pytest.fixture()
