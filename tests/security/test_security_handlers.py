@@ -216,13 +216,17 @@ def test_a_planner_reply_is_always_sealed_even_when_it_refuses(rig):
 
 
 class _Episode:
-    """The agent core's side of a route answer, recorded."""
+    """The agent core's side of a route answer, recorded: a route, or a fallback (its reason)."""
 
     def __init__(self):
-        self.routes, self.warnings, self.pending = [], [], None
+        self.routes, self.fallbacks, self.warnings, self.pending = [], [], [], None
 
     def on_route(self, token, route, why=""):
         self.routes.append(route)
+        return False
+
+    def route_failed(self, token, why):
+        self.fallbacks.append(why)
         return False
 
 
@@ -246,7 +250,9 @@ def test_a_route_not_signed_by_the_planner_for_this_request_is_never_flown(rig, 
     saved, agent.ep, agent._plan_future = agent.ep, _Episode(), (7, future)
     try:
         agent._planned(7, future, req)
-        flown = agent.ep.routes
+        flown, fallbacks = agent.ep.routes, agent.ep.fallbacks
     finally:
         agent.ep = saved
-    assert flown == ([[(1, 1), (0, 0), (5, 5)]] if signer == "planner" else [None])
+    # a refused reply is the planner's failure: the policy alone, counted as a fallback
+    assert flown == ([[(1, 1), (0, 0), (5, 5)]] if signer == "planner" else [])
+    assert fallbacks == ([] if signer == "planner" else ["reply refused (not sealed by the planner)"])

@@ -42,6 +42,7 @@ from uav_crowd_common.drain import create_drained_subscription
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
 from uav_crowd_common.secure_node import SecureNode
+from uav_crowd_common.secure_service import serving
 
 
 class OrchestratorNode(LockstepMixin, Node):
@@ -79,12 +80,12 @@ class OrchestratorNode(LockstepMixin, Node):
         # group it would shut out the map subscription and the poll timer that end the wait:
         # a deadlock whenever a request came before its map.
         services = ReentrantCallbackGroup()
-        register = self.create_service(RegisterUav, names.SRV_REGISTER_UAV,
-                                       self._lockstep_register if lock else self._on_register,
+        register = self.create_service(RegisterUav, names.SRV_REGISTER_UAV, serving(
+            self.secure, names.SRV_REGISTER_UAV, self._lockstep_register if lock else self._on_register),
                                        qos_profile=qos.SERVICE, callback_group=services)
         qos.introspect(self, register, contents=False)   # its requests carry credential tokens
-        qos.introspect(self, self.create_service(SubmitTask, names.SRV_SUBMIT_TASK,
-                                                 self._lockstep_submit if lock else self._on_submit,
+        qos.introspect(self, self.create_service(SubmitTask, names.SRV_SUBMIT_TASK, serving(
+            self.secure, names.SRV_SUBMIT_TASK, self._lockstep_submit if lock else self._on_submit),
                                                  qos_profile=qos.SERVICE, callback_group=services))
         events = SubscriptionEventCallbacks(deadline=self._on_deadline_missed,
                                             liveliness=self._on_liveliness_changed,
@@ -164,8 +165,9 @@ class OrchestratorNode(LockstepMixin, Node):
 
     # ---- services ------------------------------------------------------------------------
     def _on_register(self, req: RegisterUav.Request, res: RegisterUav.Response):
-        if not self.secure.admit_request(names.SRV_REGISTER_UAV, req):
-            res.accepted, res.message = False, "refused: not signed by a permitted identity"
+        why = self.secure.request_refused(names.SRV_REGISTER_UAV, req)
+        if why:
+            res.accepted, res.message = False, why
             return res
         uav_id, profile = conv.profile_from_msg(req.profile)
         ok, why = self._guard("register_uav", self.orch.register, uav_id, profile,
@@ -179,8 +181,9 @@ class OrchestratorNode(LockstepMixin, Node):
         return res
 
     def _on_submit(self, req: SubmitTask.Request, res: SubmitTask.Response):
-        if not self.secure.admit_request(names.SRV_SUBMIT_TASK, req):
-            res.accepted, res.message = False, "refused: not signed by a permitted identity"
+        why = self.secure.request_refused(names.SRV_SUBMIT_TASK, req)
+        if why:
+            res.accepted, res.message = False, why
             return res
         now = self.now()
         args = conv.task_arguments(req.task, now - self.orch.episode_start)

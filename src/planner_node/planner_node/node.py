@@ -60,8 +60,9 @@ class PlannerNode(Node):
                                f"{int(grid_map.obstacles.sum())} obstacles")
 
     def _on_plan(self, req: PlanRoute.Request, res: PlanRoute.Response) -> PlanRoute.Response:
-        if not self.secure.admit_request(names.SRV_PLAN_ROUTE, req):
-            res.success, res.message = False, "refused: not signed by a permitted identity"
+        why = self.secure.request_refused(names.SRV_PLAN_ROUTE, req)
+        if why:
+            res.success, res.message = False, why
             return self.secure.seal_reply(names.SRV_PLAN_ROUTE, res, req)
         try:
             return self.secure.seal_reply(names.SRV_PLAN_ROUTE, self._plan(req, res), req)

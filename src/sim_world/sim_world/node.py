@@ -31,7 +31,9 @@ from uav_crowd_common.graph import REPORT_EVERY_S, missing_endpoints, missing_pe
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.refusal_columns import fleet_totals, per_episode, with_refusals
 from uav_crowd_common.runtime import run_nodes
-from uav_crowd_common.secure_node import RefusalBoard, SecureNode
+from uav_crowd_common.secure_node import COUNTERS_SENT_WITHIN_S, RefusalBoard, SecureNode
+from uav_crowd_common.secure_service import Retries
+from uav_crowd_common.security.policy import REFUSALS
 
 
 SETTLE_S = 0.5  # after the world sees every endpoint, time for the peers to match each other
@@ -124,6 +126,8 @@ class WorldNode(Node):
             self._step()
         elif self._phase == "tick" and self.stepper.tick == 0:
             self._report_first_tick()
+        elif self._phase == "closing" and self._waited() >= COUNTERS_SENT_WITHIN_S:
+            self._finish(self.exit_code)
         elif self._phase == "metrics" and (len(self.metrics) > self._episodes_done
                                            or self._waited() >= self.tick_timeout_s * 5):
             if len(self.metrics) <= self._episodes_done:
@@ -191,8 +195,15 @@ class WorldNode(Node):
             if self._waited() < self.tick_timeout_s * 5:
                 return
             self.get_logger().error(f"{names.SRV_SUBMIT_TASK}: no answer; the task is lost")
-        elif self._submitting is not None and not self._submitting.result().accepted:
-            self.get_logger().error(f"task refused: {self._submitting.result().message}")
+        elif self._submitting is not None:
+            res, (req, retries) = self._submitting.result(), self._submit_call
+            if not self.secure.admit_reply(names.SRV_SUBMIT_TASK, res, req):   # not the orchestrator's
+                if retries.again():
+                    return self._send_task(req.task, retries)
+                self.get_logger().error(f"task {req.task.task_id} lost: {retries.gave_up(names.SRV_SUBMIT_TASK)}")
+            elif not res.accepted:
+                self.get_logger().error(f"task refused: {res.message}")
+        self._submitting = None   # answered (or lost): never looked at again
         if not self._to_submit:
             return self._begin_tick()
         if not self.submit.service_is_ready():
@@ -200,9 +211,11 @@ class WorldNode(Node):
                 self.get_logger().error(f"{names.SRV_SUBMIT_TASK} is not available")
                 self._to_submit = []
             return
-        task = self._to_submit.pop(0)
-        self._submitting = self.submit.call_async(self.secure.seal(
-            names.SRV_SUBMIT_TASK, SubmitTask.Request(episode=self.episode, task=task_msg(task))))
+        self._send_task(task_msg(self._to_submit.pop(0)), Retries())
+
+    def _send_task(self, task, retries: Retries) -> None:
+        req = self.secure.seal(names.SRV_SUBMIT_TASK, SubmitTask.Request(episode=self.episode, task=task))
+        self._submitting, self._submit_call = self.submit.call_async(req), (req, retries)
         self._phase_since = time.monotonic()
 
     def _begin_tick(self) -> None:
@@ -281,6 +294,8 @@ class WorldNode(Node):
             print(self.refusals.table(), flush=True)
             if self.recorder is not None:
                 print(f"recording: {self.record}", flush=True)
+            if self.recorder is not None and self.secure.enabled:   # every node's last counters recorded
+                return self._enter("closing")
             return self._finish(self.exit_code)
         self._start_episode()
 
@@ -318,6 +333,8 @@ class WorldNode(Node):
 
     def close(self) -> None:
         if self.recorder is not None:
+            if self.secure.enabled:   # its own last counters (its executor has stopped: no publish)
+                self.recorder.write_last(REFUSALS, self.secure.counters())
             self.recorder.stop()
             self.recorder.writer.close()
             for line in self.recorder.report():

@@ -41,6 +41,7 @@ from uav_crowd_common.oneshots import OneShots
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
 from uav_crowd_common.secure_node import SecureNode
+from uav_crowd_common.secure_service import Retries
 
 
 class AgentNode(Node):
@@ -151,25 +152,29 @@ class AgentNode(Node):
             self.stats["map_mismatches"] += 1
             self.get_logger().error(f"episode {msg.episode}: {why}")
 
-    def _register(self) -> None:
-        ep = self.ep
+    def _register(self, retries: Optional[Retries] = None) -> None:
+        ep, retries = self.ep, retries or Retries()
         if not self.register_client.service_is_ready():
             if "register" not in self._oneshots:  # give up after first_tick_timeout_s of polling
                 self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None))
-            self._after("register_poll", 0.02, lambda: self._register() if ep is self.ep and not ep.registered else None)
+            self._after("register_poll", 0.02, lambda: self._register(retries) if ep is self.ep and not ep.registered else None)
             return
         self._cancel("register_poll")
         req = self.secure.seal(names.SRV_REGISTER_UAV, conv.register_request(
             ep.k, self.uav_id, ep.profile, self.participant.credential.token))
         future = self.register_client.call_async(req)
         self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None, future))
-        future.add_done_callback(lambda f: self._registered(ep, f))
+        future.add_done_callback(lambda f: self._registered(ep, f, req=req, retries=retries))
 
-    def _registered(self, ep: AgentEpisode, future, stale=None) -> None:
+    def _registered(self, ep: AgentEpisode, future, stale=None, req=None, retries=None) -> None:
         if ep is not self.ep or ep.registered:
             return
         self._cancel("register", "register_poll")
         res = future.result() if future is not None and future.done() else None
+        if res is not None and not self.secure.admit_reply(names.SRV_REGISTER_UAV, res, req):
+            if retries.again():   # not the orchestrator's reply (counted): never followed
+                return self._register(retries)
+            res.accepted, res.message = False, retries.gave_up(names.SRV_REGISTER_UAV)
         accepted = res is not None and res.accepted
         why = res.message if res is not None else f"no answer within {self.first_tick_timeout_s} s"
         ep.registered_with(float(res.rep) if accepted else None, why)
@@ -283,10 +288,12 @@ class AgentNode(Node):
         self._plan_future = None
         self._cancel("plan")
         res = None if future.cancelled() else future.result()
-        trusted = res is not None and self.secure.admit_reply(names.SRV_PLAN_ROUTE, res, req)
-        route = conv.route_of(res) if trusted else None   # an unsigned route is never flown
-        go = self.ep.on_route(token, route, "request cancelled" if res is None else
-                              res.message if trusted else "reply refused (not signed by the planner)")
+        if res is not None and not self.secure.admit_reply(names.SRV_PLAN_ROUTE, res, req):
+            # a route the planner did not seal is never flown: the policy alone (a fallback)
+            go = self.ep.route_failed(token, "reply refused (not sealed by the planner)")
+        else:
+            go = self.ep.on_route(token, None if res is None else conv.route_of(res),
+                                  "request cancelled" if res is None else res.message)
         self._drain()
         if go:
             self._act()

@@ -51,17 +51,21 @@ class FieldLimits:
     def admit(self, name: str, msg, side: str = PUBLISH) -> bool:
         """True when every field of msg is within its limits; else counted and logged (the
         secured topics ask `refusal` from inside the guard's check instead: SecureNode.admit)."""
+        return self.refused(name, msg, side) is None
+
+    def refused(self, name: str, msg, side: str = PUBLISH):
+        """admit's decision: None, or the counted and logged Refusal."""
         refusal = self.refusal(name, msg, side)
         if refusal is None:
             self.admitted(name, msg)
-            return True
+            return None
         if self.secure.enabled:
             self.secure.count(name, refusal.reason, refusal.text)
         else:
             self._logged[(name, refusal.reason)] += 1
             if self._logged[(name, refusal.reason)] <= _LOGGED_PER_REASON:
                 self.secure.node.get_logger().warning(f"refused ({refusal.reason}): {refusal.text}")
-        return False
+        return refusal
 
     def grid_of(self, msg) -> int:
         """The grid msg's cells must lie in: its episode's (names.MAX_GRID for an episode whose

@@ -4,7 +4,8 @@
     pub.publish(self.secure.seal(names.WORLD_TICK, msg))
     if not self.secure.admit(names.WORLD_TICK, msg): return     # first line of a handler
 It also publishes the node's refusal counters on /security/refusals (SecurityCounters, when
-they change) and watches the graph: any node not permitted by the policy that publishes or
+they change, and again when a reader joins: a world that starts later refuses counters sealed
+before it as stale) and watches the graph: any node not permitted by the policy that publishes or
 serves one of `owned` names is warned about (naming it) and counted as foreign_endpoint.
 Without a keystore the node runs unsecured (SROS2 without ROS_SECURITY_ENABLE) and says so.
 """
@@ -14,17 +15,22 @@ import hashlib
 import os
 from typing import Iterable, Optional
 
+from rclpy.qos import DurabilityPolicy, QoSProfile
+
 from uav_crowd_msgs.msg import Seal, SecurityCounters
 
 from uav_crowd_common import graph_looks, qos
 from uav_crowd_common.field_limits import FieldLimits
 from uav_crowd_common.security.framing import canonical
-from uav_crowd_common.security.guard import FOREIGN_ENDPOINT, PUBLISH, REASONS, REQUEST, SERVE, Guard
+from uav_crowd_common.security.guard import FOREIGN_ENDPOINT, PUBLISH, REASONS, REQUEST, SERVE, Guard, Refusal
 from uav_crowd_common.security.keystore import KEYSTORE_ENV, Keystore
 from uav_crowd_common.security.policy import REFUSALS
 
 WATCH_PERIOD_S = 1.0
+COUNTERS_SENT_WITHIN_S = 1.5 * WATCH_PERIOD_S   # a change of a node's counters is on the topic by then
 _LOGGED_PER_REASON = 20   # warnings per (name, reason); the counters keep counting
+_LIVE = QoSProfile(depth=qos.EPISODE_RESULTS.depth, reliability=qos.EPISODE_RESULTS.reliability,
+                   durability=DurabilityPolicy.VOLATILE)
 
 
 def request_digest(req) -> bytes:
@@ -39,6 +45,7 @@ class SecureNode:
         self.keystore = Keystore(path, node.get_name()) if path else None
         self.guard: Optional[Guard] = None
         self._owned, self._foreign, self._sent = tuple(owned), set(), None
+        self._readers, self._resend = 0, 0   # readers of the counters; timer ticks to send again
         self.limits = FieldLimits(self)   # every field within its type's limits
         if self.keystore is None:
             node.get_logger().warning(f"no keystore ({KEYSTORE_ENV} unset): running unsecured, "
@@ -62,20 +69,27 @@ class SecureNode:
 
     def admit(self, name: str, msg, side: str = PUBLISH, bound: bytes = b"") -> bool:
         """True when msg may have effect; a refusal is counted and logged (bounded)."""
+        return self.refused(name, msg, side, bound) is None
+
+    def refused(self, name: str, msg, side: str = PUBLISH, bound: bytes = b"") -> Optional[Refusal]:
+        """admit's decision: None, or the (counted, logged) Refusal with its reason and text."""
         if self.guard is None:
-            return self.limits.admit(name, msg, side)
+            return self.limits.refused(name, msg, side)
         s = msg.seal
         refusal = self.guard.check(name, msg, s.signer, s.seq, s.signature, side, bound,
                                    fields=lambda: self.limits.refusal(name, msg, side))
         if refusal is None:
             self.limits.admitted(name, msg)
-            return True
+            return None
         if self.guard.by_name[(name, refusal.reason)] <= _LOGGED_PER_REASON:
             self.node.get_logger().warning(f"refused ({refusal.reason}): {refusal.text}")
-        return False
+        return refusal
 
-    def admit_request(self, name: str, req) -> bool:
-        return self.admit(name, req, REQUEST)
+    def request_refused(self, name: str, req) -> str:
+        """"" when req may have effect; else its reply's text, naming the reason and what
+        failed (a field's limit, the signature, the sender): the client sees why."""
+        refusal = self.refused(name, req, REQUEST)
+        return "" if refusal is None else f"refused ({refusal.reason}): {refusal.text}"
 
     def seal_reply(self, name: str, res, req):
         return self.seal(name, res, request_digest(req), SERVE)
@@ -103,14 +117,22 @@ class SecureNode:
             print(f"{self.node.get_name()} refused messages: {counts or 'none'}", flush=True)
 
     # ---- graph watch and counters ---------------------------------------------------------------
+    def counters(self) -> SecurityCounters:
+        """The node's refusal counters now, sealed."""
+        counts = [self.guard.counts[r] for r in REASONS]
+        return self.seal(REFUSALS, SecurityCounters(stamp=self.node.get_clock().now().to_msg(),
+                                                    node=self.node.get_name(), reasons=list(REASONS), counts=counts))
+
     def _on_timer(self) -> None:
         self._look()
+        readers = self._pub.get_subscription_count()
+        if readers > self._readers:   # twice: the reader may match this writer after it matched
+            self._resend = 2
+        self._readers = readers
         counts = tuple(self.guard.counts[r] for r in REASONS)
-        if counts != self._sent:
-            self._sent = counts
-            msg = SecurityCounters(stamp=self.node.get_clock().now().to_msg(),
-                                   node=self.node.get_name(), reasons=list(REASONS), counts=list(counts))
-            self._pub.publish(self.seal(REFUSALS, msg))
+        if counts != self._sent or self._resend:
+            self._sent, self._resend = counts, max(self._resend - 1, 0)
+            self._pub.publish(self.counters())
 
     def _look(self) -> None:
         try:
@@ -154,8 +176,9 @@ class RefusalBoard:
 
     def __init__(self, node, secure: SecureNode):
         self.secure, self.latest = secure, {}
-        if secure.enabled:
-            node.create_subscription(SecurityCounters, REFUSALS, self._on_counters, qos.EPISODE_RESULTS)
+        if secure.enabled:   # only counters sent while it listens (a node sends them again to a new reader):
+            # the topic's history was sealed before this node's guard, so it would be refused as stale
+            node.create_subscription(SecurityCounters, REFUSALS, self._on_counters, _LIVE)
 
     def _on_counters(self, msg) -> None:
         if self.secure.admit(REFUSALS, msg):

@@ -1,6 +1,9 @@
-# Who sent a message and proof of it (uav_crowd_common.security; README "Keys and policy").
-# signature = Ed25519(signer's enclave key, framing(signer, seq, name | type | canonical fields))
-# where canonical fields are every field of the message but this seal. Empty when unsigned.
+# Who sent a message and proof of it (uav_crowd_common.security.guard; README "Keys and policy").
+# signature over framing.signed_bytes(signer, seq, name, a newline, canonical(message), bound):
+# canonical = compact JSON of the type name and every field but this seal; bound = what else it
+# covers (a service reply: the SHA-256 of its request, so it answers that request only).
+# Ed25519 under the signer's enclave key; on a "uav_mac" name of the policy (UAV actions and
+# route requests) what a UAV sends is HMAC-SHA256 under its MAC key instead. Empty: unsigned.
 string signer               # enclave id: world, orchestrator, planner, uav_<i>; empty: unsigned
-uint64 seq                  # strictly increasing per (signer, topic or service)
-string signature            # hex Ed25519 signature, 128 chars
+uint64 seq                  # wall-clock microseconds at sealing, strictly increasing per (signer, name)
+string signature            # hex: Ed25519 128 chars, HMAC-SHA256 64 chars

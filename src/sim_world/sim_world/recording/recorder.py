@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import Callable, Dict, Iterable, Mapping, Optional, Sequence
 
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from uav_crowd_common.params import NodeParams, Param, declare_all
@@ -149,6 +150,16 @@ class GraphRecorder:
             self._stats.setdefault(topic, TopicStats(type_name, publishers=len(pub_qos)))
         self._subs[topic] = None   # discover() leaves it alone
         return lambda data, info, topic=topic, type_name=type_name: self._record(topic, type_name, data, info)
+
+    def write_last(self, topic: str, msg) -> None:
+        """msg written as if received: what the node says last, once its executor has stopped
+        (a publish then would reach no one)."""
+        type_name = message_type_name(type(msg))
+        if topic not in self._stats:
+            self.writer.add_channel(topic, type_name, {"offered_qos_profiles": ""})
+            with self._lock:
+                self._stats[topic] = TopicStats(type_name)
+        self._record(topic, type_name, serialize_message(msg), {})
 
     def _skip(self, topic: str, why: str) -> None:
         self._skipped[topic] = why

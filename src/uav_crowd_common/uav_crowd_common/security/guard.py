@@ -1,7 +1,7 @@
 """Seal and check messages: the one decision every receiver makes before a message has effect.
 
 Check order (the first failing one is the reason, counted): unsigned, unknown_signer,
-not_permitted (policy rule and binding), bad_field (non-finite/oversized, framing.canonical),
+not_permitted (policy rule and, but for a reply, binding), bad_field (non-finite/oversized, framing.canonical),
 bad_signature, replayed (seq not above the last accepted of that signer on that name),
 stale (sealed before this guard was made, or more than the rule's max_age_s ago: a sequence
 is the wall clock's microseconds at sealing, or one more than the last when that is later;
@@ -130,7 +130,7 @@ class Guard:
         role = self.directory.roles.get(signer, "")
         if rule is None or not self.policy.matches(getattr(rule, side), signer, role):
             return Refusal(NOT_PERMITTED, f"{name}: {signer} may not {side}")
-        if rule.bind and _field(msg, rule.bind) != signer:
+        if rule.bind and side != SERVE and _field(msg, rule.bind) != signer:   # a reply names no sender
             return Refusal(NOT_PERMITTED, f"{name}: {signer} signed for {rule.bind} "
                                           f"{str(_field(msg, rule.bind))[:64]!r}")
         refusal = self._signature(name, msg, signer, seq, signature, side, bound, rule, public)

@@ -4,7 +4,8 @@ policy.json maps a topic or service name to a rule:
     {"publish": [...]}            topic: the identities that may publish it
     {"request": [...], "serve": [...]}   service: who may call it, who may answer
     "bind": "uav_id"              the signer must be the id this field names (a UAV speaks
-                                  only for itself); a dotted path reaches into a field
+                                  only for itself); a dotted path reaches into a field (a
+                                  service: of the request; its reply is the server's)
     "scheme": "credential"        checked with the UAV's enrolment HMAC key by the
                                   orchestrator core (status, outcome), not with a seal
     "scheme": "uav_mac"           a seal, but what a UAV sends carries HMAC-SHA256 under its
