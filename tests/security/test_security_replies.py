@@ -1,12 +1,13 @@
 """Signed service replies (issue 14, item 3): the orchestrator seals its RegisterUav and
-SubmitTask replies, bound to their request; a retried request gets the first answer again with
-no second effect; a request refused by its field limits is told the limit; and a client never
-follows a reply its server did not seal: it counts it, sends the request again and, when no
-sealed reply comes, fails saying why (the agent's registration, the world's task submission)."""
+SubmitTask replies, bound to their request; a request refused by its field limits is told the
+limit; and a client (the agent's registration, the world's task submission) never follows a
+reply its server did not seal, whichever comes first: it counts it and waits for the server's."""
 from __future__ import annotations
 
 import collections
 import os
+import threading
+import time
 
 import pytest
 import rclpy
@@ -17,9 +18,8 @@ from sim_world.conversions import grid_map_to_msg, task_msg
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import default_scenario
 from uav_agent import conversions as conv
-from uav_crowd_common import names, qos, secure_service
+from uav_crowd_common import names, qos
 from uav_crowd_common.secure_node import request_digest
-from uav_crowd_common.secure_service import Retries
 from uav_crowd_common.security.keystore import KEYSTORE_ENV
 from uav_crowd_msgs.msg import GridMap, Seal
 from uav_crowd_msgs.srv import RegisterUav, SubmitTask
@@ -86,7 +86,7 @@ def _refusals(node) -> collections.Counter:
     return collections.Counter({r: n for r, n in node.secure.guard.counts.items() if n})
 
 
-def test_a_registration_reply_is_sealed_for_its_request_and_a_retry_has_no_second_effect(rig):
+def test_a_registration_reply_is_sealed_for_its_request_only(rig):
     nodes, g, _ = rig
     orch, agent = nodes["orchestrator"], nodes["uav_0"]
     req = _register_request(g, agent)
@@ -98,13 +98,9 @@ def test_a_registration_reply_is_sealed_for_its_request_and_a_retry_has_no_secon
     assert not agent.secure.admit_reply(names.SRV_REGISTER_UAV, res, other)   # bound to its request
     assert agent.secure.admit_reply(names.SRV_REGISTER_UAV, res, req)
     assert _refusals(agent) - before == {"bad_signature": 1}
-    registered, rejected = set(orch.orch.registry.uavs), sum(orch.rejections.values())
-    again = _answer(orch, names.SRV_REGISTER_UAV, _register_request(g, agent), RegisterUav.Response())
-    assert (again.accepted, again.rep, again.message) == (True, res.rep, res.message)
-    assert again.seal.seq > res.seal.seq
-    assert set(orch.orch.registry.uavs) == registered and sum(orch.rejections.values()) == rejected
-    replay = _answer(orch, names.SRV_REGISTER_UAV, req, RegisterUav.Response())   # the first, again
-    assert not replay.accepted and replay.message.startswith("refused (replayed): ")
+    replay = _answer(orch, names.SRV_REGISTER_UAV, req, RegisterUav.Response())   # the same request again
+    assert not replay.accepted and replay.seal.signer == "orchestrator"
+    assert replay.message.startswith("refused (replayed): /orchestrator/register_uav: seq "), replay.message
 
 
 def test_a_task_reply_is_sealed_and_a_task_outside_its_limits_is_told_the_limit(rig):
@@ -114,9 +110,6 @@ def test_a_task_reply_is_sealed_and_a_task_outside_its_limits_is_told_the_limit(
     res = _answer(orch, names.SRV_SUBMIT_TASK, req, SubmitTask.Response())
     assert res.accepted and res.task_id == req.task.task_id and res.seal.signer == "orchestrator"
     assert world.secure.admit_reply(names.SRV_SUBMIT_TASK, res, req)
-    again = _answer(orch, names.SRV_SUBMIT_TASK, sealed(g["world"], names.SRV_SUBMIT_TASK, SubmitTask.Request(
-        episode=0, task=task_msg(SPEC.tasks[0]))), SubmitTask.Response())
-    assert again.accepted and again.message == res.message   # not "duplicate task id"
     far = SubmitTask.Request(episode=0, task=task_msg(SPEC.tasks[1]))
     far.task.goal.x = SPEC.grid.size + 3   # off this episode's map
     refused = _answer(orch, names.SRV_SUBMIT_TASK, sealed(g["world"], names.SRV_SUBMIT_TASK, far),
@@ -126,41 +119,62 @@ def test_a_task_reply_is_sealed_and_a_task_outside_its_limits_is_told_the_limit(
     assert far.task.task_id not in orch.orch.pool.tasks
 
 
-def _bad_reply(res, req, how: str, g):
-    """res as a second server answers: unsigned, sealed with a UAV's key, or a forged seal."""
+BAD = {"unsigned": "unsigned", "uav_1's key": "not_permitted", "forged": "bad_signature"}
+
+
+def _bad_reply(name: str, res, req, how: str, g):
+    """res as a second server answers: unsigned, sealed with a UAV's key, or under a forged seal."""
     if how == "uav_1's key":
-        sealed(g["uav_1"], names.SRV_REGISTER_UAV, res, request_digest(req))
+        sealed(g["uav_1"], name, res, request_digest(req))
     elif how == "forged":
         res.seal = Seal(signer="orchestrator", seq=2**62, signature="ab" * 64)
     return res
 
 
-@pytest.mark.parametrize("bad,honest_after", [(("unsigned",), True), (("uav_1's key", "forged"), True),
-                                              (("unsigned",) * 4, False)])
-def test_an_agent_is_registered_only_by_a_reply_the_orchestrator_sealed(rig, spin_until, monkeypatch, bad,
-                                                                        honest_after):
-    """The probe answers as a second server would: first `bad` (each reply counted, never
-    followed: the agent asks again), then, unless the agent has given up, as the orchestrator."""
+def _slow_server(context, g, delay_s: float):
+    """The orchestrator's registration server, answering late from its own thread (rep 0.5)."""
+    node = rclpy.create_node("slow_orchestrator", context=context)
+
+    def on_register(req, res):
+        time.sleep(delay_s)
+        res.accepted, res.rep, res.message = True, 0.5, "registered"
+        return sealed(g["orchestrator"], names.SRV_REGISTER_UAV, res, request_digest(req))
+    node.create_service(RegisterUav, names.SRV_REGISTER_UAV, on_register, qos_profile=qos.SERVICE)
+    executor, stop = SingleThreadedExecutor(context=context), threading.Event()
+    executor.add_node(node)
+    thread = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.02) for _ in iter(stop.is_set, True)])
+    thread.start()
+
+    def close():
+        stop.set()
+        thread.join()
+        executor.shutdown()
+        node.destroy_node()
+    return close
+
+
+@pytest.mark.parametrize("how,orchestrator_too", [(how, True) for how in BAD] + [("unsigned", False)])
+def test_an_agent_is_registered_only_by_the_reply_the_orchestrator_sealed(rig, spin_until, monkeypatch, how,
+                                                                          orchestrator_too):
+    """A second server answers first (`how`): its reply is counted and never followed; the
+    orchestrator's, later, registers the agent; without it, the registration fails in time."""
     from uav_agent.core.agent_core import AgentEpisode
 
     nodes, g, executor = rig
     agent, probe, orch = nodes["uav_0"], nodes["probe"], nodes["orchestrator"]
     for service in [s for s in orch.services if s.srv_name == names.SRV_REGISTER_UAV]:
-        orch.destroy_service(service)   # the probe is the only server
-    answers = list(bad)
+        orch.destroy_service(service)   # the test's servers only
 
     def on_register(req, res):
-        res.accepted, res.rep, res.message = True, 0.5, "registered"
-        if answers:
-            return _bad_reply(res, req, answers.pop(0), g)
-        return sealed(g["orchestrator"], names.SRV_REGISTER_UAV, res, request_digest(req)) if honest_after else res
+        res.accepted, res.rep, res.message = True, 1.0, "registered by the rogue"
+        return _bad_reply(names.SRV_REGISTER_UAV, res, req, how, g)
     whys = []
     registered_with = AgentEpisode.registered_with
     monkeypatch.setattr(AgentEpisode, "registered_with", lambda ep, rep, why="": (
         whys.append(why), registered_with(ep, rep, why))[1])
-    monkeypatch.setattr(secure_service, "RETRIES", 2)   # gives up after 3 tries
-    monkeypatch.setattr(agent, "first_tick_timeout_s", 30.0)
+    monkeypatch.setattr(agent, "first_tick_timeout_s", 10.0 if orchestrator_too else 2.0)
     service = probe.create_service(RegisterUav, names.SRV_REGISTER_UAV, on_register, qos_profile=qos.SERVICE)
+    close = _slow_server(probe.context, g, 0.5) if orchestrator_too else (lambda: None)
     pub = probe.create_publisher(GridMap, names.WORLD_MAP, qos.MAP)
     try:
         before, stats = _refusals(agent), collections.Counter(agent.stats)
@@ -170,38 +184,34 @@ def test_an_agent_is_registered_only_by_a_reply_the_orchestrator_sealed(rig, spi
         assert spin_until(executor, lambda: agent.ep is not None and agent.ep.k == map_msg.episode
                           and agent.ep.registered, timeout_s=20.0)
     finally:
+        close()
         probe.destroy_service(service)
         probe.destroy_publisher(pub)
-    refused = _refusals(agent) - before
-    assert sum(refused.values()) == min(len(bad), 3), refused   # every reply but the sealed one
-    assert set(refused) <= {"unsigned", "not_permitted", "bad_signature"}, refused
+    assert _refusals(agent) - before == {BAD[how]: 1}
     added = collections.Counter(agent.stats) - stats
-    if honest_after:
+    if orchestrator_too:
         assert added["registrations"] == 1 and not added["registration_failures"] and agent.ep.rep == 0.5
     else:
         assert added["registration_failures"] == 1 and not added["registrations"]
-        assert whys == ["no reply to /orchestrator/register_uav sealed by its server in 3 tries "
-                        "(another node answers it: see the refused replies)"], whys
+        assert whys == ["no answer within 2.0 s"], whys
 
 
-def test_the_world_sends_a_task_again_when_its_reply_is_not_sealed_by_the_orchestrator(rig):
+def test_the_world_takes_a_task_reply_only_from_the_orchestrator_whichever_comes_first(rig):
+    """The world's client as rclpy's executor drives it: each reply to the request's sequence
+    goes to get_pending_request(seq).set_result; only the orchestrator's completes the call."""
     nodes, g, _ = rig
     world = nodes["world"]
-    world._start_episode()   # episode 0: its map, then its tasks
-
-    def unsigned_reply_to(req, retries):
-        reply = Future()
-        reply.set_result(SubmitTask.Response(accepted=True, task_id=req.task.task_id))
-        world._submitting, world._submit_call, world._to_submit = reply, (req, retries), []
+    req = world.secure.seal(names.SRV_SUBMIT_TASK, SubmitTask.Request(episode=0, task=task_msg(SPEC.tasks[2])))
+    future = world.submit.call_async(req)
+    seq = next(s for s, f in world.submit._pending_requests.items() if f is future)
+    for how, reason in BAD.items():
         before = _refusals(world)
-        world._submit_next()
-        assert _refusals(world) - before == {"unsigned": 1}
-        return reply
-
-    req = world.secure.seal(names.SRV_SUBMIT_TASK, SubmitTask.Request(episode=0, task=task_msg(SPEC.tasks[0])))
-    reply = unsigned_reply_to(req, Retries(1))
-    again, retries = world._submit_call   # sent again, sealed anew
-    assert world._submitting is not reply and again.seal.seq > req.seal.seq and retries.sent_again == 1
-    assert again.task.task_id == req.task.task_id and world._phase == "submitting"
-    unsigned_reply_to(again, retries)
-    assert world._submitting is None and world._phase == "tick"   # given up: the episode goes on
+        res = SubmitTask.Response(accepted=True, message="queued by the rogue", task_id="task_rogue")
+        world.submit.get_pending_request(seq).set_result(_bad_reply(names.SRV_SUBMIT_TASK, res, req, how, g))
+        assert not future.done() and _refusals(world) - before == {reason: 1}
+    res = SubmitTask.Response(accepted=True, message="queued", task_id=req.task.task_id)
+    world.submit.get_pending_request(seq).set_result(sealed(g["orchestrator"], names.SRV_SUBMIT_TASK, res,
+                                                            request_digest(req)))
+    assert future.done() and future.result().message == "queued"
+    with pytest.raises(KeyError):   # answered: a later reply finds no request
+        world.submit.get_pending_request(seq)

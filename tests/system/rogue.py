@@ -5,6 +5,8 @@
                                                 sign uav_1 actions out of range, replay
                                                 RECORDING, flood /uav/action
     python rogue.py planner KEYSTORE            serve a second /planner/plan_route (bogus routes)
+    python rogue.py orchestrator KEYSTORE       serve a second register_uav and submit_task,
+                                                replies unsigned, sealed with uav_1's key, forged
 It prints one line per attack kind it carried out, and runs until SIGINT.
 """
 from __future__ import annotations
@@ -18,6 +20,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from uav_crowd_common import names, qos
+from uav_crowd_common.secure_node import request_digest
 from uav_crowd_common.security.guard import Guard
 from uav_crowd_common.security.keystore import Keystore
 from uav_crowd_msgs.msg import (AssignmentArray, Cell, EpisodeMetrics, GridMap, Seal, TaskOutcome,
@@ -122,6 +125,36 @@ class SecondPlanner(Node):
         return res
 
 
+class SecondOrchestrator(Node):
+    """Answers every registration and task at once, in turn unsigned, sealed with uav_1's key
+    and under a forged orchestrator seal: whichever reply comes first, a client refuses it."""
+
+    HOW = ("unsigned", "sealed with uav_1's key", "under a forged orchestrator seal")
+
+    def __init__(self, keystore: str):
+        super().__init__("rogue_orchestrator")
+        self.stolen, self.served = Guard.of(Keystore(keystore, "uav_1")), 0
+        self.create_service(RegisterUav, names.SRV_REGISTER_UAV, self._on_register, qos_profile=qos.SERVICE)
+        self.create_service(SubmitTask, names.SRV_SUBMIT_TASK, self._on_submit, qos_profile=qos.SERVICE)
+
+    def _on_register(self, req, res):
+        res.accepted, res.message, res.rep = True, "registered by the rogue", 1.0
+        return self._badly(names.SRV_REGISTER_UAV, req, res)
+
+    def _on_submit(self, req, res):
+        res.accepted, res.message, res.task_id = True, "queued by the rogue", "task_rogue"
+        return self._badly(names.SRV_SUBMIT_TASK, req, res)
+
+    def _badly(self, name: str, req, res):
+        how, self.served = self.HOW[self.served % 3], self.served + 1
+        if how != "unsigned":
+            signer, seq, sig = self.stolen.seal(name, res, request_digest(req), "serve")
+            res.seal = (Seal(signer=signer, seq=seq, signature=sig) if how.startswith("sealed") else
+                        Seal(signer="orchestrator", seq=seq, signature=sig))
+        print(f"rogue: {name} reply served {how}", flush=True)
+        return res
+
+
 def watch_for(node: Node, peer: str, topic: str = "") -> None:
     """Print "rogue: sees PEER" once PEER is in the graph (and publishes `topic`): the test
     starts the agents, and so the ticks, only then, so that the rogue takes part from tick 0."""
@@ -138,13 +171,14 @@ def watch_for(node: Node, peer: str, topic: str = "") -> None:
 
 def main(argv) -> int:
     rclpy.init()
-    node = Rogue(argv[1], argv[2]) if argv[0] == "attack" else SecondPlanner()
+    node = {"attack": lambda: Rogue(argv[1], argv[2]), "planner": SecondPlanner,
+            "orchestrator": lambda: SecondOrchestrator(argv[1])}[argv[0]]()
     stop = threading.Event()
     if argv[0] == "attack":
         threading.Thread(target=node.flood, args=(stop,), daemon=True).start()
         watch_for(node, "world", names.WORLD_TICK)
     else:
-        watch_for(node, "planner")
+        watch_for(node, argv[0])
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     print("rogue: up", flush=True)

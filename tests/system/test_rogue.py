@@ -132,13 +132,12 @@ def test_a_rogue_without_keys_or_with_a_uav_key_changes_no_outcome(clean):
     assert world["out_of_range"] > 0, world
     columns = _refusal_columns(text)   # the metrics table counts them too, one column per reason
     assert list(columns) == list(REASONS) and sum(columns["unsigned"]) > 0, columns
-    # and so does the recording: the recorder's own node's (each node publishes its counters once
-    # a second, so another node's last second may fall after the recording closed: a prefix)
+    # and so does the recording: every node's last counters there are the final ones it printed
+    # (the world closes the recording once each node has sent its last change, its own last)
     recorded = _recorded_refusals(str(d / "attacked.mcap"))
-    assert recorded["world"]["unsigned"] > 0, recorded
+    assert recorded["world"]["unsigned"] > 0 and {"world", "orchestrator", "uav_0", "uav_1"} <= set(recorded)
     for node, counts in recorded.items():
-        final = _refused(text, node)
-        assert all(n <= final[reason] for reason, n in counts.items()), (node, counts, final)
+        assert {r: n for r, n in counts.items() if n} == dict(_refused(text, node)), (node, counts)
     assert orch["unsigned"] > 0 and orch["bad_signature"] > 0 and orch["foreign_endpoint"] > 0, orch
     assert _refused(text, "uav_0")["unsigned"] > 0, text[-3000:]
     assert re.search(r"node 'rogue' is publishing or serving", text)
@@ -152,18 +151,31 @@ def test_a_second_planner_is_never_followed(clean):
     assert re.search(r"node 'rogue_planner' is publishing or serving /planner/plan_route", text)
 
 
+def test_a_second_orchestrator_is_never_followed(clean):
+    """Its replies to registrations and tasks (unsigned, uav_1's, forged) come first and are
+    refused and counted; each client waits for the orchestrator's reply to the same request."""
+    keystore, _, clean_text, _ = clean
+    text = _with_rogue(clean, "orchestrator", "orchestrator", keystore)
+    for name in ("/orchestrator/register_uav", "/orchestrator/submit_task"):
+        assert f"rogue: {name} reply served unsigned" in text, text[-4000:]
+    assert _table(text) == _table(clean_text)
+    refused = [_refused(text, n) for n in ("world", "uav_0", "uav_1")]
+    assert sum(r[k] for r in refused for k in ("unsigned", "not_permitted", "bad_signature")) > 0, refused
+    assert re.search(r"node 'rogue_orchestrator' is publishing or serving /orchestrator/", text)
+    assert "registration of" not in text and "task refused" not in text and "the task is lost" not in text
+
+
 def test_a_clean_run_refuses_nothing_and_says_so_in_its_table_and_recording(clean):
     _, record, text, _ = clean
     columns = _refusal_columns(text)
     assert list(columns) == list(REASONS) and len(columns["unsigned"]) == 3, columns
-    # the one refusal of a clean run: counters a node published before the world's guard was
-    # made (a late world gets them from the topic's history, sealed before it started: stale)
-    refused = re.findall(r"refused \((\w+)\): (\S+):", text)
-    assert all(r == "stale" and name == REFUSALS for r, name in refused), refused
-    assert sum(columns["stale"]) == len(refused) and all(
-        sum(counts) == 0 for r, counts in columns.items() if r != "stale"), columns
+    # not even counters a node sent before the world started (sealed before the world's guard:
+    # stale): each node sends its counters again, sealed anew, once the world listens
+    assert not re.findall(r"refused \((\w+)\): (\S+):", text)
+    assert all(sum(counts) == 0 for counts in columns.values()), columns
     recorded = _recorded_refusals(record)
-    assert recorded and all(n == 0 for c in recorded.values() for r, n in c.items() if r != "stale"), recorded
+    assert {"world", "orchestrator", "planner", "uav_0", "uav_1"} <= set(recorded), recorded
+    assert all(n == 0 for c in recorded.values() for n in c.values()), recorded
 
 
 def test_no_private_key_reaches_the_output_or_the_recording(clean):

@@ -32,7 +32,7 @@ from uav_crowd_common.params import declare_all
 from uav_crowd_common.refusal_columns import fleet_totals, per_episode, with_refusals
 from uav_crowd_common.runtime import run_nodes
 from uav_crowd_common.secure_node import COUNTERS_SENT_WITHIN_S, RefusalBoard, SecureNode
-from uav_crowd_common.secure_service import Retries
+from uav_crowd_common.secure_service import sealed_replies
 from uav_crowd_common.security.policy import REFUSALS
 
 
@@ -79,7 +79,8 @@ class WorldNode(Node):
                                  self._taken(names.ORCH_ASSIGNMENTS, AssignmentArray, self._on_assignments),
                                  qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)
         self.create_subscription(EpisodeMetrics, names.ORCH_METRICS, self._on_metrics, qos.EPISODE_RESULTS)
-        self.submit = self.create_client(SubmitTask, names.SRV_SUBMIT_TASK, qos_profile=qos.SERVICE)
+        self.submit = sealed_replies(self.secure, self.create_client(   # the orchestrator's reply only
+            SubmitTask, names.SRV_SUBMIT_TASK, qos_profile=qos.SERVICE), names.SRV_SUBMIT_TASK)
         self.metrics: list[EpisodeMetrics] = []
         self._refused = []   # fleet-wide refusal totals at each episode's metrics
         self.stepper = None
@@ -195,15 +196,8 @@ class WorldNode(Node):
             if self._waited() < self.tick_timeout_s * 5:
                 return
             self.get_logger().error(f"{names.SRV_SUBMIT_TASK}: no answer; the task is lost")
-        elif self._submitting is not None:
-            res, (req, retries) = self._submitting.result(), self._submit_call
-            if not self.secure.admit_reply(names.SRV_SUBMIT_TASK, res, req):   # not the orchestrator's
-                if retries.again():
-                    return self._send_task(req.task, retries)
-                self.get_logger().error(f"task {req.task.task_id} lost: {retries.gave_up(names.SRV_SUBMIT_TASK)}")
-            elif not res.accepted:
-                self.get_logger().error(f"task refused: {res.message}")
-        self._submitting = None   # answered (or lost): never looked at again
+        elif self._submitting is not None and not self._submitting.result().accepted:
+            self.get_logger().error(f"task refused: {self._submitting.result().message}")
         if not self._to_submit:
             return self._begin_tick()
         if not self.submit.service_is_ready():
@@ -211,11 +205,9 @@ class WorldNode(Node):
                 self.get_logger().error(f"{names.SRV_SUBMIT_TASK} is not available")
                 self._to_submit = []
             return
-        self._send_task(task_msg(self._to_submit.pop(0)), Retries())
-
-    def _send_task(self, task, retries: Retries) -> None:
-        req = self.secure.seal(names.SRV_SUBMIT_TASK, SubmitTask.Request(episode=self.episode, task=task))
-        self._submitting, self._submit_call = self.submit.call_async(req), (req, retries)
+        task = self._to_submit.pop(0)
+        self._submitting = self.submit.call_async(self.secure.seal(
+            names.SRV_SUBMIT_TASK, SubmitTask.Request(episode=self.episode, task=task_msg(task))))
         self._phase_since = time.monotonic()
 
     def _begin_tick(self) -> None:

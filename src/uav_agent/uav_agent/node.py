@@ -41,7 +41,7 @@ from uav_crowd_common.oneshots import OneShots
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
 from uav_crowd_common.secure_node import SecureNode
-from uav_crowd_common.secure_service import Retries
+from uav_crowd_common.secure_service import sealed_replies
 
 
 class AgentNode(Node):
@@ -90,7 +90,8 @@ class AgentNode(Node):
                                  raw=True, event_callbacks=qos.QUIET_SUB)
         self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS, shared.ASSIGNMENTS.callback(self._on_assignments),
                                  qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)
-        self.register_client = self.create_client(RegisterUav, names.SRV_REGISTER_UAV, qos_profile=qos.SERVICE)
+        self.register_client = sealed_replies(self.secure, self.create_client(   # the orchestrator's reply only
+            RegisterUav, names.SRV_REGISTER_UAV, qos_profile=qos.SERVICE), names.SRV_REGISTER_UAV)
         self.plan_client = self.create_client(PlanRoute, names.SRV_PLAN_ROUTE, qos_profile=qos.SERVICE)
         self.get_logger().info(f"UAV agent {self.uav_id}: {self.policy_name} policy, planner {self.planner}, "
                                f"scenario {self.scenario_path or 'paper default'}, seed {self.seed}")
@@ -152,29 +153,25 @@ class AgentNode(Node):
             self.stats["map_mismatches"] += 1
             self.get_logger().error(f"episode {msg.episode}: {why}")
 
-    def _register(self, retries: Optional[Retries] = None) -> None:
-        ep, retries = self.ep, retries or Retries()
+    def _register(self) -> None:
+        ep = self.ep
         if not self.register_client.service_is_ready():
             if "register" not in self._oneshots:  # give up after first_tick_timeout_s of polling
                 self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None))
-            self._after("register_poll", 0.02, lambda: self._register(retries) if ep is self.ep and not ep.registered else None)
+            self._after("register_poll", 0.02, lambda: self._register() if ep is self.ep and not ep.registered else None)
             return
         self._cancel("register_poll")
         req = self.secure.seal(names.SRV_REGISTER_UAV, conv.register_request(
             ep.k, self.uav_id, ep.profile, self.participant.credential.token))
         future = self.register_client.call_async(req)
         self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None, future))
-        future.add_done_callback(lambda f: self._registered(ep, f, req=req, retries=retries))
+        future.add_done_callback(lambda f: self._registered(ep, f))
 
-    def _registered(self, ep: AgentEpisode, future, stale=None, req=None, retries=None) -> None:
+    def _registered(self, ep: AgentEpisode, future, stale=None) -> None:
         if ep is not self.ep or ep.registered:
             return
         self._cancel("register", "register_poll")
         res = future.result() if future is not None and future.done() else None
-        if res is not None and not self.secure.admit_reply(names.SRV_REGISTER_UAV, res, req):
-            if retries.again():   # not the orchestrator's reply (counted): never followed
-                return self._register(retries)
-            res.accepted, res.message = False, retries.gave_up(names.SRV_REGISTER_UAV)
         accepted = res is not None and res.accepted
         why = res.message if res is not None else f"no answer within {self.first_tick_timeout_s} s"
         ep.registered_with(float(res.rep) if accepted else None, why)
