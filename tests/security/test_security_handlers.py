@@ -213,6 +213,7 @@ def test_a_planner_reply_is_always_sealed_even_when_it_refuses(rig):
     nodes, g, _ = rig
     res = nodes["planner"]._on_plan(PlanRoute.Request(), PlanRoute.Response())
     assert not res.success and res.seal.signer == "planner"
+    assert res.message == "refused (unsigned): /planner/plan_route: no seal"   # told why
 
 
 class _Episode:

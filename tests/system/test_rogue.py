@@ -1,8 +1,10 @@
 """A rogue participant cannot change an outcome (issue 14): a process without keys, and one
 holding uav_1's key, spoof every topic, forge ticks, maps and episode ends, replay an earlier
-recording of the same keystore, flood, and serve a second planner. The metrics table equals a
-clean run's of the same seed (the second planner: its routes are refused and counted, the
-agents fall back), every node stays up, and no private key reaches the output or recording."""
+recording of the same keystore, flood, and serve a second planner or orchestrator. The metrics
+table equals a clean run's of the same seed (the second planner: its routes are refused and
+counted, the agents fall back; the second orchestrator: its replies are refused and counted, the
+clients wait for the orchestrator's), every node stays up, the recording holds every node's
+final counters, and no private key reaches the output or recording."""
 from __future__ import annotations
 
 import collections
@@ -148,6 +150,9 @@ def test_a_second_planner_is_never_followed(clean):
     assert "rogue: bogus route served" in text
     refused = [_refused(text, f"uav_{i}") for i in range(2)]
     assert sum(r["unsigned"] for r in refused) > 0, text[-4000:]
+    # each refused reply is a fallback (the policy alone), counted as one
+    fallbacks = re.findall(r"^\[uav_\d\] uav_\d stats: .*planner_fallbacks (\d+)", text, re.M)
+    assert sum(map(int, fallbacks)) == sum(r["unsigned"] for r in refused), (fallbacks, refused)
     assert re.search(r"node 'rogue_planner' is publishing or serving /planner/plan_route", text)
 
 
