@@ -11,6 +11,7 @@ It prints one line per attack kind it carried out, and runs until SIGINT.
 """
 from __future__ import annotations
 
+import collections
 import sys
 import threading
 import time
@@ -133,7 +134,7 @@ class SecondOrchestrator(Node):
 
     def __init__(self, keystore: str):
         super().__init__("rogue_orchestrator")
-        self.stolen, self.served = Guard.of(Keystore(keystore, "uav_1")), 0
+        self.stolen, self.served = Guard.of(Keystore(keystore, "uav_1")), collections.Counter()
         self.create_service(RegisterUav, names.SRV_REGISTER_UAV, self._on_register, qos_profile=qos.SERVICE)
         self.create_service(SubmitTask, names.SRV_SUBMIT_TASK, self._on_submit, qos_profile=qos.SERVICE)
 
@@ -146,7 +147,8 @@ class SecondOrchestrator(Node):
         return self._badly(names.SRV_SUBMIT_TASK, req, res)
 
     def _badly(self, name: str, req, res):
-        how, self.served = self.HOW[self.served % 3], self.served + 1
+        how = self.HOW[self.served[name] % 3]   # each service in turn: its first reply unsigned
+        self.served[name] += 1
         if how != "unsigned":
             signer, seq, sig = self.stolen.seal(name, res, request_digest(req), "serve")
             res.seal = (Seal(signer=signer, seq=seq, signature=sig) if how.startswith("sealed") else
