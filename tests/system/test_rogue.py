@@ -157,8 +157,8 @@ def test_a_second_planner_is_never_followed(clean):
 
 
 def test_a_second_orchestrator_is_never_followed(clean):
-    """Its replies to registrations and tasks (unsigned, uav_1's, forged) come first and are
-    refused and counted; each client waits for the orchestrator's reply to the same request."""
+    """Its replies to registrations and tasks (unsigned, uav_1's, forged) are refused and counted
+    where they come first (mostly: it answers at once); each client waits for the orchestrator's."""
     keystore, _, clean_text, _ = clean
     text = _with_rogue(clean, "orchestrator", "orchestrator", keystore)
     for name in ("/orchestrator/register_uav", "/orchestrator/submit_task"):
