@@ -1,7 +1,8 @@
 """Signed service replies (issue 14, item 3): the orchestrator seals its RegisterUav and
-SubmitTask replies, bound to their request; a request refused by its field limits is told the
-limit; and a client (the agent's registration, the world's task submission) never follows a
-reply its server did not seal, whichever comes first: it counts it and waits for the server's."""
+SubmitTask replies, bound to their request, and answers a request sent again alike, with no
+second effect; a request refused by its field limits is told the limit; and a client (the
+agent's registration, the world's task submission) never follows a reply its server did not
+seal, whichever comes first: it counts it, asks again and waits for the server's."""
 from __future__ import annotations
 
 import collections
@@ -18,7 +19,7 @@ from sim_world.conversions import grid_map_to_msg, task_msg
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import default_scenario
 from uav_agent import conversions as conv
-from uav_crowd_common import names, qos
+from uav_crowd_common import names, qos, secure_service
 from uav_crowd_common.secure_node import request_digest
 from uav_crowd_common.security.keystore import KEYSTORE_ENV
 from uav_crowd_msgs.msg import GridMap, Seal
@@ -86,7 +87,7 @@ def _refusals(node) -> collections.Counter:
     return collections.Counter({r: n for r, n in node.secure.guard.counts.items() if n})
 
 
-def test_a_registration_reply_is_sealed_for_its_request_only(rig):
+def test_a_registration_reply_is_sealed_for_its_request_and_asking_again_has_no_second_effect(rig):
     nodes, g, _ = rig
     orch, agent = nodes["orchestrator"], nodes["uav_0"]
     req = _register_request(g, agent)
@@ -98,6 +99,11 @@ def test_a_registration_reply_is_sealed_for_its_request_only(rig):
     assert not agent.secure.admit_reply(names.SRV_REGISTER_UAV, res, other)   # bound to its request
     assert agent.secure.admit_reply(names.SRV_REGISTER_UAV, res, req)
     assert _refusals(agent) - before == {"bad_signature": 1}
+    registered, rejected = set(orch.orch.registry.uavs), sum(orch.rejections.values())
+    again = _answer(orch, names.SRV_REGISTER_UAV, _register_request(g, agent), RegisterUav.Response())
+    assert (again.accepted, again.rep, again.message) == (True, res.rep, res.message)   # not "already registered"
+    assert again.seal.seq > res.seal.seq
+    assert set(orch.orch.registry.uavs) == registered and sum(orch.rejections.values()) == rejected
     replay = _answer(orch, names.SRV_REGISTER_UAV, req, RegisterUav.Response())   # the same request again
     assert not replay.accepted and replay.seal.signer == "orchestrator"
     assert replay.message.startswith("refused (replayed): /orchestrator/register_uav: seq "), replay.message
@@ -110,6 +116,9 @@ def test_a_task_reply_is_sealed_and_a_task_outside_its_limits_is_told_the_limit(
     res = _answer(orch, names.SRV_SUBMIT_TASK, req, SubmitTask.Response())
     assert res.accepted and res.task_id == req.task.task_id and res.seal.signer == "orchestrator"
     assert world.secure.admit_reply(names.SRV_SUBMIT_TASK, res, req)
+    again = _answer(orch, names.SRV_SUBMIT_TASK, sealed(g["world"], names.SRV_SUBMIT_TASK, SubmitTask.Request(
+        episode=0, task=task_msg(SPEC.tasks[0]))), SubmitTask.Response())
+    assert again.accepted and again.message == res.message   # not "duplicate task id"
     far = SubmitTask.Request(episode=0, task=task_msg(SPEC.tasks[1]))
     far.task.goal.x = SPEC.grid.size + 3   # off this episode's map
     refused = _answer(orch, names.SRV_SUBMIT_TASK, sealed(g["world"], names.SRV_SUBMIT_TASK, far),
@@ -156,8 +165,9 @@ def _slow_server(context, g, delay_s: float):
 @pytest.mark.parametrize("how,orchestrator_too", [(how, True) for how in BAD] + [("unsigned", False)])
 def test_an_agent_is_registered_only_by_the_reply_the_orchestrator_sealed(rig, spin_until, monkeypatch, how,
                                                                           orchestrator_too):
-    """A second server answers first (`how`): its reply is counted and never followed; the
-    orchestrator's, later, registers the agent; without it, the registration fails in time."""
+    """A second server answers first (`how`): its replies are counted and never followed (the
+    agent asks again, RESENDS times); the orchestrator's, later, registers the agent; without it,
+    the registration fails in time."""
     from uav_agent.core.agent_core import AgentEpisode
 
     nodes, g, executor = rig
@@ -187,7 +197,10 @@ def test_an_agent_is_registered_only_by_the_reply_the_orchestrator_sealed(rig, s
         close()
         probe.destroy_service(service)
         probe.destroy_publisher(pub)
-    assert _refusals(agent) - before == {BAD[how]: 1}
+    refused = _refusals(agent) - before
+    assert set(refused) == {BAD[how]} and 1 <= refused[BAD[how]] <= 1 + secure_service.RESENDS, refused
+    if not orchestrator_too:   # the request and each re-send: one refused reply each
+        assert refused[BAD[how]] == 1 + secure_service.RESENDS
     added = collections.Counter(agent.stats) - stats
     if orchestrator_too:
         assert added["registrations"] == 1 and not added["registration_failures"] and agent.ep.rep == 0.5
@@ -198,20 +211,25 @@ def test_an_agent_is_registered_only_by_the_reply_the_orchestrator_sealed(rig, s
 
 def test_the_world_takes_a_task_reply_only_from_the_orchestrator_whichever_comes_first(rig):
     """The world's client as rclpy's executor drives it: each reply to the request's sequence
-    goes to get_pending_request(seq).set_result; only the orchestrator's completes the call."""
+    goes to get_pending_request(seq).set_result; only the orchestrator's completes the call, and
+    each refused one sends the request again (sealed anew), RESENDS times at most."""
     nodes, g, _ = rig
     world = nodes["world"]
     req = world.secure.seal(names.SRV_SUBMIT_TASK, SubmitTask.Request(episode=0, task=task_msg(SPEC.tasks[2])))
     future = world.submit.call_async(req)
     seq = next(s for s, f in world.submit._pending_requests.items() if f is future)
-    for how, reason in BAD.items():
+    first = req.seal.seq
+    for sent, (how, reason) in enumerate(list(BAD.items()) * 2, start=1):
         before = _refusals(world)
         res = SubmitTask.Response(accepted=True, message="queued by the rogue", task_id="task_rogue")
         world.submit.get_pending_request(seq).set_result(_bad_reply(names.SRV_SUBMIT_TASK, res, req, how, g))
         assert not future.done() and _refusals(world) - before == {reason: 1}
+        assert len(world.submit._pending_requests) == 1 + min(sent, secure_service.RESENDS)
+    assert req.seal.seq > first   # sent again under a new seal, its fields the same
     res = SubmitTask.Response(accepted=True, message="queued", task_id=req.task.task_id)
     world.submit.get_pending_request(seq).set_result(sealed(g["orchestrator"], names.SRV_SUBMIT_TASK, res,
                                                             request_digest(req)))
     assert future.done() and future.result().message == "queued"
+    assert not world.submit._pending_requests   # the re-sends are no longer waited for
     with pytest.raises(KeyError):   # answered: a later reply finds no request
         world.submit.get_pending_request(seq)

@@ -161,8 +161,8 @@ def test_a_second_orchestrator_is_never_followed(clean):
     where they come first (mostly: it answers at once); each client waits for the orchestrator's."""
     keystore, _, clean_text, _ = clean
     text = _with_rogue(clean, "orchestrator", "orchestrator", keystore)
-    for name in ("/orchestrator/register_uav", "/orchestrator/submit_task"):
-        assert f"rogue: {name} reply served unsigned" in text, text[-4000:]
+    # (the world's tasks reach it; an agent may find the orchestrator before it, and register)
+    assert "rogue: /orchestrator/submit_task reply served unsigned" in text, text[-4000:]
     assert _table(text) == _table(clean_text)
     refused = [_refused(text, n) for n in ("world", "uav_0", "uav_1")]
     assert sum(r[k] for r in refused for k in ("unsigned", "not_permitted", "bad_signature")) > 0, refused
