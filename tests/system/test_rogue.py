@@ -134,12 +134,18 @@ def test_a_rogue_without_keys_or_with_a_uav_key_changes_no_outcome(clean):
     assert world["out_of_range"] > 0, world
     columns = _refusal_columns(text)   # the metrics table counts them too, one column per reason
     assert list(columns) == list(REASONS) and sum(columns["unsigned"]) > 0, columns
-    # and so does the recording: every node's last counters there are the final ones it printed
-    # (the world closes the recording once each node has sent its last change, its own last)
+    # and so does the recording: the last counters there of each node of the world's launch are
+    # the final ones it printed (the world closes the recording once each node has sent its last
+    # change, its own last); the agents' launch outlives the recording, so for them a prefix (a
+    # rogue they find late, at their last graph look, is counted after it closed)
     recorded = _recorded_refusals(str(d / "attacked.mcap"))
     assert recorded["world"]["unsigned"] > 0 and {"world", "orchestrator", "uav_0", "uav_1"} <= set(recorded)
     for node, counts in recorded.items():
-        assert {r: n for r, n in counts.items() if n} == dict(_refused(text, node)), (node, counts)
+        final = _refused(text, node)
+        if node.startswith("uav_"):
+            assert all(n <= final[reason] for reason, n in counts.items()), (node, counts, final)
+        else:
+            assert {r: n for r, n in counts.items() if n} == dict(final), (node, counts, final)
     assert orch["unsigned"] > 0 and orch["bad_signature"] > 0 and orch["foreign_endpoint"] > 0, orch
     assert _refused(text, "uav_0")["unsigned"] > 0, text[-3000:]
     assert re.search(r"node 'rogue' is publishing or serving", text)
