@@ -1,8 +1,10 @@
 """A rogue participant cannot change an outcome (issue 14): a process without keys, and one
 holding uav_1's key, spoof every topic, forge ticks, maps and episode ends, replay an earlier
-recording of the same keystore, flood, and serve a second planner. The metrics table equals a
-clean run's of the same seed (the second planner: its routes are refused and counted, the
-agents fall back), every node stays up, and no private key reaches the output or recording."""
+recording of the same keystore, flood, and serve a second planner or orchestrator. The metrics
+table equals a clean run's of the same seed (the second planner: its routes are refused and
+counted, the agents fall back; the second orchestrator: its replies are refused and counted, the
+clients wait for the orchestrator's), every node stays up, the recording holds every node's
+final counters, and no private key reaches the output or recording."""
 from __future__ import annotations
 
 import collections
@@ -132,13 +134,18 @@ def test_a_rogue_without_keys_or_with_a_uav_key_changes_no_outcome(clean):
     assert world["out_of_range"] > 0, world
     columns = _refusal_columns(text)   # the metrics table counts them too, one column per reason
     assert list(columns) == list(REASONS) and sum(columns["unsigned"]) > 0, columns
-    # and so does the recording: the recorder's own node's (each node publishes its counters once
-    # a second, so another node's last second may fall after the recording closed: a prefix)
+    # and so does the recording: the last counters there of each node of the world's launch are
+    # the final ones it printed (the world closes the recording once each node has sent its last
+    # change, its own last); the agents' launch outlives the recording, so for them a prefix (a
+    # rogue they find late, at their last graph look, is counted after it closed)
     recorded = _recorded_refusals(str(d / "attacked.mcap"))
-    assert recorded["world"]["unsigned"] > 0, recorded
+    assert recorded["world"]["unsigned"] > 0 and {"world", "orchestrator", "uav_0", "uav_1"} <= set(recorded)
     for node, counts in recorded.items():
         final = _refused(text, node)
-        assert all(n <= final[reason] for reason, n in counts.items()), (node, counts, final)
+        if node.startswith("uav_"):
+            assert all(n <= final[reason] for reason, n in counts.items()), (node, counts, final)
+        else:
+            assert {r: n for r, n in counts.items() if n} == dict(final), (node, counts, final)
     assert orch["unsigned"] > 0 and orch["bad_signature"] > 0 and orch["foreign_endpoint"] > 0, orch
     assert _refused(text, "uav_0")["unsigned"] > 0, text[-3000:]
     assert re.search(r"node 'rogue' is publishing or serving", text)
@@ -149,21 +156,37 @@ def test_a_second_planner_is_never_followed(clean):
     assert "rogue: bogus route served" in text
     refused = [_refused(text, f"uav_{i}") for i in range(2)]
     assert sum(r["unsigned"] for r in refused) > 0, text[-4000:]
+    # each refused reply is a fallback (the policy alone), counted as one
+    fallbacks = re.findall(r"^\[uav_\d\] uav_\d stats: .*planner_fallbacks (\d+)", text, re.M)
+    assert sum(map(int, fallbacks)) == sum(r["unsigned"] for r in refused), (fallbacks, refused)
     assert re.search(r"node 'rogue_planner' is publishing or serving /planner/plan_route", text)
+
+
+def test_a_second_orchestrator_is_never_followed(clean):
+    """Its replies to registrations and tasks (unsigned, uav_1's, forged) are refused and counted
+    where they come first (mostly: it answers at once); each client waits for the orchestrator's."""
+    keystore, _, clean_text, _ = clean
+    text = _with_rogue(clean, "orchestrator", "orchestrator", keystore)
+    # (the world's tasks reach it; an agent may find the orchestrator before it, and register)
+    assert "rogue: /orchestrator/submit_task reply served unsigned" in text, text[-4000:]
+    assert _table(text) == _table(clean_text)
+    refused = [_refused(text, n) for n in ("world", "uav_0", "uav_1")]
+    assert sum(r[k] for r in refused for k in ("unsigned", "not_permitted", "bad_signature")) > 0, refused
+    assert re.search(r"node 'rogue_orchestrator' is publishing or serving /orchestrator/", text)
+    assert "registration of" not in text and "task refused" not in text and "the task is lost" not in text
 
 
 def test_a_clean_run_refuses_nothing_and_says_so_in_its_table_and_recording(clean):
     _, record, text, _ = clean
     columns = _refusal_columns(text)
     assert list(columns) == list(REASONS) and len(columns["unsigned"]) == 3, columns
-    # the one refusal of a clean run: counters a node published before the world's guard was
-    # made (a late world gets them from the topic's history, sealed before it started: stale)
-    refused = re.findall(r"refused \((\w+)\): (\S+):", text)
-    assert all(r == "stale" and name == REFUSALS for r, name in refused), refused
-    assert sum(columns["stale"]) == len(refused) and all(
-        sum(counts) == 0 for r, counts in columns.items() if r != "stale"), columns
+    # not even counters a node sent before the world started (sealed before the world's guard:
+    # stale): each node sends its counters again, sealed anew, once the world listens
+    assert not re.findall(r"refused \((\w+)\): (\S+):", text)
+    assert all(sum(counts) == 0 for counts in columns.values()), columns
     recorded = _recorded_refusals(record)
-    assert recorded and all(n == 0 for c in recorded.values() for r, n in c.items() if r != "stale"), recorded
+    assert {"world", "orchestrator", "planner", "uav_0", "uav_1"} <= set(recorded), recorded
+    assert all(n == 0 for c in recorded.values() for n in c.values()), recorded
 
 
 def test_no_private_key_reaches_the_output_or_the_recording(clean):

@@ -31,7 +31,9 @@ from uav_crowd_common.graph import REPORT_EVERY_S, missing_endpoints, missing_pe
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.refusal_columns import fleet_totals, per_episode, with_refusals
 from uav_crowd_common.runtime import run_nodes
-from uav_crowd_common.secure_node import RefusalBoard, SecureNode
+from uav_crowd_common.secure_node import COUNTERS_SENT_WITHIN_S, RefusalBoard, SecureNode
+from uav_crowd_common.secure_service import sealed_replies
+from uav_crowd_common.security.policy import REFUSALS
 
 
 SETTLE_S = 0.5  # after the world sees every endpoint, time for the peers to match each other
@@ -77,7 +79,8 @@ class WorldNode(Node):
                                  self._taken(names.ORCH_ASSIGNMENTS, AssignmentArray, self._on_assignments),
                                  qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)
         self.create_subscription(EpisodeMetrics, names.ORCH_METRICS, self._on_metrics, qos.EPISODE_RESULTS)
-        self.submit = self.create_client(SubmitTask, names.SRV_SUBMIT_TASK, qos_profile=qos.SERVICE)
+        self.submit = sealed_replies(self.secure, self.create_client(   # the orchestrator's reply only
+            SubmitTask, names.SRV_SUBMIT_TASK, qos_profile=qos.SERVICE), names.SRV_SUBMIT_TASK)
         self.metrics: list[EpisodeMetrics] = []
         self._refused = []   # fleet-wide refusal totals at each episode's metrics
         self.stepper = None
@@ -124,6 +127,8 @@ class WorldNode(Node):
             self._step()
         elif self._phase == "tick" and self.stepper.tick == 0:
             self._report_first_tick()
+        elif self._phase == "closing" and self._waited() >= COUNTERS_SENT_WITHIN_S:
+            self._finish(self.exit_code)
         elif self._phase == "metrics" and (len(self.metrics) > self._episodes_done
                                            or self._waited() >= self.tick_timeout_s * 5):
             if len(self.metrics) <= self._episodes_done:
@@ -281,6 +286,8 @@ class WorldNode(Node):
             print(self.refusals.table(), flush=True)
             if self.recorder is not None:
                 print(f"recording: {self.record}", flush=True)
+            if self.recorder is not None and self.secure.enabled:   # every node's last counters recorded
+                return self._enter("closing")
             return self._finish(self.exit_code)
         self._start_episode()
 
@@ -318,6 +325,8 @@ class WorldNode(Node):
 
     def close(self) -> None:
         if self.recorder is not None:
+            if self.secure.enabled:   # its own last counters (its executor has stopped: no publish)
+                self.recorder.write_last(REFUSALS, self.secure.counters())
             self.recorder.stop()
             self.recorder.writer.close()
             for line in self.recorder.report():

@@ -41,6 +41,7 @@ from uav_crowd_common.oneshots import OneShots
 from uav_crowd_common.params import declare_all
 from uav_crowd_common.runtime import run_nodes
 from uav_crowd_common.secure_node import SecureNode
+from uav_crowd_common.secure_service import sealed_replies
 
 
 class AgentNode(Node):
@@ -89,7 +90,8 @@ class AgentNode(Node):
                                  raw=True, event_callbacks=qos.QUIET_SUB)
         self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS, shared.ASSIGNMENTS.callback(self._on_assignments),
                                  qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)
-        self.register_client = self.create_client(RegisterUav, names.SRV_REGISTER_UAV, qos_profile=qos.SERVICE)
+        self.register_client = sealed_replies(self.secure, self.create_client(   # the orchestrator's reply only
+            RegisterUav, names.SRV_REGISTER_UAV, qos_profile=qos.SERVICE), names.SRV_REGISTER_UAV)
         self.plan_client = self.create_client(PlanRoute, names.SRV_PLAN_ROUTE, qos_profile=qos.SERVICE)
         self.get_logger().info(f"UAV agent {self.uav_id}: {self.policy_name} policy, planner {self.planner}, "
                                f"scenario {self.scenario_path or 'paper default'}, seed {self.seed}")
@@ -283,10 +285,12 @@ class AgentNode(Node):
         self._plan_future = None
         self._cancel("plan")
         res = None if future.cancelled() else future.result()
-        trusted = res is not None and self.secure.admit_reply(names.SRV_PLAN_ROUTE, res, req)
-        route = conv.route_of(res) if trusted else None   # an unsigned route is never flown
-        go = self.ep.on_route(token, route, "request cancelled" if res is None else
-                              res.message if trusted else "reply refused (not signed by the planner)")
+        if res is not None and not self.secure.admit_reply(names.SRV_PLAN_ROUTE, res, req):
+            # a route the planner did not seal is never flown: the policy alone (a fallback)
+            go = self.ep.route_failed(token, "reply refused (not sealed by the planner)")
+        else:
+            go = self.ep.on_route(token, None if res is None else conv.route_of(res),
+                                  "request cancelled" if res is None else res.message)
         self._drain()
         if go:
             self._act()
