@@ -3,7 +3,9 @@
 Ids in sim_world.registration.ENV_IDS ("UavCrowd-Nav-v0" A8, "UavCrowd-Nav4-v0" A4 in the
 edge_context mode; "UavCrowd-NavLocal-v0", "UavCrowd-NavLocal4-v0" in the local mode),
 registered on `import sim_world`. Observation: the obs_mode's float32 vector in [-1, 1]
-(ObservationSpec(obs_mode, obs_radius).obs_dim); reward: reward.step_reward.
+(ObservationSpec(obs_mode, obs_radius).obs_dim); reward: reward.step_reward, with the
+potential-based shaping on the BFS distance when reward_weights.shaping > 0 (as the
+project's trainer, uav_agent.core.envs.TrainEnv, pays it; the field is one BFS per episode).
 terminated: reached the region, terminal crash, out of energy or dropped out;
 truncated: T_max reached first. reset(seed=s) sets the scenario seed and episode 0; a reset
 without a seed moves to the next episode of the same seed.
@@ -17,7 +19,7 @@ from .batch import BatchWorld
 from .config import ScenarioConfig
 from .observation import ObservationSpec, observe, observer_for
 from .render import rgb_array
-from .reward import RewardWeights, step_reward
+from .reward import RewardWeights, potential_distance, step_reward
 from .scenario import sample_episode
 from .scenario_io import default_scenario
 
@@ -69,12 +71,19 @@ class UavNavEnv(gym.Env):
 
     def step(self, action):
         w = self.world
+        d0 = self._potential() if self.weights.shaping else None
         info = w.step(np.array([[int(action)]], dtype=np.int64))
-        reward = float(step_reward(info, self.weights)[0, 0])
+        d1 = self._potential() if self.weights.shaping else None
+        reward = float(step_reward(info, self.weights, d0, d1)[0, 0])
         self._trail.append(w.positions[0, 0].copy())
         terminated = bool(w.arrived[0, 0] or not w.alive[0, 0])
         truncated = bool(info.timeout[0]) and not terminated
         return self._obs(), reward, terminated, truncated, info_dict(info, w, 0, 0)
+
+    def _potential(self) -> np.ndarray:
+        """(1, 1) capped BFS distance of the UAV's cell to its target (the shaping's input)."""
+        r, c = self.world.positions[0, 0]
+        return potential_distance(self.world.distance_fields()[:, :, r, c], self.config.grid_size)
 
     def render(self):
         if self.render_mode != "rgb_array" or self.world is None:

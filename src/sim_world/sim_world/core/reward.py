@@ -57,6 +57,12 @@ def step_reward(info, weights: RewardWeights = RewardWeights(), dist_before=None
     return (r * acted).astype(np.float32)
 
 
+def potential_distance(d, grid_size: int) -> np.ndarray:
+    """BFS distances as the shaping potential reads them: capped at 4 G, so an unreachable
+    cell never gives an UNREACHABLE-sized potential (one rule for every trainer)."""
+    return np.minimum(np.asarray(d, dtype=np.float64), 4 * grid_size)
+
+
 def geodesic_distance(world) -> np.ndarray:
     """(B, N) BFS distance of each UAV's cell to its target (input of the shaping term)."""
     d = world.distance_fields()

@@ -25,7 +25,7 @@ from sim_world.core.batch import BatchWorld
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.distance import distance_fields
 from sim_world.core.observation import ObservationSpec, build_observations, observer_for
-from sim_world.core.reward import RewardWeights, step_reward
+from sim_world.core.reward import RewardWeights, potential_distance, step_reward
 from sim_world.core.scenario import FixedMap, sample_episode
 
 # The run's reward weights (Table 2 asks for them): the paper's four terms plus
@@ -109,8 +109,7 @@ class TrainEnv:
 
     def _geodesic(self) -> np.ndarray:
         pos = self.world.positions
-        d = self.fields[self.idx[:, None], pos[..., 0], pos[..., 1]].astype(np.float64)
-        return np.minimum(d, 4 * self.G)  # never UNREACHABLE-sized potentials
+        return potential_distance(self.fields[self.idx[:, None], pos[..., 0], pos[..., 1]], self.G)
 
     @property
     def obs_dim(self) -> int:
