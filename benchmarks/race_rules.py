@@ -76,7 +76,24 @@ ZOO_DQN = {"entry": "dqn.yml LunarLander-v3 / Acrobot-v1 (tuned)", "learning_rat
            "train_freq": 4, "gradient_steps": -1, "exploration_fraction": 0.12, "exploration_final_eps": 0.1}
 
 
-def sb3_hyperparameters(algo: str, n_envs: int, hidden, total_timesteps: int) -> dict:
+def parse_changes(items) -> dict:
+    """["dqn.gradient_steps=4", ...] -> {"dqn": {"gradient_steps": 4}}: JSON values, else text."""
+    import json
+
+    out = {"ppo": {}, "dqn": {}}
+    for item in items:
+        name, sep, value = item.partition("=")
+        algo, dot, key = name.partition(".")
+        if not sep or not dot or not key or algo not in out:
+            raise ValueError(f"must be ppo.KEY=VALUE or dqn.KEY=VALUE, got {item!r}")
+        try:
+            out[algo][key] = json.loads(value)
+        except ValueError:
+            out[algo][key] = value
+    return out
+
+
+def sb3_hyperparameters(algo: str, n_envs: int, hidden, total_timesteps: int, changes: dict | None = None) -> dict:
     """The zoo entry adapted to the race: n_envs = ours; the network = ours (hidden sizes,
     tanh actor-critic / relu Q-net, where the zoo has SB3's 64x64 or 256x256 defaults);
     PPO's minibatch scaled with n_envs so an epoch keeps the zoo's minibatch count
@@ -95,5 +112,9 @@ def sb3_hyperparameters(algo: str, n_envs: int, hidden, total_timesteps: int) ->
         net = {"net_arch": list(hidden), "activation": "relu"}
     else:
         raise ValueError(f"algo: must be 'ppo' or 'dqn', got {algo!r}")
-    return {"zoo_entry": zoo["entry"], "n_envs": int(n_envs), "normalize": bool(zoo.get("normalize", False)),
+    unknown = sorted(set(changes or {}) - set(hp))
+    if unknown:
+        raise ValueError(f"changes: {unknown} are not hyperparameters of the {algo} entry ({sorted(hp)})")
+    hp.update(changes or {})
+    return {"zoo_entry": zoo["entry"], "changed": dict(changes or {}), "n_envs": int(n_envs), "normalize": bool(zoo.get("normalize", False)),
             "total_timesteps": int(total_timesteps), "hyperparameters": hp, "policy": net}

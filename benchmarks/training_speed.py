@@ -148,11 +148,11 @@ def _sb3_model(algo: str, cfg: dict, vec_env: str):
     return model, norm
 
 
-def calibrate_sb3(algo: str, n_envs: int, hidden, vec_env: str, seconds: float) -> tuple:
+def calibrate_sb3(algo: str, n_envs: int, hidden, vec_env: str, seconds: float, changes: dict) -> tuple:
     """(steps, seconds) of a short SB3 run past its first update: its rate, for total_timesteps."""
     from stable_baselines3.common.callbacks import BaseCallback
 
-    model, _ = _sb3_model(algo, rules.sb3_hyperparameters(algo, n_envs, hidden, 10**9), vec_env)
+    model, _ = _sb3_model(algo, rules.sb3_hyperparameters(algo, n_envs, hidden, 10**9, changes), vec_env)
     t0 = time.perf_counter()
 
     class Enough(BaseCallback):
@@ -200,10 +200,16 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="30 s per run, 3 s calibration")
     p.add_argument("--algos", nargs="+", choices=("ppo", "dqn"), default=["ppo", "dqn"])
     p.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy", help="SB3's VecEnv class")
+    p.add_argument("--sb3", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="change a hyperparameter of SB3's zoo entry, e.g. dqn.gradient_steps=4 (sensitivity runs; recorded in the output)")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     if not a.budget > 0:
         p.error(f"--budget: must be > 0 seconds, got {a.budget}")
+    try:
+        changes = rules.parse_changes(a.sb3)
+    except ValueError as err:
+        p.error(f"--sb3: {err}")
     budget, calib_s = (30.0, 3.0) if a.quick else (a.budget, min(10.0, 0.05 * a.budget))
     torch.set_num_threads(1)
     # the first torch optimizer imports torch._dynamo (~1 s, once per process): paid here, off
@@ -219,9 +225,10 @@ def main(argv=None) -> int:
     table = []
     for algo in a.algos:
         ours_cfg = shipped_config(algo)
-        steps, secs = calibrate_sb3(algo, ours_cfg["n_envs"], ours_cfg["hidden"], a.vec_env, calib_s)
+        steps, secs = calibrate_sb3(algo, ours_cfg["n_envs"], ours_cfg["hidden"], a.vec_env, calib_s, changes[algo])
         cfg = rules.sb3_hyperparameters(algo, ours_cfg["n_envs"], ours_cfg["hidden"],
-                                        rules.timesteps_for_budget(steps, secs, budget, ours_cfg["n_envs"]))
+                                        rules.timesteps_for_budget(steps, secs, budget, ours_cfg["n_envs"]),
+                                        changes[algo])
         print(f"sb3 {algo} config (calibration: {steps} steps in {secs:.1f} s): {json.dumps(cfg)}")
         runs = {}
         for side in ("ours", "sb3"):

@@ -100,3 +100,14 @@ def test_the_gym_env_pays_the_trainers_reward(shaping):
             episodes += 1
             np.testing.assert_array_equal(gym_env.reset(seed=7)[0], obs_o[0])
     assert episodes >= 1
+
+
+def test_sb3_changes_name_the_algorithm_and_a_key_of_its_entry():
+    changes = rules.parse_changes(["dqn.gradient_steps=4", "ppo.n_steps=32"])
+    assert changes == {"ppo": {"n_steps": 32}, "dqn": {"gradient_steps": 4}}
+    cfg = rules.sb3_hyperparameters("dqn", 16, (128, 128), 1000, changes["dqn"])
+    assert cfg["hyperparameters"]["gradient_steps"] == 4 and cfg["changed"] == {"gradient_steps": 4}
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        rules.parse_changes(["gradient_steps=4"])
+    with pytest.raises(ValueError, match="n_steps"):
+        rules.sb3_hyperparameters("dqn", 16, (128,), 1000, {"n_steps": 8})
