@@ -118,3 +118,14 @@ def sb3_hyperparameters(algo: str, n_envs: int, hidden, total_timesteps: int, ch
     hp.update(changes or {})
     return {"zoo_entry": zoo["entry"], "changed": dict(changes or {}), "n_envs": int(n_envs), "normalize": bool(zoo.get("normalize", False)),
             "total_timesteps": int(total_timesteps), "hyperparameters": hp, "policy": net}
+
+
+def speedups_at(sb3_curve: list, ours_curve: list, levels) -> dict:
+    """{level: SB3's time to it / ours} for each level both reached (None where SB3 did,
+    ours not; left out where SB3 never did): the whole curve, not the best point alone."""
+    out = {}
+    for level in levels:
+        t_sb3, t_ours = time_to(sb3_curve, level), time_to(ours_curve, level)
+        if t_sb3 is not None:
+            out[level] = None if t_ours is None else round(t_sb3 / max(t_ours, 1e-9), 2)
+    return out

@@ -27,7 +27,8 @@ max(0.5 s, 10 % of the time so far)) fly the greedy policy on the same 100 valid
 a check with success 1.0 (race_rules.should_stop).
 speedup_vs_sb3 = SB3's time to its best held-out success / ours to that same success
 (race_rules.speedup; null when ours never reaches it). Target >= 5.
-Last line JSON: speedup_vs_sb3 {ppo, dqn}, level, sb3_s_to_best, ours_s_to_level, best and
+Last line JSON: speedup_vs_sb3 {ppo, dqn}, level, sb3_s_to_best, ours_s_to_level, speedup_at
+(the same ratio at successes 0.5 ... 0.98: race_rules.speedups_at), best and
 time to best per side, steps, budget_s, sb3 configs, versions.
 """
 from __future__ import annotations
@@ -60,6 +61,7 @@ ACTION_SET = 8
 VAL_MAPS = 100
 FIRST_CHECK = 0.5          # s of training before the first held-out check (both sides)
 SHIPPED = {"ppo": "ppo8_local", "dqn": "dqn8_local"}  # whose JSON config ours trains with
+LEVELS = (0.5, 0.8, 0.9, 0.95, 0.98)   # speedup_at: the race read at these successes too
 
 
 class Clock:
@@ -217,7 +219,7 @@ def main(argv=None) -> int:
     torch.optim.Adam([torch.zeros(1, requires_grad=True)])
     import stable_baselines3
     specs = held_out_specs(training_source(ACTION_SET), VAL_MAPS, VAL_SEED)
-    out = {"speedup_vs_sb3": {}, "level": {}, "sb3_s_to_best": {}, "ours_s_to_level": {},
+    out = {"speedup_vs_sb3": {}, "level": {}, "sb3_s_to_best": {}, "ours_s_to_level": {}, "speedup_at": {},
            "best_success": {}, "s_to_best": {}, "steps": {}, "budget_s": budget, "obs_mode": "local",
            "n_uavs": 1, "val_maps": VAL_MAPS, "val_seed": VAL_SEED, "vec_env": a.vec_env, "sb3_config": {},
            "versions": {"stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__,
@@ -242,13 +244,15 @@ def main(argv=None) -> int:
         out["speedup_vs_sb3"][algo] = None if race["speedup"] is None else round(race["speedup"], 2)
         out["level"][algo], out["sb3_s_to_best"][algo] = race["level"], race["sb3_s"]
         out["ours_s_to_level"][algo] = race["ours_s"]
+        out["speedup_at"][algo] = rules.speedups_at(runs["sb3"]["curve"], runs["ours"]["curve"], LEVELS)
         for side, r in runs.items():
             top, t_top = rules.best(r["curve"])
             out["best_success"][f"{side}_{algo}"], out["s_to_best"][f"{side}_{algo}"] = top, t_top
             out["steps"][f"{side}_{algo}"] = r["steps"]
         out["sb3_config"][algo] = cfg
         print(f"  {algo}: SB3 best {race['level']:.3f} after {race['sb3_s']} s; ours there after "
-              f"{race['ours_s']} s: speedup {out['speedup_vs_sb3'][algo]}x (target >= 5)")
+              f"{race['ours_s']} s: speedup {out['speedup_vs_sb3'][algo]}x (target >= 5); at each level "
+              f"SB3 reached: {out['speedup_at'][algo]}")
     print("| run       | best success | s to best    | train s  | steps      | steps/s  |")
     print("|-----------|--------------|--------------|----------|------------|----------|")
     print("\n".join(table))

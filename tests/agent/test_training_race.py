@@ -111,3 +111,9 @@ def test_sb3_changes_name_the_algorithm_and_a_key_of_its_entry():
         rules.parse_changes(["gradient_steps=4"])
     with pytest.raises(ValueError, match="n_steps"):
         rules.sb3_hyperparameters("dqn", 16, (128,), 1000, {"n_steps": 8})
+
+
+def test_speedups_at_each_level_sb3_reached():
+    sb3 = [(1.0, 0.5), (20.0, 0.8), (60.0, 0.9)]
+    ours = [(1.0, 0.6), (4.0, 0.85)]
+    assert rules.speedups_at(sb3, ours, (0.5, 0.8, 0.9, 0.95)) == {0.5: 1.0, 0.8: 5.0, 0.9: None}
