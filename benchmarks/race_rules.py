@@ -97,7 +97,8 @@ def sb3_hyperparameters(algo: str, n_envs: int, hidden, total_timesteps: int, ch
     """The zoo entry adapted to the race: n_envs = ours; the network = ours (hidden sizes,
     tanh actor-critic / relu Q-net, where the zoo has SB3's 64x64 or 256x256 defaults);
     PPO's minibatch scaled with n_envs so an epoch keeps the zoo's minibatch count
-    (n_steps x n_envs / batch_size = 16); total_timesteps = what the budget allows, so DQN's
+    (n_steps x n_envs / batch_size = 16); DQN's gradient steps per call as at the zoo's one
+    env (train_freq); total_timesteps = what the budget allows, so DQN's
     exploration_fraction is a fraction of the run it really gets. Plain values (no torch)."""
     if algo == "ppo":
         zoo = ZOO_PPO
@@ -109,6 +110,11 @@ def sb3_hyperparameters(algo: str, n_envs: int, hidden, total_timesteps: int, ch
     elif algo == "dqn":
         zoo = ZOO_DQN
         hp = {k: v for k, v in zoo.items() if k != "entry"}
+        # gradient_steps -1 = as many as transitions collected: train_freq per call at the zoo's
+        # one env, but train_freq x n_envs at ours (one update per transition, ~0.3k
+        # transitions/s here). The count per call is kept instead, which SB3 reached success
+        # 1.0 with; `--sb3 dqn.gradient_steps=-1` races the literal entry.
+        hp["gradient_steps"] = hp["train_freq"]
         net = {"net_arch": list(hidden), "activation": "relu"}
     else:
         raise ValueError(f"algo: must be 'ppo' or 'dqn', got {algo!r}")

@@ -15,8 +15,11 @@ a single-agent env, so the race drops the shipped checkpoints' 5 UAVs per map.
         (race_rules.ZOO_PPO: ppo.yml's MiniGrid entries, VecNormalize as their normalize:
         true; race_rules.ZOO_DQN: dqn.yml's LunarLander-v3 / Acrobot-v1), adapted only where
         the race needs it (race_rules.sb3_hyperparameters): as many envs as ours, our
-        network sizes, total_timesteps = SB3's measured rate x the budget (a short
-        calibration run first, off the clock) so DQN's epsilon really decays in the race.
+        network sizes, DQN's gradient steps per call as at the zoo's one env (4; the
+        literal -1 is one update per transition of 16 envs: ~0.3k transitions/s, success
+        0.87-0.93 in 300 s, `--sb3 dqn.gradient_steps=-1`), total_timesteps = SB3's measured
+        rate x the budget (a short calibration run first, off the clock) so DQN's epsilon
+        really decays in the race.
         Its envs are gym.make("UavCrowd-NavLocal-v0") in a DummyVecEnv: on 2 shared cores
         a SubprocVecEnv pays a pickle round trip per env step for an env step of ~0.1 ms
         and has no spare core to gain on (--vec-env subproc to measure it).

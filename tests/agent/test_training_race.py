@@ -47,6 +47,10 @@ def test_dqn_exploration_decays_within_the_sized_run():
     # epsilon reaches its floor after exploration_fraction x total steps, well inside the budget
     assert cfg["total_timesteps"] == total
     assert cfg["hyperparameters"]["exploration_fraction"] * total / 3000.0 < 300.0 * 0.5
+    # the zoo's gradient steps per call at its one env (train_freq), not one per transition of 16 envs
+    assert cfg["hyperparameters"]["gradient_steps"] == cfg["hyperparameters"]["train_freq"] == 4
+    literal = rules.sb3_hyperparameters("dqn", 16, (128, 128), total, {"gradient_steps": -1})
+    assert literal["hyperparameters"]["gradient_steps"] == -1 and literal["changed"] == {"gradient_steps": -1}
 
 
 def test_ppo_keeps_the_zoo_minibatch_count_with_our_env_count():
