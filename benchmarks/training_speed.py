@@ -206,7 +206,7 @@ def main(argv=None) -> int:
     p.add_argument("--algos", nargs="+", choices=("ppo", "dqn"), default=["ppo", "dqn"])
     p.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy", help="SB3's VecEnv class")
     p.add_argument("--sb3", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="change a hyperparameter of SB3's zoo entry, e.g. dqn.gradient_steps=4 (sensitivity runs; recorded in the output)")
+                   help="change a hyperparameter of SB3's zoo entry, e.g. dqn.gradient_steps=-1 (sensitivity runs; recorded in the output)")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     if not a.budget > 0:
