@@ -22,7 +22,8 @@ a single-agent env, so the race drops the shipped checkpoints' 5 UAVs per map.
         really decays in the race.
         Its envs are gym.make("UavCrowd-NavLocal-v0") in a DummyVecEnv: on 2 shared cores
         a SubprocVecEnv pays a pickle round trip per env step for an env step of ~0.1 ms
-        and has no spare core to gain on (--vec-env subproc to measure it).
+        (step + observation at B = 1: ~11k/s) and has no spare core to gain on; not
+        measured here (--vec-env subproc runs it; 128 PPO envs would be 128 processes).
 Both: one torch thread, seed 0, the same wall budget; the clock starts before the envs are
 built (set-up included); held-out checks (race_rules.CheckSchedule: after 0.5 s, then every
 max(0.5 s, 10 % of the time so far)) fly the greedy policy on the same 100 validation maps
