@@ -214,6 +214,8 @@ def main(argv=None) -> int:
         p.error(f"--budget: must be > 0 seconds, got {a.budget}")
     try:
         changes = rules.parse_changes(a.sb3)
+        for algo in changes:   # an unknown key fails here, before any training
+            rules.sb3_hyperparameters(algo, 1, (1,), 1, changes[algo])
     except ValueError as err:
         p.error(f"--sb3: {err}")
     budget, calib_s = (30.0, 3.0) if a.quick else (a.budget, min(10.0, 0.05 * a.budget))
