@@ -1,12 +1,14 @@
 """Guards of a throwaway keystore, one per enclave, on a clock the test moves."""
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from uav_crowd_bringup.keystore_cli import create_system_keystore
 from uav_crowd_common.security import guard as guard_module
 from uav_crowd_common.security.guard import Guard
-from uav_crowd_common.security.keystore import Keystore
+from uav_crowd_common.security.keystore import KEYSTORE_ENV, Keystore
 
 
 class Clock:
@@ -57,3 +59,23 @@ def verifies(monkeypatch):
 
     monkeypatch.setattr(guard_module.keys, "verify", counted)
     return calls
+
+
+def secured_nodes(tmp_path_factory, makers: dict):
+    """(nodes, guards, context): a throwaway keystore, the test's guards of it, and {name:
+    make(context)} made under it (UAV_CROWD_KEYSTORE set while they are made) on a context of
+    this run's test domain."""
+    import rclpy
+
+    from conftest import TEST_DOMAIN_ID
+
+    path = str(tmp_path_factory.mktemp("ks") / "keystore")
+    g = guards(path)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=TEST_DOMAIN_ID)
+    old, os.environ[KEYSTORE_ENV] = os.environ.get(KEYSTORE_ENV), path
+    try:
+        nodes = {name: make(context) for name, make in makers.items()}
+    finally:
+        os.environ.pop(KEYSTORE_ENV) if old is None else os.environ.__setitem__(KEYSTORE_ENV, old)
+    return nodes, g, context

@@ -8,10 +8,8 @@ signed message within every limit is admitted."""
 from __future__ import annotations
 
 import collections
-import os
 
 import pytest
-import rclpy
 from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 from rclpy.parameter import Parameter
 
@@ -22,14 +20,13 @@ from uav_crowd_common import names
 from uav_crowd_common.secure_node import request_digest
 from uav_crowd_common.security.framing import BadField
 from uav_crowd_common.security.guard import NOT_PERMITTED, REASONS, UNSIGNED
-from uav_crowd_common.security.keystore import KEYSTORE_ENV
 from uav_crowd_common.security.policy import REFUSALS
 from uav_crowd_msgs.msg import (AssignmentArray, EpisodeMetrics, GridMap, Seal, SecurityCounters, TaskOutcome,
                                 UavAction, UavStatus, WorldTick)
 from uav_crowd_msgs.srv import PlanRoute, RegisterUav, SubmitTask
 
 from handler_cases import expected, messages
-from security_helpers import guards, sealed
+from security_helpers import sealed, secured_nodes
 
 # no shrinking: a failing example of thousands of items would take minutes to shrink
 SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=list(HealthCheck),
@@ -45,20 +42,11 @@ def rig(tmp_path_factory):
     from planner_node.node import PlannerNode
     from sim_world.node import WorldNode
     from uav_agent.node import AgentNode
-    from conftest import TEST_DOMAIN_ID
-
-    path = str(tmp_path_factory.mktemp("ks") / "keystore")
-    g = guards(path)
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=TEST_DOMAIN_ID)
-    old, os.environ[KEYSTORE_ENV] = os.environ.get(KEYSTORE_ENV), path
-    try:
-        nodes = {"world": WorldNode(context=context), "orchestrator": OrchestratorNode(context=context),
-                 "planner": PlannerNode(context=context, parameter_overrides=[   # a valid request: quick
-                     Parameter("max_time_budget_s", value=0.01)]),
-                 "uav_0": AgentNode(context=context)}
-    finally:
-        os.environ.pop(KEYSTORE_ENV) if old is None else os.environ.__setitem__(KEYSTORE_ENV, old)
+    nodes, g, context = secured_nodes(tmp_path_factory, {
+        "world": lambda c: WorldNode(context=c), "orchestrator": lambda c: OrchestratorNode(context=c),
+        "planner": lambda c: PlannerNode(context=c, parameter_overrides=[   # a valid request: quick
+            Parameter("max_time_budget_s", value=0.01)]),
+        "uav_0": lambda c: AgentNode(context=c)})
     spec = sample_episode(default_scenario(), 0, 0)
     world = nodes["world"]
     world._start_episode()

@@ -6,14 +6,12 @@ seal, whichever comes first: it counts it, asks again and waits for the server's
 from __future__ import annotations
 
 import collections
-import os
 import threading
 import time
 
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.task import Future
 
 from sim_world.conversions import grid_map_to_msg, task_msg
 from sim_world.core.scenario import sample_episode
@@ -21,11 +19,10 @@ from sim_world.core.scenario_io import default_scenario
 from uav_agent import conversions as conv
 from uav_crowd_common import names, qos, secure_service
 from uav_crowd_common.secure_node import request_digest
-from uav_crowd_common.security.keystore import KEYSTORE_ENV
 from uav_crowd_msgs.msg import GridMap, Seal
 from uav_crowd_msgs.srv import RegisterUav, SubmitTask
 
-from security_helpers import guards, sealed
+from security_helpers import sealed, secured_nodes
 
 SPEC = sample_episode(default_scenario(), 0, 0)
 
@@ -37,18 +34,9 @@ def rig(tmp_path_factory):
     from edge_orchestrator.node import OrchestratorNode
     from sim_world.node import WorldNode
     from uav_agent.node import AgentNode
-    from conftest import TEST_DOMAIN_ID
-
-    path = str(tmp_path_factory.mktemp("ks") / "keystore")
-    g = guards(path)
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=TEST_DOMAIN_ID)
-    old, os.environ[KEYSTORE_ENV] = os.environ.get(KEYSTORE_ENV), path
-    try:
-        nodes = {"world": WorldNode(context=context), "orchestrator": OrchestratorNode(context=context),
-                 "uav_0": AgentNode(context=context)}
-    finally:
-        os.environ.pop(KEYSTORE_ENV) if old is None else os.environ.__setitem__(KEYSTORE_ENV, old)
+    nodes, g, context = secured_nodes(tmp_path_factory, {
+        "world": lambda c: WorldNode(context=c), "orchestrator": lambda c: OrchestratorNode(context=c),
+        "uav_0": lambda c: AgentNode(context=c)})
     nodes["probe"] = rclpy.create_node("reply_probe", context=context)
     nodes["orchestrator"]._on_map(sealed(g["world"], names.WORLD_MAP, _map()))
     assert nodes["orchestrator"].ep is not None
