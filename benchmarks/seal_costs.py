@@ -10,7 +10,6 @@ Usage: python benchmarks/seal_costs.py [--uavs 10] [--n 300] [--repeats 5]   (la
 from __future__ import annotations
 
 import argparse
-import array
 import json
 import pathlib
 import statistics
@@ -23,24 +22,18 @@ for _pkg in ("uav_crowd_common", "uav_crowd_bringup"):
     sys.path.insert(0, str(ROOT / "src" / _pkg))
 
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
-from uav_crowd_msgs.msg import (AssignmentArray, Cell, Seal, TaskAssignment, UavAction,  # noqa: E402
+from uav_crowd_msgs.msg import (AssignmentArray, Cell, TaskAssignment, UavAction,  # noqa: E402
                                 UavObservation, WorldTick)
 
 from uav_crowd_bringup.keystore_cli import create_system_keystore  # noqa: E402
 from uav_crowd_common import names  # noqa: E402
+from uav_crowd_common.secure_node import check_seal, seal_with as seal  # noqa: E402
 from uav_crowd_common.security.guard import Guard  # noqa: E402
 from uav_crowd_common.security.keystore import Keystore  # noqa: E402
 
 
-def seal(guard: Guard, name: str, msg):
-    signer, seq, sig, tag_for, tags = guard.seal_tagged(name, msg)
-    msg.seal = Seal(signer=signer, seq=seq, signature=sig, tag_for=tag_for, tags=array.array("B", tags))
-    return msg
-
-
 def check(guard: Guard, name: str, msg) -> None:
-    s = msg.seal
-    refusal = guard.check(name, msg, s.signer, s.seq, s.signature, tag_for=s.tag_for, tag_bytes=s.tags)
+    refusal = check_seal(guard, name, msg)
     if refusal is not None:
         raise SystemExit(f"seal_costs: {name} refused: {refusal.text}")
 

@@ -30,19 +30,16 @@ def guards(path: str, n_uavs: int = 2, clock=None) -> dict:
 
 def sealed(guard: Guard, name: str, msg, bound: bytes = b""):
     """msg sealed as SecureNode.seal does (with a broadcast's per-UAV tags)."""
-    import array
+    from uav_crowd_common.secure_node import seal_with
 
-    from uav_crowd_msgs.msg import Seal
-
-    signer, seq, sig, tag_for, tags = guard.seal_tagged(name, msg, bound)
-    msg.seal = Seal(signer=signer, seq=seq, signature=sig, tag_for=tag_for, tags=array.array("B", tags))
-    return msg
+    return seal_with(guard, name, msg, bound)
 
 
 def check(guard: Guard, name: str, msg, side: str = "publish", bound: bytes = b""):
     """The refusal's reason, None when admitted."""
-    s = msg.seal
-    r = guard.check(name, msg, s.signer, s.seq, s.signature, side, bound, tag_for=s.tag_for, tag_bytes=s.tags)
+    from uav_crowd_common.secure_node import check_seal
+
+    r = check_seal(guard, name, msg, side, bound)
     return None if r is None else r.reason
 
 

@@ -37,6 +37,21 @@ _LIVE = QoSProfile(depth=qos.EPISODE_RESULTS.depth, reliability=qos.EPISODE_RESU
                    durability=DurabilityPolicy.VOLATILE)
 
 
+def seal_with(guard: Guard, name: str, msg, bound: bytes = b"", side: str = PUBLISH):
+    """msg with the Seal `guard` makes for it (in place, a broadcast's per-UAV tags included)."""
+    signer, seq, sig, tag_for, tag_bytes = guard.seal_tagged(name, msg, bound, side)
+    msg.seal = Seal(signer=signer, seq=seq, signature=sig, tag_for=tag_for, tags=array.array("B", tag_bytes))
+    return msg
+
+
+def check_seal(guard: Guard, name: str, msg, side: str = PUBLISH, bound: bytes = b"",
+               fields=None) -> Optional[Refusal]:
+    """guard's verdict on msg under its own Seal (Guard.check)."""
+    s = msg.seal
+    return guard.check(name, msg, s.signer, s.seq, s.signature, side, bound, fields=fields,
+                       tag_for=s.tag_for, tag_bytes=s.tags)
+
+
 def request_digest(req) -> bytes:
     """What a reply's seal also covers: its request (a reply cannot be moved to another)."""
     return hashlib.sha256(canonical(req, finite=False)).digest()
@@ -68,11 +83,7 @@ class SecureNode:
 
     def seal(self, name: str, msg, bound: bytes = b"", side: str = PUBLISH):
         """msg with its seal filled (in place); returned for publish(...)."""
-        if self.guard is not None:
-            signer, seq, sig, tag_for, tag_bytes = self.guard.seal_tagged(name, msg, bound, side)
-            msg.seal = Seal(signer=signer, seq=seq, signature=sig, tag_for=tag_for,
-                            tags=array.array("B", tag_bytes))
-        return msg
+        return msg if self.guard is None else seal_with(self.guard, name, msg, bound, side)
 
     def admit(self, name: str, msg, side: str = PUBLISH, bound: bytes = b"") -> bool:
         """True when msg may have effect; a refusal is counted and logged (bounded)."""
@@ -82,10 +93,8 @@ class SecureNode:
         """admit's decision: None, or the (counted, logged) Refusal with its reason and text."""
         if self.guard is None:
             return self.limits.refused(name, msg, side)
-        s = msg.seal
-        refusal = self.guard.check(name, msg, s.signer, s.seq, s.signature, side, bound,
-                                   fields=lambda: self.limits.refusal(name, msg, side),
-                                   tag_for=s.tag_for, tag_bytes=s.tags)
+        refusal = check_seal(self.guard, name, msg, side, bound,
+                             fields=lambda: self.limits.refusal(name, msg, side))
         if refusal is None:
             self.limits.admitted(name, msg)
             return None
