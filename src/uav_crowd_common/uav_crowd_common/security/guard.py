@@ -166,6 +166,13 @@ class Guard:
             refusal = fields()
         return refusal or self._fresh(name, signer, int(seq), rule, limit=True)
 
+    def _signed(self, name, msg, signer, seq, bound, rule):
+        """The bytes signer's seal covers, or the BAD_FIELD Refusal of msg's encoding."""
+        try:
+            return signed_bytes(signer, int(seq), self._payload(name, msg, bound, rule.finite))
+        except BadField as err:
+            return Refusal(BAD_FIELD, f"{name}: {err}")
+
     def _tag(self, name, msg, signer, seq, bound, rule, tag_for, tag_bytes):
         """_TAG_HOLDS, a Refusal, or None when msg carries no tag for this receiver."""
         me = self.identity.id if self.identity is not None else ""
@@ -176,11 +183,10 @@ class Guard:
         key = (signer, int(seq), bound, rule.finite)
         d = DIGESTS.kept(name, msg, key)
         if d is None:
-            try:
-                payload = self._payload(name, msg, bound, rule.finite)
-            except BadField as err:
-                return Refusal(BAD_FIELD, f"{name}: {err}")
-            d = tags.digest(signed_bytes(signer, int(seq), payload))
+            data = self._signed(name, msg, signer, seq, bound, rule)
+            if isinstance(data, Refusal):
+                return data
+            d = tags.digest(data)
             DIGESTS.keep(name, msg, key, d)
         if not tags.check(self._tag_keys[signer], me, tag_for, tag_bytes, d):
             return Refusal(BAD_SIGNATURE, f"{name}: the tag of {signer} for {me} does not verify")
@@ -194,11 +200,9 @@ class Guard:
             verdict = (signer, int(seq), signature, bound, rule.finite, self._public_hex[signer])
             if VERDICTS.holds(name, msg, verdict):
                 return None
-        try:
-            payload = self._payload(name, msg, bound, rule.finite)
-        except BadField as err:
-            return Refusal(BAD_FIELD, f"{name}: {err}")
-        data = signed_bytes(signer, int(seq), payload)
+        data = self._signed(name, msg, signer, seq, bound, rule)
+        if isinstance(data, Refusal):
+            return data
         if by_mac:
             key = self._mac_keys.get(signer)
             if key is None:
