@@ -9,6 +9,12 @@ import subprocess
 import threading
 import time
 
+# A launch compared with the runner must lose nothing, however loaded the machine: the
+# runner's planner always answers, so the agents wait for a route up to 30 s, and the world
+# and the orchestrator wait for a tick's messages longer than that.
+TICK_WAIT = ("--param", "all:tick_timeout_s=40.0", "--param", "all:first_tick_timeout_s=60.0")
+PATIENT = ("--param", "all:planner_timeout_s=30", *TICK_WAIT)   # a launch with the agents
+
 
 def alive(pid: int) -> bool:
     """Running; a zombie its parent has not reaped yet counts as gone."""

@@ -10,6 +10,7 @@ import sys
 import pytest
 
 from edge_orchestrator.conversions import metrics_from_msg
+from launched import PATIENT
 from edge_orchestrator.core.credentials import CredentialAuthority
 from edge_orchestrator.core.enrolment import secret_from
 from edge_orchestrator.core.ledger import Ledger, campaign_genesis, verify
@@ -37,7 +38,7 @@ def _launch(tmp_path, name, scenario, *extra, ok=True):
     cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", str(N_UAVS),
            "--seed", str(SEED), "--scenario", str(scenario), "--domain-id", str(TEST_DOMAIN_ID),
            "--record", str(tmp_path / f"{name}.mcap"), "--no-viz",
-           "--param", "all:planner_timeout_s=30", *extra]   # the runner's planner always answers
+           *PATIENT, *extra]
     try:
         run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     except subprocess.TimeoutExpired as err:

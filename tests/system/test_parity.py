@@ -8,6 +8,7 @@ import sys
 import pytest
 
 from edge_orchestrator.conversions import metrics_from_msg
+from launched import PATIENT
 from sim_world.core.scenario_io import resolve_scenarios, save_scenario
 from sim_world.recording.replay import iter_messages
 from uav_crowd_common import names
@@ -34,9 +35,7 @@ def launch_system(tmp_path, domain_id, method, seed, scenario=None, n_uavs=N_UAV
     bag = tmp_path / f"{method}-{seed}.mcap"
     cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", str(n_uavs), *extra,
            "--episodes", str(EPISODES), "--seed", str(seed), "--method", method,
-           "--domain-id", str(domain_id), "--record", str(bag),
-           # the runner's planner always answers: so must the node, even on a loaded machine
-           "--param", "all:planner_timeout_s=30"]
+           "--domain-id", str(domain_id), "--record", str(bag), *PATIENT]
     if scenario:
         cmd += ["--scenario", str(scenario)]
     try:

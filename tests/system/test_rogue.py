@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from launched import Launched
+from launched import PATIENT, TICK_WAIT, Launched
 from uav_crowd_bringup.keystore_cli import create_system_keystore
 from uav_crowd_common.refusal_columns import SEPARATOR
 from uav_crowd_common.security.guard import REASONS
@@ -24,7 +24,6 @@ HERE = os.path.dirname(__file__)
 # the planner always answers (as in the parity tests): an outcome then depends on what the
 # messages say, not on how long a loaded machine takes to plan
 ARGS = ("--uavs", "2", "--episodes", "3", "--seed", "5", "--no-viz")
-PLANNER_WAIT = ("--param", "all:planner_timeout_s=30")   # for a launch with the agents
 
 
 def _launch(keystore: str, record: str, *extra: str) -> Launched:
@@ -95,7 +94,7 @@ def clean(tmp_path_factory):
     d = tmp_path_factory.mktemp("rogue")
     keystore = str(d / "keystore")
     create_system_keystore(keystore, 2)
-    text = _finish(_launch(keystore, str(d / "clean.mcap"), *PLANNER_WAIT))
+    text = _finish(_launch(keystore, str(d / "clean.mcap"), *PATIENT))
     return keystore, str(d / "clean.mcap"), text, d
 
 
@@ -108,9 +107,10 @@ def _with_rogue(clean, name: str, *rogue_args: str) -> str:
     infra = agents = None
     try:
         assert rogue.until(lambda: rogue.find("^rogue: up"), 30.0), rogue.text()
-        infra = _launch(keystore, str(d / f"{name}.mcap"), "--force", "--nodes", "world,orchestrator,planner")
+        infra = _launch(keystore, str(d / f"{name}.mcap"), "--force", "--nodes", "world,orchestrator,planner",
+                        *TICK_WAIT)
         assert rogue.until(lambda: rogue.find("^rogue: sees "), 30.0), rogue.text() + infra.text()
-        agents = _launch(keystore, str(d / f"{name}-agents.mcap"), "--nodes", "agents", *PLANNER_WAIT)
+        agents = _launch(keystore, str(d / f"{name}-agents.mcap"), "--nodes", "agents", *PATIENT)
         text = _finish(infra)
         agents.stop()   # agents of a split launch wait for more episodes until stopped
         text += "\n" + agents.text()

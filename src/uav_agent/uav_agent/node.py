@@ -43,6 +43,8 @@ from uav_crowd_common.runtime import run_nodes
 from uav_crowd_common.secure_node import SecureNode
 from uav_crowd_common.secure_service import sealed_replies
 
+REGISTER_AGAIN_S = 2.0   # a registration unanswered this long is sent again
+
 
 class AgentNode(Node):
     def __init__(self, node_name: str = "uav_0", **kwargs):
@@ -76,6 +78,7 @@ class AgentNode(Node):
         self._fields: dict = {}    # BFS distance fields of this episode's map, by goal
         self._early: list = []     # WorldTicks of an episode whose map has not come yet
         self._queue: list = []     # WorldTicks that came before the registration answer
+        self._register_calls: list = []   # this episode's registration requests (futures)
         self._early_assignments: dict = {}   # tick -> AssignmentArray that came before its tick
         self._tick_msg = None      # the WorldTick being answered
         self._oneshots = OneShots(self, Clock(clock_type=ClockType.STEADY_TIME))
@@ -138,6 +141,7 @@ class AgentNode(Node):
             self.ep.pending = None
             self._drain()
         self._cancel("assignments", "register", "register_poll")
+        self._forget_registrations()
         planner = None if self.planner == "none" else self.planner
         self.ep = AgentEpisode(spec, self.uav_index, self.participant, self.lookahead, planner, self.stats,
                                map_version=int(msg.version), takeoff=self.takeoff)
@@ -154,20 +158,31 @@ class AgentNode(Node):
             self.get_logger().error(f"episode {msg.episode}: {why}")
 
     def _register(self) -> None:
+        """Register, giving up after first_tick_timeout_s; a request still unanswered after
+        REGISTER_AGAIN_S goes out again (the orchestrator answers it alike): it may have gone
+        to another server only, one that matched first and whose replies are refused."""
         ep = self.ep
+        again = lambda: self._register() if ep is self.ep and not ep.registered else None  # noqa: E731
+        if "register" not in self._oneshots:
+            self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None))
         if not self.register_client.service_is_ready():
-            if "register" not in self._oneshots:  # give up after first_tick_timeout_s of polling
-                self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None))
-            self._after("register_poll", 0.02, lambda: self._register() if ep is self.ep and not ep.registered else None)
+            self._after("register_poll", 0.02, again)
             return
-        self._cancel("register_poll")
         req = self.secure.seal(names.SRV_REGISTER_UAV, conv.register_request(
             ep.k, self.uav_id, ep.profile, self.participant.credential.token))
         future = self.register_client.call_async(req)
-        self._after("register", self.first_tick_timeout_s, lambda: self._registered(ep, None, future))
+        self._register_calls.append(future)
         future.add_done_callback(lambda f: self._registered(ep, f))
+        self._after("register_poll", REGISTER_AGAIN_S, again)
 
-    def _registered(self, ep: AgentEpisode, future, stale=None) -> None:
+    def _forget_registrations(self) -> None:
+        """Drop the registration requests still pending (those sent again, an old episode's)."""
+        for call in self._register_calls:
+            if not call.done():
+                self.register_client.remove_pending_request(call)
+        self._register_calls = []
+
+    def _registered(self, ep: AgentEpisode, future) -> None:
         if ep is not self.ep or ep.registered:
             return
         self._cancel("register", "register_poll")
@@ -175,8 +190,7 @@ class AgentNode(Node):
         accepted = res is not None and res.accepted
         why = res.message if res is not None else f"no answer within {self.first_tick_timeout_s} s"
         ep.registered_with(float(res.rep) if accepted else None, why)
-        if not accepted and stale is not None:
-            self.register_client.remove_pending_request(stale)
+        self._forget_registrations()
         self._drain()
         queued, self._queue = self._queue, []
         for msg in queued:
