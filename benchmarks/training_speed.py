@@ -65,6 +65,10 @@ ACTION_SET = 8
 VAL_MAPS = 100
 FIRST_CHECK = 0.5          # s of training before the first held-out check (both sides)
 SHIPPED = {"ppo": "ppo8_local", "dqn": "dqn8_local"}  # whose JSON config ours trains with
+# ours' changes to that config, tuned as SB3's zoo entries are: 8 PPO epochs per rollout, picked
+# by `python benchmarks/trainer_sweep.py ppo.epochs 4 8 12` on its own tuning maps (seed
+# TUNE_SEED, never the race's VAL_SEED maps; figures in docs/policies.md)
+OURS_TUNED = {"ppo": {"epochs": 8}, "dqn": {}}
 LEVELS = (0.5, 0.8, 0.9, 0.95, 0.98)   # speedup_at: the race read at these successes too
 
 
@@ -96,17 +100,22 @@ class Clock:
         return rules.should_stop(self.train_s(), self.budget, self.curve[-1][1] if self.curve else None)
 
 
-def shipped_config(algo: str) -> dict:
-    """Ours' hyperparameters as the shipped local checkpoint recorded them (1 UAV per map here)."""
+def shipped_config(algo: str, changes: dict | None = None) -> dict:
+    """Ours' hyperparameters as the shipped local checkpoint recorded them (1 UAV per map here),
+    with `changes` (OURS_TUNED, or --ours) applied; an unknown key is a ValueError."""
     hp = json.loads((CHECKPOINT_DIR / f"{SHIPPED[algo]}.json").read_text())["hyperparameters"]
     cfg = {k: (tuple(v) if k == "hidden" else v) for k, v in hp.items() if k not in ("seed", "extra")}
+    for key, value in (changes or {}).items():
+        if key not in cfg:
+            raise ValueError(f"{algo}.{key}: not a hyperparameter of ours (one of {', '.join(sorted(cfg))})")
+        cfg[key] = tuple(value) if key == "hidden" else value
     if algo == "dqn":
         cfg["log_every"] = 256   # when the callback runs, not what is learned
     return cfg
 
 
-def run_ours(algo: str, specs, budget: float, bar) -> dict:
-    cfg = shipped_config(algo)
+def run_ours(algo: str, specs, budget: float, bar, changes: dict) -> dict:
+    cfg = shipped_config(algo, changes)
     meta = {"algo": algo, "action_set": ACTION_SET, **ObservationSpec(cfg["obs_mode"], cfg["obs_radius"]).to_meta(),
             "hidden": list(cfg["hidden"]), "activation": cfg["activation"]}
     steps = cfg.pop("total_steps")
@@ -116,7 +125,7 @@ def run_ours(algo: str, specs, budget: float, bar) -> dict:
                          stop=lambda row, net: clock.stop(), **cfg)
     clock.check(policy_from_network(net, meta), specs, force=True)
     return {"curve": clock.curve, "train_s": clock.train_s(), "steps": int(hist[-1]["steps"]),
-            "config": {**cfg, "hidden": list(cfg["hidden"]), "total_steps": steps}}
+            "config": {**cfg, "hidden": list(cfg["hidden"]), "total_steps": steps}, "changed": changes}
 
 
 class SB3Policy:
@@ -208,6 +217,10 @@ def main(argv=None) -> int:
     p.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy", help="SB3's VecEnv class")
     p.add_argument("--sb3", nargs="*", default=[], metavar="KEY=VALUE",
                    help="change a hyperparameter of SB3's zoo entry, e.g. dqn.gradient_steps=-1 (sensitivity runs; recorded in the output)")
+    p.add_argument("--ours", nargs="*", default=None, metavar="KEY=VALUE",
+                   help="ours' changes to the shipped config, e.g. ppo.epochs=4 (default: OURS_TUNED, "
+                        f"{' '.join(f'{a}.{k}={v}' for a, c in OURS_TUNED.items() for k, v in c.items())}; "
+                        "`--ours` alone: the shipped config as it is)")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     if not a.budget > 0:
@@ -218,6 +231,12 @@ def main(argv=None) -> int:
             rules.sb3_hyperparameters(algo, 1, (1,), 1, changes[algo])
     except ValueError as err:
         p.error(f"--sb3: {err}")
+    try:
+        ours = OURS_TUNED if a.ours is None else rules.parse_changes(a.ours)
+        for algo in a.algos:
+            shipped_config(algo, ours[algo])
+    except ValueError as err:
+        p.error(f"--ours: {err}")
     budget, calib_s = (30.0, 3.0) if a.quick else (a.budget, min(10.0, 0.05 * a.budget))
     torch.set_num_threads(1)
     # the first torch optimizer imports torch._dynamo (~1 s, once per process): paid here, off
@@ -227,12 +246,12 @@ def main(argv=None) -> int:
     specs = held_out_specs(training_source(ACTION_SET), VAL_MAPS, VAL_SEED)
     out = {"speedup_vs_sb3": {}, "level": {}, "sb3_s_to_best": {}, "ours_s_to_level": {}, "speedup_at": {},
            "best_success": {}, "s_to_best": {}, "steps": {}, "budget_s": budget, "obs_mode": "local",
-           "n_uavs": 1, "val_maps": VAL_MAPS, "val_seed": VAL_SEED, "vec_env": a.vec_env, "sb3_config": {},
+           "n_uavs": 1, "val_maps": VAL_MAPS, "val_seed": VAL_SEED, "vec_env": a.vec_env, "sb3_config": {}, "ours_config": {},
            "versions": {"stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__,
                         "gymnasium": gym.__version__, "python": platform.python_version()}}
     table = []
     for algo in a.algos:
-        ours_cfg = shipped_config(algo)
+        ours_cfg = shipped_config(algo, ours[algo])
         steps, secs = calibrate_sb3(algo, ours_cfg["n_envs"], ours_cfg["hidden"], a.vec_env, calib_s, changes[algo])
         cfg = rules.sb3_hyperparameters(algo, ours_cfg["n_envs"], ours_cfg["hidden"],
                                         rules.timesteps_for_budget(steps, secs, budget, ours_cfg["n_envs"]),
@@ -241,10 +260,11 @@ def main(argv=None) -> int:
         runs = {}
         for side in ("ours", "sb3"):
             with tqdm(total=budget, desc=f"{side} {algo}", unit="s", disable=a.no_progress, leave=False) as bar:
-                runs[side] = (run_ours(algo, specs, budget, bar) if side == "ours"
+                runs[side] = (run_ours(algo, specs, budget, bar, ours[algo]) if side == "ours"
                               else run_sb3(algo, cfg, specs, budget, a.vec_env, bar))
             print(f"{side} {algo}: curve {runs[side]['curve']}")
-        print(f"ours {algo} config ({SHIPPED[algo]}.json, 1 UAV per map): {json.dumps(runs['ours']['config'])}")
+        print(f"ours {algo} config ({SHIPPED[algo]}.json, 1 UAV per map, changed {json.dumps(ours[algo])}): "
+              f"{json.dumps(runs['ours']['config'])}")
         race = rules.speedup(runs["sb3"]["curve"], runs["ours"]["curve"])
         table += [_row(f"ours {algo}", runs["ours"]), _row(f"sb3 {algo}", runs["sb3"])]
         out["speedup_vs_sb3"][algo] = None if race["speedup"] is None else round(race["speedup"], 2)
@@ -256,6 +276,7 @@ def main(argv=None) -> int:
             out["best_success"][f"{side}_{algo}"], out["s_to_best"][f"{side}_{algo}"] = top, t_top
             out["steps"][f"{side}_{algo}"] = r["steps"]
         out["sb3_config"][algo] = cfg
+        out["ours_config"][algo] = {"shipped": SHIPPED[algo], "changed": ours[algo]}
         print(f"  {algo}: SB3 best {race['level']:.3f} after {race['sb3_s']} s; ours there after "
               f"{race['ours_s']} s: speedup {out['speedup_vs_sb3'][algo]}x (target >= 5); at each level "
               f"SB3 reached: {out['speedup_at'][algo]}")

@@ -82,3 +82,31 @@ def test_guided_training_steers_to_the_shortest_routes_waypoint_on_a_family_mix(
     net, hist, meta = train("ppo", mix, steps=4 * 16 * 3 * 2, seed=1, n_envs=4, rollout=16, pool_size=8,
                             hidden=(16, 16), obs_mode="local", guide_lookahead=2)
     assert meta["families"] == ["uniform", "maze"] and meta["hyperparameters"]["guide_lookahead"] == 2
+
+
+def test_team_view_gives_each_uav_its_own_then_its_map_mates_observations():
+    from uav_agent.core.ppo import team_view
+
+    obs = np.arange(2 * 3 * 2, dtype=np.float32).reshape(6, 2)   # 2 maps x 3 UAVs, D = 2
+    view = team_view(obs, 3)
+    assert view.shape == (6, 6)
+    assert view[1].tolist() == [*obs[1], *obs[2], *obs[0]]        # map 0, UAV 1: own, 2, 0
+    assert view[5].tolist() == [*obs[5], *obs[3], *obs[4]]        # map 1, UAV 2: own, 0, 1
+    assert team_view(obs, 1) is obs
+
+
+def test_a_team_critic_reads_the_whole_map_and_its_checkpoint_reloads(tmp_path):
+    from uav_agent.core.policy import load_network
+
+    net, hist, meta = train("ppo", COOP, steps=4 * 16 * 3 * 2, seed=1, n_envs=4, rollout=16, pool_size=8,
+                            hidden=(16, 16), obs_mode="local", obs_radius=2, critic="team")
+    d = local_obs_dim(2)
+    assert net.actor[0].in_features == d and net.critic[0].in_features == 3 * d
+    assert meta["critic_dim"] == 3 * d and meta["hyperparameters"]["critic"] == "team"
+    assert np.isfinite(hist[-1]["value_loss"])
+    save_checkpoint(net, meta, tmp_path, "tiny_team")
+    again, _ = load_network(tmp_path / "tiny_team.pt")
+    assert again.critic[0].in_features == 3 * d
+    assert load_policy(tmp_path / "tiny_team.pt").obs_spec == ObservationSpec("local", 2, 8)   # the actor flies alone
+    with pytest.raises(ValueError, match="^critic: must be one of"):
+        train("ppo", COOP, steps=64, n_envs=4, rollout=16, pool_size=8, hidden=(16, 16), critic="global")

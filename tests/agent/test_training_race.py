@@ -121,3 +121,14 @@ def test_speedups_at_each_level_sb3_reached():
     sb3 = [(1.0, 0.5), (20.0, 0.8), (60.0, 0.9)]
     ours = [(1.0, 0.6), (4.0, 0.85)]
     assert rules.speedups_at(sb3, ours, (0.5, 0.8, 0.9, 0.95)) == {0.5: 1.0, 0.8: 5.0, 0.9: None}
+
+
+def test_ours_config_is_the_shipped_one_with_the_named_changes_only():
+    import training_speed as race
+
+    shipped = race.shipped_config("ppo")
+    tuned = race.shipped_config("ppo", race.OURS_TUNED["ppo"])
+    assert {k for k in shipped if shipped[k] != tuned[k]} == set(race.OURS_TUNED["ppo"])
+    assert race.shipped_config("ppo", {"epochs": 3})["epochs"] == 3
+    with pytest.raises(ValueError, match=r"^ppo\.epoch: not a hyperparameter of ours"):
+        race.shipped_config("ppo", {"epoch": 8})

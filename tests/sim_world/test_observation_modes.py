@@ -107,7 +107,7 @@ def test_spec_dims_meta_and_checker():
 def test_map_tables_compact_when_full_and_stay_exact():
     cfg = ScenarioConfig(grid_size=8, n_uavs=2, obstacle_density=0.2, start_mode="random")
     w = BatchWorld(sample_episodes(cfg, 0, 2))
-    obs = LocalObserver(2)
+    obs = LocalObserver(2, max_tables=0)   # room for B + 64 maps only
     keep = w.specs[1]  # env 1 keeps its first map through every compaction
     for k, spec in enumerate(sample_episodes(cfg, 1, 150)):
         w.reset_envs([0], [spec])
@@ -120,3 +120,16 @@ def test_map_tables_compact_when_full_and_stay_exact():
                                         float(w.energy[b, i]), None, _air(w, b, i), 2)
                 assert np.array_equal(got[b, i], one), (k, b, i)
     assert w.specs[1] is keep
+
+
+def test_a_pool_of_maps_flown_again_is_not_rebuilt():
+    """A trainer cycles through its pool of maps: each map's table is built once, then found."""
+    cfg = ScenarioConfig(grid_size=8, n_uavs=1, obstacle_density=0.2, start_mode="random")
+    w = BatchWorld(sample_episodes(cfg, 0, 2))
+    obs = LocalObserver(2)
+    pool = sample_episodes(cfg, 1, 120)   # more maps than B + 64
+    for _ in range(2):
+        for spec in pool:
+            w.reset_envs([0], [spec])
+            obs(w)
+    assert len(obs._keys) == len({s.grid.obstacles.tobytes() for s in pool} | {w.specs[1].grid.obstacles.tobytes()})

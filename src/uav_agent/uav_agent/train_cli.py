@@ -130,12 +130,17 @@ def main(argv=None) -> int:
                         "waypoint this many cells ahead (0: always the task goal)")
     p.add_argument("--guide-share", type=float, default=0.5)
     p.add_argument("--hidden", type=int, nargs="+", default=None, help="hidden layer sizes (default 64 64)")
+    p.add_argument("--critic", choices=("local", "team"), default=None,
+                   help="ppo: the critic reads the UAV's own o_t (local, the default) or every UAV "
+                        "of its map (team: MAPPO's centralized critic)")
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--force", action="store_true", help="replace a checkpoint of the same name in --out")
     add_debug(p)
     a = p.parse_args(argv)
     if not 0 <= a.seed <= 999_999:
         p.error(f"--seed: must be in 0..999999 (training seeds), got {a.seed}")
+    if a.critic and a.algo != "ppo":
+        p.error(f"--critic: a PPO setting (DQN has no critic), got --algo {a.algo}")
     return guarded("train", lambda: _run(a), a.debug)
 
 
@@ -159,7 +164,8 @@ def _run(a) -> int:
                      a.steps, a.seed, a.eval_maps, a.quiet, pool_size=a.pool_size,
                      obs_mode=a.obs_mode, obs_radius=a.obs_radius,
                      **({"guide_lookahead": a.guide_lookahead, "guide_share": a.guide_share} if a.guide_lookahead else {}),
-                     **({"n_envs": a.n_envs} if a.n_envs else {}), **({"hidden": tuple(a.hidden)} if a.hidden else {}))
+                     **({"n_envs": a.n_envs} if a.n_envs else {}), **({"hidden": tuple(a.hidden)} if a.hidden else {}),
+                     **({"critic": a.critic} if a.critic else {}))
     print(json.dumps({"name": meta["name"], "steps": meta["steps"],
                       "wall_s": round(meta["wall_s"], 1), "held_out": meta.get("held_out")}))
     return 0

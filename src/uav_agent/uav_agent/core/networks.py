@@ -27,12 +27,14 @@ def mlp(in_dim: int, hidden: tuple, out_dim: int, activation: str = "tanh",
 
 
 class ActorCritic(nn.Module):
-    """PPO: separate actor (logits over the action set) and critic (state value) MLPs."""
+    """PPO: separate actor (logits over the action set) and critic (state value) MLPs. The
+    critic may read more than the actor (critic_dim: MAPPO's team view, ppo.team_view)."""
 
-    def __init__(self, obs_dim: int, n_actions: int, hidden=(64, 64), activation: str = "tanh"):
+    def __init__(self, obs_dim: int, n_actions: int, hidden=(64, 64), activation: str = "tanh",
+                 critic_dim: int | None = None):
         super().__init__()
         self.actor = mlp(obs_dim, hidden, n_actions, activation, out_gain=0.01)
-        self.critic = mlp(obs_dim, hidden, 1, activation, out_gain=1.0)
+        self.critic = mlp(critic_dim or obs_dim, hidden, 1, activation, out_gain=1.0)
 
     def value(self, obs: torch.Tensor) -> torch.Tensor:
         return self.critic(obs).squeeze(-1)
@@ -56,9 +58,10 @@ class QNetwork(nn.Module):
 HEADS = {"ppo": "actor", "dqn": "q"}
 
 
-def build_network(algo: str, obs_dim: int, n_actions: int, hidden, activation: str) -> nn.Module:
+def build_network(algo: str, obs_dim: int, n_actions: int, hidden, activation: str,
+                  critic_dim: int | None = None) -> nn.Module:
     if algo == "ppo":
-        return ActorCritic(obs_dim, n_actions, tuple(hidden), activation)
+        return ActorCritic(obs_dim, n_actions, tuple(hidden), activation, critic_dim)
     if algo == "dqn":
         return QNetwork(obs_dim, n_actions, tuple(hidden), activation)
     raise ValueError(f"algo: must be 'ppo' or 'dqn', got {algo!r}")

@@ -152,7 +152,7 @@ def load_network(name_or_path):
     pt = _resolve(name_or_path)
     meta = _meta(pt)
     net = build_network(meta["algo"], int(meta["obs_dim"]), int(meta["action_set"]),
-                        meta["hidden"], meta["activation"])
+                        meta["hidden"], meta["activation"], meta.get("critic_dim"))
     net.load_state_dict(torch.load(pt, map_location="cpu", weights_only=True))
     return net, meta
 

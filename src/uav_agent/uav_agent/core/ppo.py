@@ -40,12 +40,27 @@ class PPOConfig:
     obs_radius: int | None = None
     guide_lookahead: int = 0        # local mode: steer to the route's waypoint L ahead (envs.TrainEnv)
     guide_share: float = 0.5        # of the episodes, when guide_lookahead > 0
+    critic: str = "local"           # or "team": MAPPO's centralized critic (team_view)
     extra: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         d = asdict(self)
         d["hidden"] = list(self.hidden)
         return d
+
+
+CRITICS = ("local", "team")
+
+
+def team_view(obs: np.ndarray, n_uavs: int) -> np.ndarray:
+    """(S, D) streams, N UAVs per map in a row -> (S, N * D): each UAV's own observation, then
+    its map-mates' in turn (i, i+1, ..., i-1): MAPPO's agent-specific global state, which the
+    centralized critic reads while each actor still reads its own o_t only."""
+    if n_uavs == 1:
+        return obs
+    s, d = obs.shape
+    order = (np.arange(n_uavs)[:, None] + np.arange(n_uavs)[None, :]) % n_uavs
+    return obs.reshape(-1, n_uavs, d)[:, order].reshape(s, n_uavs * d)
 
 
 def gae(rewards, values, dones, last_value, gamma, lam):
@@ -74,10 +89,15 @@ def train_ppo(env_source, cfg: PPOConfig, callback=None, stop=None):
     env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size, pool_start=cfg.pool_start,
                    obs_spec=ObservationSpec(cfg.obs_mode, cfg.obs_radius),
                    guide_lookahead=cfg.guide_lookahead, guide_share=cfg.guide_share)
+    if cfg.critic not in CRITICS:
+        raise ValueError(f"critic: must be one of {CRITICS}, got {cfg.critic!r}")
     S, T, D = env.n_streams, cfg.rollout, env.obs_dim
-    model = ActorCritic(D, env.action_set, cfg.hidden, cfg.activation)
+    team = cfg.critic == "team" and env.N > 1
+    critic_in = (lambda o: team_view(o, env.N)) if team else (lambda o: o)  # noqa: E731
+    model = ActorCritic(D, env.action_set, cfg.hidden, cfg.activation, D * env.N if team else None)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, eps=1e-5)
     obs_buf = np.zeros((T, S, D), np.float32)
+    cobs_buf = np.zeros((T, S, D * env.N), np.float32) if team else obs_buf   # what the critic reads
     act_buf = np.zeros((T, S), np.int64)
     logp_buf, val_buf, rew_buf, done_buf, mask_buf = (np.zeros((T, S), np.float32) for _ in range(5))
     obs = env.reset()
@@ -93,19 +113,23 @@ def train_ppo(env_source, cfg: PPOConfig, callback=None, stop=None):
                 ot = torch.from_numpy(obs)
                 dist = model.dist(ot)
                 a = dist.sample()
-                val_buf[t] = model.value(ot).numpy()
+                cobs = critic_in(obs)
+                val_buf[t] = model.value(torch.from_numpy(cobs)).numpy()
                 logp_buf[t] = dist.log_prob(a).numpy()
             obs_buf[t], act_buf[t] = obs, a.numpy()
+            if team:
+                cobs_buf[t] = cobs
             obs, r, done, mask, _, _, stats = env.step(act_buf[t])
             rew_buf[t], done_buf[t], mask_buf[t] = r, done, mask
             rets += stats.returns.tolist()
             succ += stats.success.tolist()
         steps += int(mask_buf.sum())
         with torch.no_grad():
-            last_v = model.value(torch.from_numpy(obs)).numpy()
+            last_v = model.value(torch.from_numpy(critic_in(obs))).numpy()
         adv, ret = gae(rew_buf, val_buf, done_buf, last_v, cfg.gamma, cfg.gae_lambda)
         keep = mask_buf.reshape(-1) > 0
         b_obs = torch.from_numpy(obs_buf.reshape(-1, D)[keep])
+        b_cobs = torch.from_numpy(cobs_buf.reshape(len(keep), -1)[keep]) if team else b_obs
         b_act = torch.from_numpy(act_buf.reshape(-1)[keep])
         b_logp = torch.from_numpy(logp_buf.reshape(-1)[keep])
         b_adv = torch.from_numpy(adv.reshape(-1)[keep])
@@ -119,7 +143,7 @@ def train_ppo(env_source, cfg: PPOConfig, callback=None, stop=None):
                 ratio = torch.exp(dist.log_prob(b_act[i]) - b_logp[i])
                 a_ = b_adv[i]
                 pg = torch.max(-a_ * ratio, -a_ * ratio.clamp(1 - cfg.clip, 1 + cfg.clip)).mean()
-                v_loss = 0.5 * ((model.value(b_obs[i]) - b_ret[i]) ** 2).mean()
+                v_loss = 0.5 * ((model.value(b_cobs[i]) - b_ret[i]) ** 2).mean()
                 ent = dist.entropy().mean()
                 loss = pg + cfg.vf_coef * v_loss - cfg.ent_coef * ent
                 opt.zero_grad()

@@ -58,6 +58,8 @@ def train(algo: str, source, steps: int | None = None, seed: int = 0, callback=N
             "grid_size": c.grid_size, "obstacle_density": c.obstacle_density, "n_uavs": c.n_uavs,
             "t_max": c.t_max, "scenario": c.to_dict(), **_families(mix), "hyperparameters": cfg.to_dict(),
             "reward": _weights_dict(), "torch": torch.__version__, "python": platform.python_version()}
+    if algo == "ppo" and net.critic[0].in_features != meta["obs_dim"]:   # a team critic (MAPPO)
+        meta["critic_dim"] = net.critic[0].in_features
     return net, hist, meta
 
 

@@ -75,16 +75,17 @@ class LocalObserver:
     copy. Two ways to get the bytes, the same result:
     - tables (while B + 64 map tables fit table_bytes): per distinct map (keyed by its cell
       flags), every cell's static window rows; a step is one row gather plus the few UAV
-      pairs that see each other;
+      pairs that see each other. Up to max_tables are kept (the maps no env flies go first
+      when full), so a trainer's pool of maps is built once, not at every reset;
     - gather (otherwise): one padded code grid (B, G+2R, G+2R) and an offset gather per cell.
     Envs are re-read only when world.map_epoch moved.
     """
 
-    def __init__(self, radius: int = DEFAULT_RADIUS, table_bytes: int = 256 * 2**20):
+    def __init__(self, radius: int = DEFAULT_RADIUS, table_bytes: int = 256 * 2**20, max_tables: int = 2048):
         self.radius = check_radius(radius)
         self.width = 2 * self.radius + 1
         self.obs_dim = local_obs_dim(self.radius)
-        self.table_bytes = int(table_bytes)
+        self.table_bytes, self.max_tables = int(table_bytes), int(max_tables)
         self._shape = None
 
     def _bind(self, world) -> None:
@@ -95,8 +96,9 @@ class LocalObserver:
         self._center = r * w + r
         self._others = ~np.eye(N, dtype=bool)[None]
         self._chan = np.empty((B, N, len(CHANNELS), ww), dtype=np.uint8)
-        self._cap = B + 64
-        self.use_tables = self._cap * g * g * len(CHANNELS) * ww <= self.table_bytes
+        per_map = g * g * len(CHANNELS) * ww
+        self.use_tables = (B + 64) * per_map <= self.table_bytes
+        self._cap = max(B + 64, min(self.max_tables, self.table_bytes // per_map))
         if self.use_tables:
             self._tables = np.empty((self._cap * g * g, len(CHANNELS) * ww), dtype=np.uint8)
             self._slot = np.zeros(B, dtype=np.intp)
