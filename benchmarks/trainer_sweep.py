@@ -1,5 +1,5 @@
-"""Our trainer's sample efficiency per value of one hyperparameter (how training_speed.py's
-OURS_TUNED was picked): transitions and training seconds until the greedy policy first
+"""Our trainer's sample efficiency per value of one hyperparameter (where a change to
+training_speed.py's OURS_TUNED would come from): transitions and training seconds until the greedy policy first
 reaches held-out success 0.9 ... 1.0, on TUNING maps (TUNE_SEED, above MAX_TRAIN_SEED and
 apart from training_speed's VAL_SEED and the evaluation's EVAL_SEED, so the race's maps are
 never tuned on).

@@ -65,10 +65,11 @@ ACTION_SET = 8
 VAL_MAPS = 100
 FIRST_CHECK = 0.5          # s of training before the first held-out check (both sides)
 SHIPPED = {"ppo": "ppo8_local", "dqn": "dqn8_local"}  # whose JSON config ours trains with
-# ours' changes to that config, tuned as SB3's zoo entries are: 8 PPO epochs per rollout, picked
-# by `python benchmarks/trainer_sweep.py ppo.epochs 4 8 12` on its own tuning maps (seed
-# TUNE_SEED, never the race's VAL_SEED maps; figures in docs/policies.md)
-OURS_TUNED = {"ppo": {"epochs": 8}, "dqn": {}}
+# ours' changes to that config by default: none. `benchmarks/trainer_sweep.py ppo.epochs 4 8 12`
+# on its own tuning maps had 8 epochs reach 0.99 after 262k transitions (4: 983k), but one race
+# with `--ours ppo.epochs=8` gave 1.35 against 1.77 / 2.52 shipped: not a change to make on one
+# run each (docs/policies.md)
+OURS_TUNED = {"ppo": {}, "dqn": {}}
 LEVELS = (0.5, 0.8, 0.9, 0.95, 0.98)   # speedup_at: the race read at these successes too
 
 
@@ -218,9 +219,8 @@ def main(argv=None) -> int:
     p.add_argument("--sb3", nargs="*", default=[], metavar="KEY=VALUE",
                    help="change a hyperparameter of SB3's zoo entry, e.g. dqn.gradient_steps=-1 (sensitivity runs; recorded in the output)")
     p.add_argument("--ours", nargs="*", default=None, metavar="KEY=VALUE",
-                   help="ours' changes to the shipped config, e.g. ppo.epochs=4 (default: OURS_TUNED, "
-                        f"{' '.join(f'{a}.{k}={v}' for a, c in OURS_TUNED.items() for k, v in c.items())}; "
-                        "`--ours` alone: the shipped config as it is)")
+                   help="ours' changes to the shipped config, e.g. ppo.epochs=8 (sensitivity runs; recorded "
+                        "in the output; default OURS_TUNED: none)")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     if not a.budget > 0:

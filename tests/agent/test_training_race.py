@@ -127,8 +127,7 @@ def test_ours_config_is_the_shipped_one_with_the_named_changes_only():
     import training_speed as race
 
     shipped = race.shipped_config("ppo")
-    tuned = race.shipped_config("ppo", race.OURS_TUNED["ppo"])
-    assert {k for k in shipped if shipped[k] != tuned[k]} == set(race.OURS_TUNED["ppo"])
-    assert race.shipped_config("ppo", {"epochs": 3})["epochs"] == 3
+    changed = race.shipped_config("ppo", {"epochs": 3})
+    assert {k for k in shipped if shipped[k] != changed[k]} == {"epochs"} and changed["epochs"] == 3
     with pytest.raises(ValueError, match=r"^ppo\.epoch: not a hyperparameter of ours"):
         race.shipped_config("ppo", {"epoch": 8})
