@@ -158,9 +158,10 @@ class AgentNode(Node):
             self.get_logger().error(f"episode {msg.episode}: {why}")
 
     def _register(self) -> None:
-        """Register, giving up after first_tick_timeout_s; a request still unanswered after
-        REGISTER_AGAIN_S goes out again (the orchestrator answers it alike): it may have gone
-        to another server only, one that matched first and whose replies are refused."""
+        """Register, giving up after first_tick_timeout_s. Secured, a request still unanswered
+        after REGISTER_AGAIN_S goes out again (the orchestrator answers a repeated request
+        alike): it may have gone to another server only, one that matched first and whose
+        replies are refused. Unsecured, a second request would be a duplicate registration."""
         ep = self.ep
         again = lambda: self._register() if ep is self.ep and not ep.registered else None  # noqa: E731
         if "register" not in self._oneshots:
@@ -173,7 +174,8 @@ class AgentNode(Node):
         future = self.register_client.call_async(req)
         self._register_calls.append(future)
         future.add_done_callback(lambda f: self._registered(ep, f))
-        self._after("register_poll", REGISTER_AGAIN_S, again)
+        if self.secure.enabled:
+            self._after("register_poll", REGISTER_AGAIN_S, again)
 
     def _forget_registrations(self) -> None:
         """Drop the registration requests still pending (those sent again, an old episode's)."""
