@@ -40,7 +40,7 @@ class ActorCritic(nn.Module):
         return self.critic(obs).squeeze(-1)
 
     def dist(self, obs: torch.Tensor) -> torch.distributions.Categorical:
-        return torch.distributions.Categorical(logits=self.actor(obs))
+        return torch.distributions.Categorical(logits=self.actor(obs), validate_args=False)  # NaN logits still fail in sample()
 
 
 class QNetwork(nn.Module):
