@@ -82,6 +82,8 @@ def train_ppo(env_source, cfg: PPOConfig, callback=None, stop=None):
     success of the episodes finished in it, losses, steps, wall seconds).
     callback(it_row, model) after every iteration; stop(it_row, model) -> True ends early.
     """
+    if cfg.critic not in CRITICS:
+        raise ValueError(f"critic: must be one of {CRITICS}, got {cfg.critic!r}")
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
@@ -89,8 +91,6 @@ def train_ppo(env_source, cfg: PPOConfig, callback=None, stop=None):
     env = TrainEnv(env_source, cfg.n_envs, cfg.seed, cfg.pool_size, pool_start=cfg.pool_start,
                    obs_spec=ObservationSpec(cfg.obs_mode, cfg.obs_radius),
                    guide_lookahead=cfg.guide_lookahead, guide_share=cfg.guide_share)
-    if cfg.critic not in CRITICS:
-        raise ValueError(f"critic: must be one of {CRITICS}, got {cfg.critic!r}")
     S, T, D = env.n_streams, cfg.rollout, env.obs_dim
     team = cfg.critic == "team" and env.N > 1
     critic_in = (lambda o: team_view(o, env.N)) if team else (lambda o: o)  # noqa: E731
