@@ -1,6 +1,6 @@
 """PPO (clipped surrogate, GAE, value loss, entropy bonus, minibatch epochs), CleanRL-style,
 trained on TrainEnv (B parallel envs x N UAVs sharing one network: the cooperative variant
-when N > 1).
+when N > 1; critic "team" gives it MAPPO's centralized critic).
 """
 from __future__ import annotations
 
