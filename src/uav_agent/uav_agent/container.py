@@ -3,7 +3,8 @@
 Each agent is still its own rclpy node (uav_agent.node.AgentNode) with its own name,
 parameters and credentials; what they share is the process, its DDS participant (one per
 context: a fleet of 200 agents in 10 containers is 10 participants for discovery, not 200),
-one interpreter with its imports, and one executor thread. The command line holds one `--ros-args ... --`
+one interpreter with its imports, one executor thread, and one reader each of /world/tick and
+/orchestrator/assignments (uav_agent.fleet_reader). The command line holds one `--ros-args ... --`
 group per agent, each exactly what `agent` alone would get:
 
     agents --ros-args -r __node:=uav_0 -p uav_index:=0 ... -- --ros-args -r __node:=uav_1 ... --
@@ -46,12 +47,13 @@ def node_groups(argv: list[str]) -> tuple[list[str], list[list[str]]]:
     return own, groups
 
 
-def agent_factory(ros_args: list[str]):
-    """An AgentNode made from its own arguments only (not the process's)."""
+def agent_factory(ros_args: list[str], fleet=None):
+    """An AgentNode made from its own arguments only (not the process's), reading the
+    fleet-wide messages through `fleet` (uav_agent.fleet_reader.FleetReader) if given."""
     def make():
         from uav_agent.node import AgentNode
 
-        return AgentNode(cli_args=ros_args, use_global_arguments=False)
+        return AgentNode(cli_args=ros_args, use_global_arguments=False, fleet=fleet)
     return make
 
 
@@ -70,4 +72,7 @@ def main(args: Optional[list[str]] = None) -> None:
         print("agents: error: no agent: give one --ros-args ... -- group per agent node",
               file=sys.stderr, flush=True)
         sys.exit(2)
-    sys.exit(run_nodes([agent_factory(g) for g in groups], args=own))
+    from uav_agent.fleet_reader import FleetReader
+
+    fleet = FleetReader()   # one executor: its agents share one reader per fleet-wide topic
+    sys.exit(run_nodes([agent_factory(g, fleet) for g in groups], args=own))

@@ -31,7 +31,7 @@ from sim_world.conversions import grid_map_from_msg
 from sim_world.core.distance import distance_field
 from sim_world.core.campaign import EpisodeSource
 from sim_world.core.scenario_io import resolve_scenarios
-from uav_agent import conversions as conv, shared
+from uav_agent import conversions as conv, fleet_reader
 from uav_agent.core.agent_core import STATS, AgentEpisode
 from uav_agent.core.policy import fit_spec, load_policy
 from uav_agent.core.takeoff import TakeoffRule
@@ -47,7 +47,7 @@ REGISTER_AGAIN_S = 2.0   # a registration unanswered this long is sent again
 
 
 class AgentNode(Node):
-    def __init__(self, node_name: str = "uav_0", **kwargs):
+    def __init__(self, node_name: str = "uav_0", fleet=None, **kwargs):
         super().__init__(node_name, **kwargs)
         v = declare_all(self, AGENT)
         self.uav_index, self.scenario_path, self.seed, self.n_uavs = (v[k] for k in ("uav_index", "scenario", "seed", "n_uavs"))
@@ -88,11 +88,7 @@ class AgentNode(Node):
         self.pub_outcome = self.create_publisher(TaskOutcome, names.UAV_OUTCOME, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
         self.pub_action = self.create_publisher(UavAction, names.UAV_ACTION, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
         self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP)
-        # the fleet-wide messages: raw, deserialized once per process (uav_agent.shared)
-        self.create_subscription(WorldTick, names.WORLD_TICK, shared.TICKS.callback(self._on_tick), qos.LOCKSTEP,
-                                 raw=True, event_callbacks=qos.QUIET_SUB)
-        self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS, shared.ASSIGNMENTS.callback(self._on_assignments),
-                                 qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)
+        fleet_reader.subscribe(self, fleet)   # WorldTick, AssignmentArray: its own readers or its container's
         self.register_client = sealed_replies(self.secure, self.create_client(   # the orchestrator's reply only
             RegisterUav, names.SRV_REGISTER_UAV, qos_profile=qos.SERVICE), names.SRV_REGISTER_UAV)
         self.plan_client = self.create_client(PlanRoute, names.SRV_PLAN_ROUTE, qos_profile=qos.SERVICE)

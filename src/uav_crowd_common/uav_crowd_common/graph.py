@@ -63,20 +63,46 @@ def missing_endpoints(node, n_uavs: int) -> list[str]:
 
     Node names show up before their endpoints; a message sent before its subscriber is
     matched is lost (volatile QoS), so the world waits for these before its first tick.
-    Observers (the viz node) are not counted: an observer's subscription must not stand in
-    for an agent's that is not matched yet."""
+    The agents of a container share one reader of /world/tick and one of
+    /orchestrator/assignments (uav_agent.fleet_reader), so those readers are counted by DDS
+    participant, not by node, and with no word of the layout (containers may start on their
+    own, elsewhere): each participant holding an agent's /uav/status publisher must hold an
+    agent's reader of both, besides the orchestrator's of the tick and `node`'s (the world's)
+    of the assignments. Only these nodes count: an observer's (the viz node's) subscription must not
+    stand in for an agent's that is not matched yet."""
     from uav_crowd_common import names
 
     def count_subscribers(topic: str) -> int:
         return sum(i.node_name not in OBSERVERS for i in node.get_subscriptions_info_by_topic(topic))
 
-    need = [  # (topic, publishers, subscribers) at least
-        (names.WORLD_TICK, 1, n_uavs + 1), (names.ORCH_ASSIGNMENTS, 1, n_uavs + 1),
-        (names.UAV_STATUS, n_uavs, 1), (names.UAV_OUTCOME, n_uavs, 1), (names.UAV_ACTION, n_uavs, 1)]
-    missing = [f"{topic} ({node.count_publishers(topic)}/{pubs} publishers, "
-               f"{count_subscribers(topic)}/{subs} subscribers)"
-               for topic, pubs, subs in need
-               if node.count_publishers(topic) < pubs or count_subscribers(topic) < subs]
+    missing = [f"{topic} ({node.count_publishers(topic)}/{n_uavs} publishers, {count_subscribers(topic)}/1 subscribers)"
+               for topic in (names.UAV_STATUS, names.UAV_OUTCOME, names.UAV_ACTION)
+               if node.count_publishers(topic) < n_uavs or count_subscribers(topic) < 1]
+    agents = _by_participant(node.get_publishers_info_by_topic(names.UAV_STATUS), n_uavs)
+    for topic, peer in ((names.WORLD_TICK, names.NODE_ORCHESTRATOR), (names.ORCH_ASSIGNMENTS, node.get_name())):
+        readers = node.get_subscriptions_info_by_topic(topic)
+        held = _by_participant(readers, n_uavs)
+        unread = [p for p in agents if p not in held]   # agent participants with no reader of topic
+        peer_in = any(i.node_name == peer for i in readers)
+        if node.count_publishers(topic) < 1 or unread or not peer_in:
+            gone = sorted((a for p in unread for a in agents[p]), key=names.agent_index)
+            shown = ", ".join(gone[:5]) + (", ..." if len(gone) > 5 else "")
+            missing.append(f"{topic} ({node.count_publishers(topic)}/1 publishers; subscribers: {peer}'s "
+                           f"{'in' if peer_in else 'missing'}, {len(agents) - len(unread)}/{len(agents)} "
+                           f"agent participants" + (f" (none for {shown})" if unread else "") + ")")
     if missing:
         _report(node, "waiting for the peers' endpoints: " + "; ".join(missing))
     return missing
+
+
+def _by_participant(endpoints, n_uavs: int) -> dict:
+    """{DDS participant: [agent node names]} of the agents' endpoints among `endpoints`. The
+    first 12 bytes of an endpoint's gid are its participant's GUID prefix (Fast DDS), common
+    to all the endpoints of one context (all of a container's agents)."""
+    from uav_crowd_common import names
+
+    found: dict = {}
+    for info in endpoints:
+        if names.agent_index(info.node_name, n_uavs) is not None:
+            found.setdefault(bytes(info.endpoint_gid[:12]), []).append(info.node_name)
+    return found
