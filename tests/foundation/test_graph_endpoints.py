@@ -68,16 +68,15 @@ def test_a_containers_one_reader_counts_for_its_agents_and_a_reader_missing_else
     rig.node("uav_0", container, publishes=AGENT_PUBLISHES, reads=FLEET_WIDE)
     rig.node("uav_1", container, publishes=AGENT_PUBLISHES)
     rig.node("viz", rig.context(), reads=FLEET_WIDE)   # an observer: its readers stand in for nobody
-    assert _settles(lambda: f"{names.UAV_STATUS} (2/3 publishers, 1/1 subscribers)" in graph.missing_endpoints(world, 3))
-    assert f"{names.WORLD_TICK} (1/1 publishers; subscribers: orchestrator's missing, 1/1 agent participants)" \
-        in graph.missing_endpoints(world, 3)
+    assert _settles(lambda: graph.missing_endpoints(world, 3) == [
+        f"{topic} (2/3 publishers, 1/1 subscribers)" for topic in (names.UAV_STATUS, names.UAV_OUTCOME, names.UAV_ACTION)
+    ] + [f"{names.WORLD_TICK} (1/1 publishers; subscribers: orchestrator's missing, 1/1 agent participants)"])
 
     uav_2 = rig.node("uav_2", rig.context(), publishes=AGENT_PUBLISHES)   # a process of its own, no readers yet
-    assert _settles(lambda: len(graph.missing_endpoints(world, 3)) == 2)
-    assert graph.missing_endpoints(world, 3) == [
+    assert _settles(lambda: graph.missing_endpoints(world, 3) == [
         f"{names.WORLD_TICK} (1/1 publishers; subscribers: orchestrator's missing, 1/2 agent participants "
         "(none for uav_2))",
-        f"{names.ORCH_ASSIGNMENTS} (1/1 publishers; subscribers: world's in, 1/2 agent participants (none for uav_2))"]
+        f"{names.ORCH_ASSIGNMENTS} (1/1 publishers; subscribers: world's in, 1/2 agent participants (none for uav_2))"])
 
     for msg_type, topic in FLEET_WIDE:
         uav_2.create_subscription(msg_type, topic, lambda _m: None, qos.LOCKSTEP)
@@ -98,6 +97,6 @@ def test_an_agent_whose_container_holds_no_reader_is_waited_for(rig):
     container = rig.context()
     for name in ("uav_1", "uav_2"):
         rig.node(name, container, publishes=AGENT_PUBLISHES)
-    assert _settles(lambda: len(graph.missing_endpoints(world, 3)) == 2
-                    and "1/2 agent participants (none for uav_1, uav_2)" in graph.missing_endpoints(world, 3)[0])
-    assert [line.split(" (")[0] for line in graph.missing_endpoints(world, 3)] == [names.WORLD_TICK, names.ORCH_ASSIGNMENTS]
+    assert _settles(lambda: graph.missing_endpoints(world, 3) == [
+        f"{topic} (1/1 publishers; subscribers: {peer}'s in, 1/2 agent participants (none for uav_1, uav_2))"
+        for topic, peer in ((names.WORLD_TICK, "orchestrator"), (names.ORCH_ASSIGNMENTS, "world"))])

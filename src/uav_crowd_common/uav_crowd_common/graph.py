@@ -13,6 +13,7 @@ from uav_crowd_common.names import NODE_VIZ
 REPORT_EVERY_S = 2.0
 _waiting: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # node -> (since, last report)
 OBSERVERS = frozenset({NODE_VIZ})   # nodes that watch the run and take no part in it
+UNNAMED = "_NODE_NAME_UNKNOWN_"   # an endpoint's node, before its participant has said which (rmw)
 
 
 def missing_peers(node, expected: list[str]) -> list[str]:
@@ -78,14 +79,16 @@ def missing_endpoints(node, n_uavs: int) -> list[str]:
     missing = [f"{topic} ({node.count_publishers(topic)}/{n_uavs} publishers, {count_subscribers(topic)}/1 subscribers)"
                for topic in (names.UAV_STATUS, names.UAV_OUTCOME, names.UAV_ACTION)
                if node.count_publishers(topic) < n_uavs or count_subscribers(topic) < 1]
-    agents = _by_participant(node.get_publishers_info_by_topic(names.UAV_STATUS), n_uavs)
+    # a publisher whose node is not known yet may be an agent's: its participant is waited for
+    agents = _by_participant(node.get_publishers_info_by_topic(names.UAV_STATUS), n_uavs, UNNAMED)
     for topic, peer in ((names.WORLD_TICK, names.NODE_ORCHESTRATOR), (names.ORCH_ASSIGNMENTS, node.get_name())):
         readers = node.get_subscriptions_info_by_topic(topic)
         held = _by_participant(readers, n_uavs)
         unread = [p for p in agents if p not in held]   # agent participants with no reader of topic
         peer_in = any(i.node_name == peer for i in readers)
         if node.count_publishers(topic) < 1 or unread or not peer_in:
-            gone = sorted((a for p in unread for a in agents[p]), key=names.agent_index)
+            gone = sorted((a for p in unread for a in agents[p]), key=lambda a: (names.agent_index(a) is None,
+                                                                                  names.agent_index(a) or 0, a))
             shown = ", ".join(gone[:5]) + (", ..." if len(gone) > 5 else "")
             missing.append(f"{topic} ({node.count_publishers(topic)}/1 publishers; subscribers: {peer}'s "
                            f"{'in' if peer_in else 'missing'}, {len(agents) - len(unread)}/{len(agents)} "
@@ -95,14 +98,14 @@ def missing_endpoints(node, n_uavs: int) -> list[str]:
     return missing
 
 
-def _by_participant(endpoints, n_uavs: int) -> dict:
-    """{DDS participant: [agent node names]} of the agents' endpoints among `endpoints`. The
-    first 12 bytes of an endpoint's gid are its participant's GUID prefix (Fast DDS), common
-    to all the endpoints of one context (all of a container's agents)."""
+def _by_participant(endpoints, n_uavs: int, also: str = "") -> dict:
+    """{DDS participant: [agent node names]} of the agents' endpoints among `endpoints` (and
+    of the node named `also`). The first 12 bytes of an endpoint's gid are its participant's
+    GUID prefix (Fast DDS), common to all the endpoints of one context (a container's agents)."""
     from uav_crowd_common import names
 
     found: dict = {}
     for info in endpoints:
-        if names.agent_index(info.node_name, n_uavs) is not None:
+        if names.agent_index(info.node_name, n_uavs) is not None or info.node_name == also:
             found.setdefault(bytes(info.endpoint_gid[:12]), []).append(info.node_name)
     return found
