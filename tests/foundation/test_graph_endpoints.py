@@ -61,15 +61,15 @@ def _settles(predicate, timeout_s=10.0):
 
 def test_a_containers_one_reader_counts_for_its_agents_and_a_reader_missing_elsewhere_is_named(rig):
     world = rig.node("world", rig.context(), publishes=[(WorldTick, names.WORLD_TICK)],
-                  reads=[(AssignmentArray, names.ORCH_ASSIGNMENTS)])
+                     reads=[(AssignmentArray, names.ORCH_ASSIGNMENTS)])
     orch = rig.node("orchestrator", rig.context(), publishes=[(AssignmentArray, names.ORCH_ASSIGNMENTS)],
-                 reads=AGENT_PUBLISHES)
+                    reads=AGENT_PUBLISHES)
     container = rig.context()   # uav_0 and uav_1 in one process: uav_0 holds the readers of both
     rig.node("uav_0", container, publishes=AGENT_PUBLISHES, reads=FLEET_WIDE)
     rig.node("uav_1", container, publishes=AGENT_PUBLISHES)
     rig.node("viz", rig.context(), reads=FLEET_WIDE)   # an observer: its readers stand in for nobody
     assert _settles(lambda: graph.missing_endpoints(world, 3) == [
-        f"{topic} (2/3 publishers, 1/1 subscribers)" for topic in (names.UAV_STATUS, names.UAV_OUTCOME, names.UAV_ACTION)
+        f"{topic} (2/3 publishers, 1/1 subscribers)" for _type, topic in AGENT_PUBLISHES
     ] + [f"{names.WORLD_TICK} (1/1 publishers; subscribers: orchestrator's missing, 1/1 agent participants)"])
 
     uav_2 = rig.node("uav_2", rig.context(), publishes=AGENT_PUBLISHES)   # a process of its own, no readers yet
@@ -90,9 +90,9 @@ def test_an_agent_whose_container_holds_no_reader_is_waited_for(rig):
     """Two agents in one process, neither holding a reader: the other process's reader of
     uav_0 does not count for them."""
     world = rig.node("world", rig.context(), publishes=[(WorldTick, names.WORLD_TICK)],
-                  reads=[(AssignmentArray, names.ORCH_ASSIGNMENTS)])
+                     reads=[(AssignmentArray, names.ORCH_ASSIGNMENTS)])
     rig.node("orchestrator", rig.context(), publishes=[(AssignmentArray, names.ORCH_ASSIGNMENTS)],
-          reads=[*AGENT_PUBLISHES, (WorldTick, names.WORLD_TICK)])
+             reads=[*AGENT_PUBLISHES, (WorldTick, names.WORLD_TICK)])
     rig.node("uav_0", rig.context(), publishes=AGENT_PUBLISHES, reads=FLEET_WIDE)
     container = rig.context()
     for name in ("uav_1", "uav_2"):

@@ -69,8 +69,8 @@ def missing_endpoints(node, n_uavs: int) -> list[str]:
     participant, not by node, and with no word of the layout (containers may start on their
     own, elsewhere): each participant holding an agent's /uav/status publisher must hold an
     agent's reader of both, besides the orchestrator's of the tick and `node`'s (the world's)
-    of the assignments. Only these nodes count: an observer's (the viz node's) subscription must not
-    stand in for an agent's that is not matched yet."""
+    of the assignments. Only these nodes count: an observer's (the viz node's) subscription
+    must not stand in for an agent's that is not matched yet."""
     from uav_crowd_common import names
 
     def count_subscribers(topic: str) -> int:
