@@ -74,7 +74,8 @@ class SecureNode:
             return
         ks = self.keystore
         self.guard = Guard.of(ks)
-        self._pub = node.create_publisher(SecurityCounters, REFUSALS, qos.EPISODE_RESULTS)
+        self._pub = node.create_publisher(SecurityCounters, REFUSALS, qos.EPISODE_RESULTS,
+                                          event_callbacks=qos.QUIET_PUB)   # no waitables in a fleet's wait sets
         node.create_timer(WATCH_PERIOD_S, self._on_timer)
 
     @property
