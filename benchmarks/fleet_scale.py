@@ -44,7 +44,8 @@ def row(n: int, r: dict) -> str:
     return (f"fleet N={n:>3} ({r['processes']} processes, {r['agents_per_process']} agents each): "
             f"start {r['start_s']:.1f} s, idle {idle.get('ticks_per_s') or 0:.1f} ticks/s, busy "
             f"{busy.get('ticks_per_s') or 0:.1f} ticks/s (median {busy.get('median_ms', 0):.0f} ms), "
-            f"CPU {cpu:.0f} ms per tick (start-up included){', LOSS' if r['loss_lines'] else ''}")
+            f"CPU {cpu:.0f} ms per tick (start-up included){', LOSS' if r['loss_lines'] else ''}\n"
+            f"  busy tick intervals, ms (those its ticks/s counts): {[round(g * 1e3) for g in r['busy_gaps']]}")
 
 
 def fleet_figures(fleets: dict, busy_median_n10_ms, fanout10_ms) -> dict:
