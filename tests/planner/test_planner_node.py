@@ -12,7 +12,7 @@ import rclpy
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
 
-import planner_node.node as planner_module
+import planner_node.workers as workers_module
 from planner_node.core.ga import GAParams
 from planner_node.node import PlannerNode
 from sim_world.conversions import grid_map_to_msg
@@ -155,9 +155,13 @@ def test_bad_requests_answered_with_a_reason_and_the_node_stays_up(rig, spin_unt
     assert planner.requests_served == 1 + 2 * len(BAD_REQUESTS)
 
 
+IN_NODE = Parameter("workers", value=0)
+
+
 @pytest.fixture
 def long_ga(monkeypatch):
-    """GA that never converges early, so it runs to its time budget; records when it starts."""
+    """GA that never converges early, so it runs to its time budget; records when it starts.
+    For a planner that plans in its own process (IN_NODE): a worker process would not see the patch."""
     started = threading.Event()
 
     def plan_route(*args, algorithm, **kwargs):
@@ -166,14 +170,14 @@ def long_ga(monkeypatch):
             started.set()
         return real(*args, algorithm=algorithm, **kwargs)
 
-    real = planner_module.plan_route
-    monkeypatch.setattr(planner_module, "plan_route", plan_route)
+    real = workers_module.plan_route
+    monkeypatch.setattr(workers_module, "plan_route", plan_route)
     return started
 
 
 def test_time_budget_capped_by_the_max_time_budget_s_parameter(rig, spin_until, long_ga):
     executor, probe, start_planner, client = rig
-    planner = start_planner(parameter_overrides=[Parameter("max_time_budget_s", value=0.2)])
+    planner = start_planner(parameter_overrides=[Parameter("max_time_budget_s", value=0.2), IN_NODE])
     _pub = _publish_map(probe, _map(version=7))
     assert spin_until(executor, lambda: planner._map is not None, timeout_s=10.0)
     for budget in (30.0, float("inf")):
@@ -189,7 +193,7 @@ def test_time_budget_capped_by_the_max_time_budget_s_parameter(rig, spin_until, 
 
 def test_a_long_plan_does_not_hold_up_a_short_one(rig, spin_until, long_ga):
     executor, probe, start_planner, client = rig
-    planner = start_planner()
+    planner = start_planner(parameter_overrides=[IN_NODE])
     size = 64
     obs = np.zeros((size, size), dtype=bool)
     obs[32, 4:60] = True
@@ -222,3 +226,27 @@ def test_a_burst_of_requests_is_answered_in_full(rig, spin_until):
     assert spin_until(executor, lambda: all(f.done() for f in futures), timeout_s=60.0), \
         f"{sum(not f.done() for f in futures)} of {len(futures)} requests never answered"
     assert all(f.result().success for f in futures)
+
+
+def test_a_worker_plans_the_route_the_node_would_and_a_dead_worker_is_replaced():
+    from planner_node.core.plan import plan_route
+    from planner_node.workers import PlanWorkers
+
+    obs = np.zeros((12, 12), dtype=bool)
+    obs[6, 1:11] = True
+    gm = GridMap(size=12, obstacles=obs, version=1)
+    said = []
+    workers = PlanWorkers(1, said.append)
+    try:
+        for algorithm in ("GA_ACO", "ASTAR"):
+            here = plan_route(gm, (0, 0), (11, 11), algorithm=algorithm, seed=4, time_budget_s=30.0)
+            there = workers.plan(gm, (0, 0), (11, 11), algorithm=algorithm, seed=4, time_budget_s=30.0)
+            assert there.success and there.path == here.path and there.cost == here.cost
+        for process in list(workers._pool._processes.values()):
+            process.kill()
+            process.join()
+        again = workers.plan(gm, (0, 0), (11, 11), algorithm="ASTAR", seed=4)
+        assert again.success and said and "worker died" in said[0]
+        assert workers.plan(gm, (0, 0), (11, 11), algorithm="ASTAR", seed=4).path == again.path
+    finally:
+        workers.close()

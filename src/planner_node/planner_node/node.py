@@ -3,7 +3,8 @@
 The map comes from the world's map topic (transient local). A request names the map
 version it was made for; one made for another version is refused with the reason.
 Requests run on a reentrant callback group of a multi-threaded executor, so a long plan
-does not hold up the others.
+does not hold up the others, and are planned in worker processes (planner_node.workers), so
+a burst of them uses every core.
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from uav_crowd_msgs.srv import PlanRoute
 
 from planner_node.conversions import (ALGORITHM_NAMES, fill_response, request_arguments,
                                       weights_from_request)
-from planner_node.core.plan import plan_route
+from planner_node.workers import PlanWorkers
 from sim_world.conversions import grid_map_from_msg
 from uav_crowd_common import names, qos
 from planner_node.params import PLANNER
@@ -32,7 +33,8 @@ class PlannerNode(Node):
 
     def __init__(self, node_name: str = names.NODE_PLANNER, **kwargs):
         super().__init__(node_name, **kwargs)
-        declare_all(self, PLANNER)
+        v = declare_all(self, PLANNER)
+        self.workers = PlanWorkers(v["workers"], self.get_logger().error)   # a burst of routes on every core
         self._lock = threading.Lock()
         self._map = None
         self._action_set = 8
@@ -97,8 +99,12 @@ class PlannerNode(Node):
         # read per request: a later set_parameters takes effect at once (NaN stays NaN: refused)
         cap = self.get_parameter("max_time_budget_s").value
         args["time_budget_s"] = min(args["time_budget_s"], cap)
-        result = plan_route(grid_map, weights=weights, action_set=action_set, **args)
+        result = self.workers.plan(grid_map, weights=weights, action_set=action_set, **args)
         return fill_response(res, result)
+
+    def destroy_node(self):
+        self.workers.close()
+        return super().destroy_node()
 
 
 
