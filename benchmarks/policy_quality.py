@@ -51,7 +51,7 @@ import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from sim_world.core.scenario_io import family_scenario  # noqa: E402
-from uav_agent.core.evaluation import (DEPARTURE, EVAL_SEED, FAILURES, MAX_TRAIN_SEED, held_out_specs,  # noqa: E402
+from uav_agent.core.evaluation import (DEPARTURE, EVAL_SEED, FAILURES, MAX_TRAIN_SEED, held_out_specs, per_map,  # noqa: E402
                                        run_episodes)
 from uav_agent.core.mission import LOOKAHEAD, STALL  # noqa: E402
 from uav_agent.core.policy import LOCAL_SHIPPED, load_policy  # noqa: E402
@@ -68,13 +68,6 @@ TARGETS = {  # (key, comparison, threshold): the issue's targets
     "success.local.random.rl_ga_aco": (">=", 0.97), "success.local.maze.rl_ga_aco": (">=", 0.95),
     "conflicts_per_step.local.random.rl_ga_aco": ("<=", 0.01), "planner_gain.local.maze": (">=", 0.3),
     "p_planner_gain.local.maze": ("<", 0.01), "rl_vs_greedy.local.random": (">=", 0.05)}
-
-
-def per_map(values: np.ndarray, n_uavs: int, reduce=np.nanmean) -> np.ndarray:
-    """(maps,) per-map statistic of (maps * N,) per-UAV values (NaN-aware)."""
-    v = values.reshape(-1, n_uavs)
-    with np.errstate(all="ignore"):
-        return np.array([reduce(row) if np.isfinite(row).any() else np.nan for row in v])
 
 
 def cell(res: dict, n_uavs: int) -> dict:

@@ -29,7 +29,7 @@ import torch  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from sim_world.core.config import ScenarioConfig  # noqa: E402
-from uav_agent.core.evaluation import EVAL_SEED, evaluate_policy  # noqa: E402
+from uav_agent.core.evaluation import EVAL_SEED, evaluate_policy, per_map  # noqa: E402
 from uav_agent.core.policy import policy_from_network  # noqa: E402
 from uav_agent.core.training import train, training_source  # noqa: E402
 from uav_crowd_eval.stats import paired_permutation_test  # noqa: E402
@@ -38,16 +38,11 @@ CRITICS = ("local", "team")
 N_TEAM = 5
 
 
-def per_map(values: np.ndarray, n_uavs: int) -> np.ndarray:
-    """Per-UAV-episode values -> one mean per map (the unit both critics share)."""
-    return values.reshape(-1, n_uavs).mean(axis=1)
-
-
 def score(net, meta, maps: int) -> dict:
     pol = policy_from_network(net, meta)
     team = evaluate_policy(pol, ScenarioConfig(n_uavs=N_TEAM), n_maps=maps, seed=EVAL_SEED)["per_episode"]
     alone = evaluate_policy(pol, ScenarioConfig(n_uavs=1), n_maps=maps, seed=EVAL_SEED)["per_episode"]
-    conflicts = per_map(team["conflicts"], N_TEAM) / np.maximum(per_map(team["steps"], N_TEAM), 1.0)
+    conflicts = per_map(team["conflicts"], N_TEAM, np.nansum) / np.maximum(per_map(team["steps"], N_TEAM, np.nansum), 1.0)
     return {"success_n5": per_map(team["success"], N_TEAM), "conflicts_per_step_n5": conflicts,
             "success_n1": alone["success"]}
 

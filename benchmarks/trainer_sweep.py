@@ -28,7 +28,6 @@ import race_rules as rules  # noqa: E402
 import torch  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from sim_world.core.observation import ObservationSpec  # noqa: E402
 from uav_agent.core.evaluation import evaluate_policy, held_out_specs  # noqa: E402
 from uav_agent.core.policy import policy_from_network  # noqa: E402
 from uav_agent.core.training import train, training_source  # noqa: E402
@@ -41,8 +40,7 @@ LEVELS = (0.9, 0.95, 0.97, 0.98, 0.99, 1.0)
 def sample_efficiency(algo: str, changes: dict, specs, max_steps: int, bar=None) -> dict:
     cfg = race.shipped_config(algo, changes)
     steps = cfg.pop("total_steps")
-    meta = {"algo": algo, "action_set": race.ACTION_SET, **ObservationSpec(cfg["obs_mode"], cfg["obs_radius"]).to_meta(),
-            "hidden": list(cfg["hidden"]), "activation": cfg["activation"]}
+    meta = race.policy_meta(algo, cfg)
     curve, due, paused, t0 = [], CHECK_EVERY, 0.0, time.perf_counter()
 
     def check(row, net):

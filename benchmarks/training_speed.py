@@ -115,10 +115,15 @@ def shipped_config(algo: str, changes: dict | None = None) -> dict:
     return cfg
 
 
+def policy_meta(algo: str, cfg: dict) -> dict:
+    """What policy_from_network needs to fly ours' network of config cfg at a check."""
+    return {"algo": algo, "action_set": ACTION_SET, **ObservationSpec(cfg["obs_mode"], cfg["obs_radius"]).to_meta(),
+            "hidden": list(cfg["hidden"]), "activation": cfg["activation"]}
+
+
 def run_ours(algo: str, specs, budget: float, bar, changes: dict) -> dict:
     cfg = shipped_config(algo, changes)
-    meta = {"algo": algo, "action_set": ACTION_SET, **ObservationSpec(cfg["obs_mode"], cfg["obs_radius"]).to_meta(),
-            "hidden": list(cfg["hidden"]), "activation": cfg["activation"]}
+    meta = policy_meta(algo, cfg)
     steps = cfg.pop("total_steps")
     clock = Clock(budget, bar)
     net, hist, _ = train(algo, training_source(ACTION_SET), steps=steps, seed=0,

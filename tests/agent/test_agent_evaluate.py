@@ -61,3 +61,14 @@ def test_train_cli_writes_checkpoint_csv_and_png(tmp_path):
     meta = json.loads((tmp_path / "tiny.json").read_text())
     assert meta["algo"] == "ppo" and meta["action_set"] == 4 and meta["grid_size"] == 8
     assert load_policy(tmp_path / "tiny.pt").act(np.zeros(32, np.float32)) in range(4)
+
+
+def test_per_map_reduces_each_maps_uavs_and_keeps_an_all_nan_map_nan():
+    import numpy as np
+
+    from uav_agent.core.evaluation import per_map
+
+    v = np.array([1.0, 0.0, np.nan, np.nan, 2.0, np.nan])   # 3 maps x 2 UAVs
+    got = per_map(v, 2)
+    assert got[0] == 0.5 and np.isnan(got[1]) and got[2] == 2.0
+    assert per_map(v, 2, np.nansum)[0] == 1.0

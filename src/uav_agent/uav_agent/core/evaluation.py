@@ -187,6 +187,14 @@ def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
                                      world.energy.reshape(-1), recent.distinct())}
 
 
+def per_map(values: np.ndarray, n_uavs: int, reduce=np.nanmean) -> np.ndarray:
+    """(maps,) per-map statistic of (maps * N,) per-UAV values (NaN-aware): the unit of the
+    paired tests, since the methods compared fly the same maps."""
+    v = values.reshape(-1, n_uavs)
+    with np.errstate(all="ignore"):
+        return np.array([reduce(row) if np.isfinite(row).any() else np.nan for row in v])
+
+
 def summarize(per_episode: dict) -> dict:
     """{metric: (mean, std)} ignoring NaNs (reach_* are over successful episodes)."""
     out = {}
