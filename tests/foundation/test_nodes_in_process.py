@@ -157,3 +157,32 @@ def test_out_of_range_parameter_at_start_is_refused(ros_context):
     with pytest.raises(rclpy.exceptions.InvalidParameterValueException) as err:
         WorldNode(context=ros_context, parameter_overrides=[Parameter("n_uavs", value=500)])
     assert "n_uavs" in str(err.value)
+
+
+def test_wait_sets_do_not_grow_with_the_fleet(ros_context):
+    """Each QoS-event handler is a Python waitable that every wake-up of the node's executor
+    walks (and checks against the others): no node has one per UAV. Beyond rclpy's own (the
+    /parameter_events publisher of every node) only the latched map subscriptions keep the
+    incompatible-QoS warnings, and the orchestrator its heartbeat events on /uav/status."""
+    from sim_world.viz.node import VizNode
+
+    def waitables(n: int) -> dict:
+        made = [WorldNode(context=ros_context, parameter_overrides=[Parameter("n_uavs", value=n)]),
+                OrchestratorNode(context=ros_context),
+                VizNode(context=ros_context, parameter_overrides=[Parameter("n_uavs", value=n)]),
+                PlannerNode(context=ros_context), AgentNode(context=ros_context)]
+        try:
+            assert len(list(made[2].publishers)) > n   # the viz has a route publisher per UAV
+            return {node.get_name(): len(list(node.waitables)) for node in made}
+        finally:
+            for node in made:
+                node.destroy_node()
+
+    bare = rclpy.create_node("bare", context=ros_context)
+    own = len(list(bare.waitables))
+    bare.destroy_node()
+    few, many = waitables(3), waitables(40)
+    assert few == many
+    assert many["world"] == many["viz"] == own, many
+    assert many["planner"] == many["uav_0"] == own + 2, many     # the map subscription's two
+    assert many["orchestrator"] == own + 2 + 4, many             # + deadline, liveliness, QoS

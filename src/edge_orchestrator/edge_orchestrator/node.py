@@ -71,9 +71,10 @@ class OrchestratorNode(LockstepMixin, Node):
         self.pub_assign = self.create_publisher(AssignmentArray, names.ORCH_ASSIGNMENTS, qos.LOCKSTEP,
                                                  event_callbacks=qos.QUIET_PUB)
         self.pub_tasks = self.create_publisher(TaskArray, names.ORCH_TASKS, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
-        self.pub_pay = self.create_publisher(PaymentArray, names.ORCH_PAYMENTS, qos.EPISODE_RESULTS)
+        self.pub_pay = self.create_publisher(PaymentArray, names.ORCH_PAYMENTS, qos.EPISODE_RESULTS,
+                                              event_callbacks=qos.QUIET_PUB)
         self.pub_metrics = self.create_publisher(EpisodeMetricsMsg, names.ORCH_METRICS,
-                                                 qos.EPISODE_RESULTS)
+                                                 qos.EPISODE_RESULTS, event_callbacks=qos.QUIET_PUB)
         lock = self.lockstep
         # The lockstep handlers are coroutines that may await the episode's map. A coroutine
         # holds its callback group while it waits, so in the node's default (mutually exclusive)

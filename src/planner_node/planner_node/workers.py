@@ -52,4 +52,7 @@ class PlanWorkers:
     def close(self) -> None:
         pool, self._pool = self._pool, None
         if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
+            # wait: a pool still shutting down at interpreter exit races Python 3.11's own exit
+            # hook, which then writes to the pipe its manager thread is closing (EBADF, a
+            # traceback after a clean stop). The workers are idle or finish one bounded plan.
+            pool.shutdown(wait=True, cancel_futures=True)

@@ -67,7 +67,7 @@ class WorldNode(Node):
         self.secure = SecureNode(self, owned=(names.WORLD_TICK, names.WORLD_MAP))
         self.refusals = RefusalBoard(self, self.secure)
         self.pub_clock = self.create_publisher(Clock, names.CLOCK, 10, event_callbacks=qos.QUIET_PUB)
-        self.pub_map = self.create_publisher(GridMapMsg, names.WORLD_MAP, qos.MAP)
+        self.pub_map = self.create_publisher(GridMapMsg, names.WORLD_MAP, qos.MAP, event_callbacks=qos.QUIET_PUB)
         self.pub_tick = self.create_publisher(WorldTick, names.WORLD_TICK, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
         # The per-tick topics this node publishes or handles are recorded from its own endpoints:
         # a second subscription in this process would receive each of them again.
@@ -78,7 +78,8 @@ class WorldNode(Node):
         self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS,
                                  self._taken(names.ORCH_ASSIGNMENTS, AssignmentArray, self._on_assignments),
                                  qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)
-        self.create_subscription(EpisodeMetrics, names.ORCH_METRICS, self._on_metrics, qos.EPISODE_RESULTS)
+        self.create_subscription(EpisodeMetrics, names.ORCH_METRICS, self._on_metrics, qos.EPISODE_RESULTS,
+                                 event_callbacks=qos.QUIET_SUB)
         self.submit = sealed_replies(self.secure, self.create_client(   # the orchestrator's reply only
             SubmitTask, names.SRV_SUBMIT_TASK, qos_profile=qos.SERVICE), names.SRV_SUBMIT_TASK)
         self.metrics: list[EpisodeMetrics] = []

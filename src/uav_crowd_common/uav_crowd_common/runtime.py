@@ -12,9 +12,10 @@ from typing import Callable, Sequence
 import rclpy
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 
 from uav_crowd_common.cli import USER_ERRORS, debug_wanted, report
+from uav_crowd_common.executor import LockstepExecutor
 from uav_crowd_common.params import NodeParams
 from uav_crowd_common.teardown import TEARDOWN_S, TEARDOWN_SIGNAL
 
@@ -68,7 +69,7 @@ def run_nodes(factories: Sequence[Callable[[], "rclpy.node.Node"]], args=None,
         if executor_per_node:
             _spin_each(nodes)
         else:
-            executor = MultiThreadedExecutor(threads) if threads > 1 else SingleThreadedExecutor()
+            executor = MultiThreadedExecutor(threads) if threads > 1 else LockstepExecutor()
             for node in nodes:
                 executor.add_node(node)
             _spin(executor, nodes)
@@ -158,7 +159,7 @@ def _spin_each(nodes) -> None:
     executors = []
     for node in nodes:
         n = int(getattr(node, "executor_threads", 1))
-        executors.append(MultiThreadedExecutor(n) if n > 1 else SingleThreadedExecutor())
+        executors.append(MultiThreadedExecutor(n) if n > 1 else LockstepExecutor())
         executors[-1].add_node(node)
     workers = [threading.Thread(target=spin, args=(ex,), daemon=True) for ex in executors[1:]]
     for w in workers:

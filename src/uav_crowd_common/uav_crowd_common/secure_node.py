@@ -207,7 +207,8 @@ class RefusalBoard:
         self.secure, self.latest = secure, {}
         if secure.enabled:   # only counters sent while it listens (a node sends them again to a new reader):
             # the topic's history was sealed before this node's guard, so it would be refused as stale
-            node.create_subscription(SecurityCounters, REFUSALS, self._on_counters, _LIVE)
+            node.create_subscription(SecurityCounters, REFUSALS, self._on_counters, _LIVE,
+                                     event_callbacks=qos.QUIET_SUB)
 
     def _on_counters(self, msg) -> None:
         if self.secure.admit(REFUSALS, msg):

@@ -53,11 +53,13 @@ class VizNode(Node):
         scenario, self.seed, n_uavs, live, self.niceness = (v[k] for k in ("scenario", "seed", "n_uavs", "live", "niceness"))
         self.source = EpisodeSource(resolve_scenarios(scenario or None, n_uavs=n_uavs), self.seed, v["campaign"])
         self.scene = Scene()
-        self.pub_map = self.create_publisher(messages.OccupancyGrid, names.VIZ_MAP, qos.MAP)
+        self.pub_map = self.create_publisher(messages.OccupancyGrid, names.VIZ_MAP, qos.MAP,
+                                            event_callbacks=qos.QUIET_PUB)
         self.pub_uavs = self.create_publisher(messages.MarkerArray, names.VIZ_UAVS, VIEW, event_callbacks=qos.QUIET_PUB)
         self.pub_tasks = self.create_publisher(messages.MarkerArray, names.VIZ_TASKS, VIEW, event_callbacks=qos.QUIET_PUB)
         # One route topic per UAV from the start, so a recorder has them all before tick 0.
-        self.pub_routes = {uav_id: self.create_publisher(messages.Path, names.VIZ_ROUTE_PREFIX + uav_id, qos.MAP)
+        self.pub_routes = {uav_id: self.create_publisher(messages.Path, names.VIZ_ROUTE_PREFIX + uav_id, qos.MAP,
+                                                           event_callbacks=qos.QUIET_PUB)
                            for uav_id in (names.agent_name(i) for i in range(n_uavs))}
         for topic, type_name in INPUTS.items():
             self.create_subscription(import_message_type(type_name), topic,

@@ -1,0 +1,103 @@
+"""Two hosts: the edge (world, orchestrator, planner) on one, the fleet in agent containers on
+the other, as docs/running.md's split deployment. The hosts are two network namespaces this
+test makes itself, joined by a veth pair on a private /24 that exists only between them
+(nothing leaves the machine); DDS runs over UDP only (no shared memory across the "hosts"),
+signed, and the episodes equal the in-process runner's."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from launched import PATIENT, TICK_WAIT, Launched
+from test_parity import EPISODES
+from edge_orchestrator.conversions import metrics_from_msg
+from sim_world.core.scenario_io import resolve_scenarios
+from sim_world.recording.replay import iter_messages
+from uav_crowd_bringup.keystore_cli import create_system_keystore
+from uav_crowd_common import names
+from uav_crowd_eval.runner import run_batch
+
+N_UAVS, SEED = 4, 5
+
+
+def _ip(*args: str) -> None:
+    subprocess.run(["ip", *args], check=True, capture_output=True, text=True, timeout=30)
+
+
+@pytest.fixture
+def two_hosts():
+    """[(namespace, address)] of two hosts on one link: each has its loopback, the veth end
+    and a multicast route to it (DDS's discovery), and no other interface or route."""
+    tag = os.getpid() % 10000
+    subnet = f"10.213.{os.getpid() % 250}"
+    hosts = [(f"uavc{tag}{side}", f"{subnet}.{k}", f"uv{tag}{side}") for k, side in ((1, "a"), (2, "b"))]
+    made = []
+    try:
+        for ns, _, _ in hosts:
+            _ip("netns", "add", ns)
+            made.append(ns)
+        _ip("link", "add", hosts[0][2], "type", "veth", "peer", "name", hosts[1][2])
+        for ns, address, dev in hosts:
+            _ip("link", "set", dev, "netns", ns)
+            _ip("-n", ns, "addr", "add", f"{address}/24", "dev", dev)
+            _ip("-n", ns, "link", "set", "lo", "up")
+            _ip("-n", ns, "link", "set", dev, "up")
+            _ip("-n", ns, "route", "add", "224.0.0.0/4", "dev", dev)
+        yield [(ns, address) for ns, address, _ in hosts]
+    finally:
+        for ns in made:   # the veth pair goes with its namespaces
+            subprocess.run(["ip", "netns", "del", ns], capture_output=True, timeout=30)
+
+
+def _received_bytes(ns: str) -> int:
+    """Bytes the namespace's veth end has received (the only way in from the other host)."""
+    out = subprocess.run(["ip", "-n", ns, "-s", "-j", "link", "show", "type", "veth"], check=True,
+                         capture_output=True, text=True, timeout=30).stdout
+    import json
+
+    return sum(link["stats64"]["rx"]["bytes"] for link in json.loads(out))
+
+
+def _on_host(ns: str, peer: str, args: list) -> Launched:
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET", ROS_STATIC_PEERS=peer,
+               FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
+    return Launched(["ip", "netns", "exec", ns, sys.executable, "-m", "uav_crowd_bringup.launcher", *args], env)
+
+
+@pytest.mark.slow
+def test_the_fleet_on_another_host_flies_the_runners_episodes(tmp_path, two_hosts):
+    from conftest import TEST_DOMAIN_ID
+
+    (edge_ns, edge_ip), (fleet_ns, fleet_ip) = two_hosts
+    keystore = str(tmp_path / "keystore")
+    create_system_keystore(keystore, N_UAVS)
+    common = ["--uavs", str(N_UAVS), "--seed", str(SEED), "--domain-id", str(TEST_DOMAIN_ID),
+              "--keystore", keystore]
+    bag = tmp_path / "edge.mcap"
+    fleet = _on_host(fleet_ns, edge_ip, ["--nodes", "agents", "--agents-per-process", "2", *common, *PATIENT])
+    edge = _on_host(edge_ns, fleet_ip,
+                    ["--nodes", "world,orchestrator,planner", "--episodes", str(EPISODES), "--no-viz",
+                     "--record", str(bag), "--param", "world:discovery_timeout_s=120", *common, *TICK_WAIT])
+    try:
+        finished = edge.until(lambda: edge.proc.poll() is not None, timeout_s=300)
+        assert finished, "the edge did not finish in 300 s:\n" + edge.text()[-4000:] + "\n--- fleet:\n" + fleet.text()[-3000:]
+        assert edge.proc.returncode == 0, edge.text()[-4000:] + "\n--- fleet:\n" + fleet.text()[-3000:]
+    finally:
+        edge.stop()
+        fleet.stop()
+    # the agents' statuses and actions reached the edge over the link, and its ticks the fleet
+    assert _received_bytes(edge_ns) > 100_000 and _received_bytes(fleet_ns) > 100_000
+    started = fleet.find(r"\[launch\] started (\S+) \(pid \d+\): uav_agent/(\w+)")
+    assert [m.groups() for m in started] == [("uav_0-uav_1", "agents"), ("uav_2-uav_3", "agents")]
+    for lapse in ("answers lost", "applied without", "flying on the policy alone"):
+        assert not edge.find(lapse) and not fleet.find(lapse), lapse
+    assert not edge.find(r"refused \("), edge.text()[-3000:]   # every message verified
+    ours = [metrics_from_msg(msg) for _t, _type, msg, _ in iter_messages(str(bag), [names.ORCH_METRICS])]
+    source = resolve_scenarios(None, n_uavs=N_UAVS)[0]
+    batch = [r.metrics for r in run_batch(source, SEED, range(EPISODES), "proposed")]
+    assert len(ours) == EPISODES
+    for k, (got, ref) in enumerate(zip(ours, batch)):
+        assert got == ref, f"episode {k}: two hosts {got} != runner {ref}"
