@@ -241,7 +241,10 @@ def run_system(mode: str, n: int, idle_ticks: int, tmp: pathlib.Path, timeout_s:
     t0, epoch0, cpu0 = time.perf_counter(), time.time(), _children_cpu_s()
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, cwd=ROOT)
     wall, cpu = time.perf_counter() - t0, _children_cpu_s() - cpu0
-    lost = run.stdout.count("answers lost") + run.stdout.count("applied without")
+    said = [ln for ln in run.stdout.splitlines() if "answers lost" in ln or "applied without" in ln]
+    lost = len(said)
+    for line in said[:5]:   # what was lost, and where: the figure alone would not say
+        print(f"  LOSS ({mode} N={n}{tag}): {line}", file=sys.stderr, flush=True)
     if run.returncode != 0 and not bag.exists():
         why = [ln for ln in run.stdout.splitlines() if "error" in ln.lower() or "crashed" in ln]
         print("\n".join(why[:10]) or run.stdout[-3000:], run.stderr[-2000:], file=sys.stderr)

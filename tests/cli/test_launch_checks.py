@@ -126,3 +126,15 @@ def test_force_replaces_the_recording_and_the_domain_comes_first(tmp_path, capsy
     first = capsys.readouterr().out.splitlines()[0]
     assert first.startswith("[launch] ROS_DOMAIN_ID=60 ROS_AUTOMATIC_DISCOVERY_RANGE=")
     assert "source tools/env.sh 60" in first
+
+
+def test_a_large_fleet_waits_longer_for_each_tick_unless_told():
+    def waits(*argv):
+        specs, problems = plan_launch(_args(*argv))
+        assert problems == []
+        return {s.name: (s.parameters.get("first_tick_timeout_s"), s.parameters.get("tick_timeout_s"))
+                for s in specs if s.name in ("world", "orchestrator", "uav_0")}
+    assert set(waits("--uavs", "100").values()) == {(None, None)}   # the nodes' defaults
+    assert set(waits("--uavs", "200").values()) == {(20.0, 4.0)}
+    told = waits("--uavs", "200", "--param", "all:tick_timeout_s=9")
+    assert set(told.values()) == {(20.0, 9.0)}

@@ -81,11 +81,13 @@ def _per_node(items: list[str], what: str) -> dict[str, dict]:
     return table
 
 
-def first_tick_wait(n_uavs: int) -> dict:
-    """first_tick_timeout_s of the world, orchestrator and agents above 100 UAVs: N / 10 s
-    (tick 0 waits while every agent registers, one service call each; 200 took 5-7 s of the
-    default 10 s on a loaded 2-core machine). Nothing is set up to 100 (the nodes' default)."""
-    return {"first_tick_timeout_s": n_uavs / 10.0} if n_uavs > 100 else {}
+def fleet_waits(n_uavs: int) -> dict:
+    """The waits of the world, orchestrator and agents above 100 UAVs (nothing is set up to
+    100: the nodes' defaults). first_tick_timeout_s N / 10 s: tick 0 waits while every agent
+    registers, one service call each (200 took 5-7 s of the default 10 s on a loaded 2-core
+    machine). tick_timeout_s N / 50 s: the first busy ticks carry N route requests (the first
+    of a 200-UAV episode took 1.5-2.1 s, and one run lost answers at the default 2 s)."""
+    return {"first_tick_timeout_s": n_uavs / 10.0, "tick_timeout_s": n_uavs / 50.0} if n_uavs > 100 else {}
 
 
 def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
@@ -110,7 +112,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
     ops = operations_launch(args)   # operations mode: args.scenario is now its scenario file
     episodes = campaign or args.episodes
     episode = {"seed": args.seed, "scenario": args.scenario, "n_uavs": args.uavs, **m["campaign"]["episode"]}
-    tick0 = first_tick_wait(args.uavs)
+    tick0 = fleet_waits(args.uavs)
     specs = []
     if "world" in wanted:
         specs.append(spec("sim_world", "world_node", names.NODE_WORLD,
