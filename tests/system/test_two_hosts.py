@@ -5,6 +5,7 @@ test makes itself, joined by a veth pair on a private /24 that exists only betwe
 signed, and the episodes equal the in-process runner's."""
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -24,7 +25,8 @@ N_UAVS, SEED = 4, 5
 
 
 def _ip(*args: str) -> None:
-    subprocess.run(["ip", *args], check=True, capture_output=True, text=True, timeout=30)
+    done = subprocess.run(["ip", *args], capture_output=True, text=True, timeout=30)
+    assert done.returncode == 0, f"ip {' '.join(args)}: {done.stderr.strip()} (the test makes its hosts as root)"
 
 
 @pytest.fixture
@@ -35,6 +37,9 @@ def two_hosts():
     subnet = f"10.213.{os.getpid() % 250}"
     hosts = [(f"uavc{tag}{side}", f"{subnet}.{k}", f"uv{tag}{side}") for k, side in ((1, "a"), (2, "b"))]
     made = []
+    for ns, _, dev in hosts:   # left by an earlier run of the same pid that was killed
+        subprocess.run(["ip", "netns", "del", ns], capture_output=True, timeout=30)
+        subprocess.run(["ip", "link", "del", dev], capture_output=True, timeout=30)
     try:
         for ns, _, _ in hosts:
             _ip("netns", "add", ns)
@@ -50,14 +55,13 @@ def two_hosts():
     finally:
         for ns in made:   # the veth pair goes with its namespaces
             subprocess.run(["ip", "netns", "del", ns], capture_output=True, timeout=30)
+        subprocess.run(["ip", "link", "del", hosts[0][2]], capture_output=True, timeout=30)   # if never moved
 
 
 def _received_bytes(ns: str) -> int:
     """Bytes the namespace's veth end has received (the only way in from the other host)."""
     out = subprocess.run(["ip", "-n", ns, "-s", "-j", "link", "show", "type", "veth"], check=True,
                          capture_output=True, text=True, timeout=30).stdout
-    import json
-
     return sum(link["stats64"]["rx"]["bytes"] for link in json.loads(out))
 
 
