@@ -6,7 +6,8 @@ from __future__ import annotations
 import pytest
 
 from uav_crowd_common import names, secure_node
-from uav_crowd_common.secure_node import UNKNOWN_LOOKS_S, UNKNOWN_NODE, SecureNode
+from uav_crowd_common.graph import UNNAMED
+from uav_crowd_common.secure_node import UNKNOWN_LOOKS_S, SecureNode
 
 from security_helpers import guards
 
@@ -52,14 +53,14 @@ def test_a_node_not_permitted_is_foreign_at_the_first_look(watch):
 
 def test_an_unnamed_endpoint_is_foreign_only_when_it_stays_unnamed(watch):
     s, now = watch
-    look(s, UNKNOWN_NODE)
+    look(s, UNNAMED)
     now[0] += UNKNOWN_LOOKS_S / 2
-    look(s, UNKNOWN_NODE)
+    look(s, UNNAMED)
     assert s.guard.counts["foreign_endpoint"] == 0
     look(s, "uav_0")                       # it was named: a later unnamed one starts afresh
     now[0] += UNKNOWN_LOOKS_S
-    look(s, UNKNOWN_NODE)
+    look(s, UNNAMED)
     assert s.guard.counts["foreign_endpoint"] == 0
     now[0] += UNKNOWN_LOOKS_S + 1
-    look(s, UNKNOWN_NODE)
+    look(s, UNNAMED)
     assert s.guard.counts["foreign_endpoint"] == 1

@@ -23,6 +23,7 @@ from uav_crowd_msgs.msg import Seal, SecurityCounters
 
 from uav_crowd_common import graph_looks, qos
 from uav_crowd_common.field_limits import FieldLimits
+from uav_crowd_common.graph import UNNAMED
 from uav_crowd_common.security.framing import canonical
 from uav_crowd_common.security.guard import FOREIGN_ENDPOINT, PUBLISH, REASONS, REQUEST, SERVE, Guard, Refusal
 from uav_crowd_common.security.keystore import KEYSTORE_ENV, Keystore
@@ -30,7 +31,6 @@ from uav_crowd_common.security.policy import REFUSALS
 
 WATCH_PERIOD_S = 1.0
 COUNTERS_SENT_WITHIN_S = 1.5 * WATCH_PERIOD_S   # a change of a node's counters is on the topic by then
-UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 UNKNOWN_LOOKS_S = 10.0
 _LOGGED_PER_REASON = 20   # warnings per (name, reason); the counters keep counting
 _LIVE = QoSProfile(depth=qos.EPISODE_RESULTS.depth, reliability=qos.EPISODE_RESULTS.reliability,
@@ -190,7 +190,7 @@ class SecureNode:
         return time.monotonic() - first > UNKNOWN_LOOKS_S
 
     def _foreign_if(self, other: str, name: str, entries) -> None:
-        if other == UNKNOWN_NODE and not self._unknown_for_long(name):
+        if other == UNNAMED and not self._unknown_for_long(name):
             return
         if self._permitted(other, entries) or (other, name) in self._foreign:
             return
