@@ -114,6 +114,30 @@ def test_every_algorithm_answered_and_other_map_versions_refused(rig, spin_until
     assert _call(executor, spin_until, client, _request("ASTAR", version=8)).success
 
 
+def test_a_request_for_a_map_not_here_yet_waits_for_it(rig, spin_until):
+    """The agent asks once its own copy of a new map has come; the planner's may come later
+    (the two travel apart). The request waits up to map_wait_s for it, and is then refused."""
+    executor, probe, start_planner, client = rig
+    _pub7 = _publish_map(probe, _map(version=7))
+    planner = start_planner(parameter_overrides=[Parameter("map_wait_s", value=10.0)])
+    assert spin_until(executor, lambda: planner._map is not None and client.service_is_ready(), timeout_s=10.0)
+    future = client.call_async(_request("ASTAR", version=8))
+    assert spin_until(executor, lambda: bool(planner._map_waits), timeout_s=10.0)
+    spin_until(executor, future.done, timeout_s=0.3)
+    assert not future.done()
+    _pub8 = _publish_map(probe, _map(version=8))
+    assert spin_until(executor, future.done, timeout_s=10.0)
+    assert future.result().success, future.result().message
+    assert not planner._map_waits and planner._wait_timer.is_canceled()
+
+    planner.set_parameters([Parameter("map_wait_s", Parameter.Type.DOUBLE, 0.3)])
+    t0 = time.monotonic()
+    never = _call(executor, spin_until, client, _request("ASTAR", version=9))
+    assert time.monotonic() - t0 >= 0.3
+    assert not never.success and "version 9" in never.message and "version 8" in never.message
+    assert not planner._map_waits
+
+
 BAD_REQUESTS = [  # (request keyword arguments, words the message must hold)
     (dict(start=(-1, 2)), ("start", "off")),
     (dict(start=(16, 2)), ("start", "off")),

@@ -76,3 +76,13 @@ def secured_nodes(tmp_path_factory, makers: dict):
     finally:
         os.environ.pop(KEYSTORE_ENV) if old is None else os.environ.__setitem__(KEYSTORE_ENV, old)
     return nodes, g, context
+
+
+def completed(out):
+    """A handler's return: itself, or, for a coroutine (a service rclpy awaits), what it
+    returns when it runs to its end without waiting (it must not wait here)."""
+    if not hasattr(out, "send"):
+        return out
+    with pytest.raises(StopIteration) as done:
+        out.send(None)
+    return done.value.value

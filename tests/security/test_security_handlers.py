@@ -26,7 +26,7 @@ from uav_crowd_msgs.msg import (AssignmentArray, EpisodeMetrics, GridMap, Seal, 
 from uav_crowd_msgs.srv import PlanRoute, RegisterUav, SubmitTask
 
 from handler_cases import expected, messages
-from security_helpers import sealed, secured_nodes
+from security_helpers import completed, sealed, secured_nodes
 
 # no shrinking: a failing example of thousands of items would take minutes to shrink
 SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=list(HealthCheck),
@@ -45,7 +45,7 @@ def rig(tmp_path_factory):
     nodes, g, context = secured_nodes(tmp_path_factory, {
         "world": lambda c: WorldNode(context=c), "orchestrator": lambda c: OrchestratorNode(context=c),
         "planner": lambda c: PlannerNode(context=c, parameter_overrides=[   # a valid request: quick
-            Parameter("max_time_budget_s", value=0.01)]),
+            Parameter("max_time_budget_s", value=0.01), Parameter("map_wait_s", value=0.0)]),
         "uav_0": lambda c: AgentNode(context=c)})
     spec = sample_episode(default_scenario(), 0, 0)
     world = nodes["world"]
@@ -88,7 +88,7 @@ CASES = {
                             lambda n: set(n.orch.pool.tasks)),
     "planner map": ("planner", names.WORLD_MAP, GridMap, lambda n: n._on_map, "world", None, lambda n: n._map),
     "planner route": ("planner", names.SRV_PLAN_ROUTE, PlanRoute.Request,
-                      lambda n: lambda r: n._on_plan(r, PlanRoute.Response()), "uav_0", None,
+                      lambda n: lambda r: completed(n._on_plan(r, PlanRoute.Response())), "uav_0", None,
                       lambda n: n.requests_served),
     "agent map": ("uav_0", names.WORLD_MAP, GridMap, lambda n: n._on_map, "world", None,
                   lambda n: (n.ep and n.ep.k, n._map_version)),
@@ -199,7 +199,7 @@ def test_the_agent_follows_only_a_planner_reply_signed_for_its_request(rig, res,
 
 def test_a_planner_reply_is_always_sealed_even_when_it_refuses(rig):
     nodes, g, _ = rig
-    res = nodes["planner"]._on_plan(PlanRoute.Request(), PlanRoute.Response())
+    res = completed(nodes["planner"]._on_plan(PlanRoute.Request(), PlanRoute.Response()))
     assert not res.success and res.seal.signer == "planner"
     assert res.message == "refused (unsigned): /planner/plan_route: no seal"   # told why
 

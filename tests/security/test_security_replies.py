@@ -22,7 +22,7 @@ from uav_crowd_common.secure_node import request_digest
 from uav_crowd_msgs.msg import GridMap, Seal
 from uav_crowd_msgs.srv import RegisterUav, SubmitTask
 
-from security_helpers import sealed, secured_nodes
+from security_helpers import completed, sealed, secured_nodes
 
 SPEC = sample_episode(default_scenario(), 0, 0)
 
@@ -58,12 +58,7 @@ def _answer(node, name: str, req, res):
     """The reply the node's service gives req (its callback as rclpy calls it; a coroutine
     that must not wait: episode 0 is open)."""
     callback = next(s for s in node.services if s.srv_name == name).callback
-    out = callback(req, res)
-    if hasattr(out, "send"):
-        with pytest.raises(StopIteration) as done:
-            out.send(None)
-        out = done.value.value
-    return out
+    return completed(callback(req, res))
 
 
 def _register_request(g, agent):

@@ -129,6 +129,10 @@ def test_a_rogue_without_keys_or_with_a_uav_key_changes_no_outcome(clean):
                  "tick and map forged", "recording replayed"):
         assert f"rogue: {what}" in text
     assert _table(text) == _table(clean_text)
+    # and nothing it sent replaced an authentic message unseen: no route refused (the planner
+    # once lost an episode's map to its forged ones, and an equal table hid it), no answer lost
+    lapses = re.findall(r"^.*(?:no route \(|flying on the policy alone|answers lost|no answer from).*$", text, re.M)
+    assert not lapses, "\n".join(lapses[:10])
     world, orch = _refused(text, "world"), _refused(text, "orchestrator")
     assert world["unsigned"] > 0 and world["not_permitted"] > 0 and world["replayed"] > 0, world
     assert world["out_of_range"] > 0, world

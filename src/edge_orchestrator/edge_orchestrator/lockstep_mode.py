@@ -47,8 +47,8 @@ class LockstepMixin:
         self._waiters: dict[int, list] = collections.defaultdict(list)   # (Future, deadline)
         self._tick_seen: dict[int, float] = {}    # tick -> monotonic time WorldTick came
         self._campaign = self._check_campaign()    # the campaign facade, opened on the first map
-        self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP)
-        self.create_subscription(WorldTick, names.WORLD_TICK, self._on_world_tick, qos.LOCKSTEP,
+        self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP_IN)
+        self.create_subscription(WorldTick, names.WORLD_TICK, self._on_world_tick, qos.LOCKSTEP_IN,
                                  event_callbacks=qos.QUIET_SUB)
         period = min(max(self.params["tick_timeout_s"] / 10.0, 0.005), 0.1)
         self.create_timer(period, self._on_poll)

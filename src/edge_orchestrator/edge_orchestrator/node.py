@@ -94,8 +94,8 @@ class OrchestratorNode(LockstepMixin, Node):
         on_status = (lambda m: self._lockstep_report(m, "status")) if lock else self._on_status
         on_outcome = (lambda m: self._lockstep_report(m, "outcome")) if lock else self._on_outcome
         create_drained_subscription(self, UavStatus, names.UAV_STATUS, on_status,
-                                    qos.status(p["heartbeat_deadline_s"]), event_callbacks=events)
-        create_drained_subscription(self, TaskOutcome, names.UAV_OUTCOME, on_outcome, qos.LOCKSTEP,
+                                    qos.inbox(qos.status(p["heartbeat_deadline_s"])), event_callbacks=events)
+        create_drained_subscription(self, TaskOutcome, names.UAV_OUTCOME, on_outcome, qos.LOCKSTEP_IN,
                                     event_callbacks=qos.QUIET_SUB)
         if lock:
             self._setup_lockstep(CORE_MODE[p["mode"]])

@@ -1,7 +1,8 @@
 """The planner node: serves PlanRoute (GA, ACO, GA_ACO, A*) on the world's current map.
 
 The map comes from the world's map topic (transient local). A request names the map
-version it was made for; one made for another version is refused with the reason.
+version it was made for; one made for a newer version than the planner holds waits up to
+map_wait_s for that map, and one for another version is refused with the reason.
 Requests run on a reentrant callback group of a multi-threaded executor, so a long plan
 does not hold up the others, and are planned in worker processes (planner_node.workers), so
 a burst of them uses every core.
@@ -10,9 +11,11 @@ from __future__ import annotations
 
 import sys
 import threading
+import time
 
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
+from rclpy.task import Future
 
 from uav_crowd_msgs.msg import GridMap as GridMapMsg
 from uav_crowd_msgs.srv import PlanRoute
@@ -38,13 +41,17 @@ class PlannerNode(Node):
         self._lock = threading.Lock()
         self._map = None
         self._action_set = 8
+        self._map_waits: list = []   # (version, Future, deadline) of requests for a newer map
         self.requests_served = 0
         self.secure = SecureNode(self, owned=(names.SRV_PLAN_ROUTE,))
-        self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP,
+        self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP_IN,
                                  callback_group=MutuallyExclusiveCallbackGroup())
         qos.introspect(self, self.create_service(PlanRoute, names.SRV_PLAN_ROUTE, self._on_plan,
                                                  qos_profile=qos.SERVICE,
                                                  callback_group=ReentrantCallbackGroup()))
+        self._wait_timer = self.create_timer(0.05, self._expire_map_waits,
+                                             callback_group=MutuallyExclusiveCallbackGroup())
+        self._wait_timer.cancel()   # runs only while a request waits
         self.get_logger().info("planner node: GA / ACO / GA_ACO / A* route refinement service "
                                f"on {names.SRV_PLAN_ROUTE}")
 
@@ -58,20 +65,51 @@ class PlannerNode(Node):
             return
         with self._lock:
             self._map, self._action_set = grid_map, int(msg.action_set) or 8
+            came = [f for v, f, _ in self._map_waits if v <= grid_map.version]
+            self._map_waits = [w for w in self._map_waits if w[0] > grid_map.version]
+            if not self._map_waits:
+                self._wait_timer.cancel()
+        for fut in came:
+            fut.set_result(True)
         self.get_logger().info(f"map version {grid_map.version}: {grid_map.size}x{grid_map.size}, "
                                f"{int(grid_map.obstacles.sum())} obstacles")
 
-    def _on_plan(self, req: PlanRoute.Request, res: PlanRoute.Response) -> PlanRoute.Response:
+    async def _on_plan(self, req: PlanRoute.Request, res: PlanRoute.Response) -> PlanRoute.Response:
         why = self.secure.request_refused(names.SRV_PLAN_ROUTE, req)
         if why:
             res.success, res.message = False, why
             return self.secure.seal_reply(names.SRV_PLAN_ROUTE, res, req)
+        await self._map_of(int(req.map_version))   # still not here: _plan says which it holds
         try:
             return self.secure.seal_reply(names.SRV_PLAN_ROUTE, self._plan(req, res), req)
         except Exception as exc:  # a bad request must never take the service down
             self.get_logger().error(f"PlanRoute failed: {type(exc).__name__}: {exc}")
             res.success, res.message = False, f"internal error: {type(exc).__name__}: {exc}"
             return self.secure.seal_reply(names.SRV_PLAN_ROUTE, res, req)
+
+    async def _map_of(self, version: int) -> bool:
+        """True once the planner holds map `version` or a later one, waiting up to map_wait_s:
+        the agent asks as soon as its own copy of a new map has come, the planner's may be late."""
+        with self._lock:
+            if self._map is not None and version <= self._map.version:
+                return True
+            wait_s = self.get_parameter("map_wait_s").value
+            if wait_s <= 0:
+                return False
+            fut = Future()
+            self._map_waits.append((version, fut, time.monotonic() + wait_s))
+            self._wait_timer.reset()
+        return bool(await fut)
+
+    def _expire_map_waits(self) -> None:
+        now = time.monotonic()
+        with self._lock:
+            gone = [f for _, f, deadline in self._map_waits if deadline <= now]
+            self._map_waits = [w for w in self._map_waits if w[2] > now]
+            if not self._map_waits:
+                self._wait_timer.cancel()
+        for fut in gone:
+            fut.set_result(False)
 
     def _plan(self, req: PlanRoute.Request, res: PlanRoute.Response) -> PlanRoute.Response:
         with self._lock:

@@ -74,11 +74,11 @@ class WorldNode(Node):
         self._record_clock = self._share(names.CLOCK, Clock, self.pub_clock.qos_profile)
         self._record_tick = self._share(names.WORLD_TICK, WorldTick, qos.LOCKSTEP)
         create_drained_subscription(self, UavAction, names.UAV_ACTION, self._taken(names.UAV_ACTION, UavAction, self._on_action),
-                                    qos.LOCKSTEP, with_info=True, raw=True, event_callbacks=qos.QUIET_SUB)
+                                    qos.LOCKSTEP_IN, with_info=True, raw=True, event_callbacks=qos.QUIET_SUB)
         self.create_subscription(AssignmentArray, names.ORCH_ASSIGNMENTS,
                                  self._taken(names.ORCH_ASSIGNMENTS, AssignmentArray, self._on_assignments),
-                                 qos.LOCKSTEP, raw=True, event_callbacks=qos.QUIET_SUB)
-        self.create_subscription(EpisodeMetrics, names.ORCH_METRICS, self._on_metrics, qos.EPISODE_RESULTS,
+                                 qos.LOCKSTEP_IN, raw=True, event_callbacks=qos.QUIET_SUB)
+        self.create_subscription(EpisodeMetrics, names.ORCH_METRICS, self._on_metrics, qos.EPISODE_RESULTS_IN,
                                  event_callbacks=qos.QUIET_SUB)
         self.submit = sealed_replies(self.secure, self.create_client(   # the orchestrator's reply only
             SubmitTask, names.SRV_SUBMIT_TASK, qos_profile=qos.SERVICE), names.SRV_SUBMIT_TASK)

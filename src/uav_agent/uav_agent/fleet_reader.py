@@ -32,7 +32,7 @@ def subscribe(agent, fleet: "FleetReader | None" = None) -> None:
     if fleet is not None:
         return fleet.join(agent)
     for msg_type, topic, decode, handler in _topics():
-        agent.create_subscription(msg_type, topic, decode.callback(getattr(agent, handler)), qos.LOCKSTEP,
+        agent.create_subscription(msg_type, topic, decode.callback(getattr(agent, handler)), qos.LOCKSTEP_IN,
                                   raw=True, event_callbacks=qos.QUIET_SUB)
 
 
@@ -46,7 +46,7 @@ class FleetReader:
     def join(self, agent) -> None:
         if not self.agents:
             for msg_type, topic, decode, handler in _topics():
-                agent.create_subscription(msg_type, topic, self._fan_out(decode, handler), qos.LOCKSTEP,
+                agent.create_subscription(msg_type, topic, self._fan_out(decode, handler), qos.LOCKSTEP_IN,
                                           raw=True, event_callbacks=qos.QUIET_SUB)
         self.agents.append(agent)
 

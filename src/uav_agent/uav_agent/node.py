@@ -87,7 +87,7 @@ class AgentNode(Node):
                                                  event_callbacks=qos.QUIET_PUB)
         self.pub_outcome = self.create_publisher(TaskOutcome, names.UAV_OUTCOME, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
         self.pub_action = self.create_publisher(UavAction, names.UAV_ACTION, qos.LOCKSTEP, event_callbacks=qos.QUIET_PUB)
-        self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP)
+        self.create_subscription(GridMapMsg, names.WORLD_MAP, self._on_map, qos.MAP_IN)
         fleet_reader.subscribe(self, fleet)   # WorldTick, AssignmentArray: its own readers or its container's
         self.register_client = sealed_replies(self.secure, self.create_client(   # the orchestrator's reply only
             RegisterUav, names.SRV_REGISTER_UAV, qos_profile=qos.SERVICE), names.SRV_REGISTER_UAV)

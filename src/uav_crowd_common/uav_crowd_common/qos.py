@@ -1,4 +1,5 @@
-"""QoS profiles, one per kind of traffic."""
+"""QoS profiles, one per kind of traffic; a reader of a topic anyone can publish on takes its
+kind's profile through `inbox`."""
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -11,10 +12,11 @@ from uav_crowd_common import names
 QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
 QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
 
-# A reader's keep-last history on a keyless topic is one queue for all of its writers: the
-# world's /uav/action and the orchestrator's /uav/status readers hold one message per UAV a
-# tick, and the next tick's may come before the executor has taken them all. Below 2N a
-# message would be replaced unseen (depth 100 dropped actions past 100 agents).
+# A keep-last history on a keyless topic is one queue for all of its writers: the world's
+# /uav/action and the orchestrator's /uav/status readers hold one message per UAV a tick, and
+# the next tick's may come before the executor has taken them all. Below 2N a message would be
+# replaced unseen (depth 100 dropped actions past 100 agents). The nodes' readers now keep all
+# (inbox); the depth still bounds each writer's unacknowledged history and the views' readers.
 FLEET_DEPTH = 2 * names.MAX_UAVS + 16
 
 # The map is published once per episode; late joiners must still get it.
@@ -40,6 +42,20 @@ EPISODE_RESULTS = QoSProfile(
 )
 
 
+def inbox(profile: QoSProfile) -> QoSProfile:
+    """`profile` for a reader: keep-all history. A keep-last reader holds one queue for all of a
+    topic's writers, so a participant without a key that publishes faster than the node takes
+    replaces authentic samples unseen: the rogue of tests/system/test_rogue.py forges a map each
+    tick, and the planner's depth-1 map reader lost an episode's map to it (its routes then
+    refused, the agents flying on the policy alone). A keep-all reader drops nothing; what it
+    cannot hold yet the reliable writers send again. Writers stay keep-last: a keep-all writer
+    would block on a reader that never acknowledges."""
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=profile.depth, reliability=profile.reliability,
+                      durability=profile.durability, deadline=profile.deadline, lifespan=profile.lifespan,
+                      liveliness=profile.liveliness,
+                      liveliness_lease_duration=profile.liveliness_lease_duration)
+
+
 def status(deadline_s: float) -> QoSProfile:
     """/uav/status: reliable, with a deadline and an automatic liveliness lease of deadline_s.
 
@@ -60,6 +76,9 @@ def status(deadline_s: float) -> QoSProfile:
         liveliness=LivelinessPolicy.AUTOMATIC,
         liveliness_lease_duration=period,
     )
+
+
+MAP_IN, LOCKSTEP_IN, EPISODE_RESULTS_IN = inbox(MAP), inbox(LOCKSTEP), inbox(EPISODE_RESULTS)
 
 
 # Services: the default depth (10) drops requests when more than 10 arrive at once.

@@ -33,8 +33,8 @@ WATCH_PERIOD_S = 1.0
 COUNTERS_SENT_WITHIN_S = 1.5 * WATCH_PERIOD_S   # a change of a node's counters is on the topic by then
 UNKNOWN_LOOKS_S = 10.0
 _LOGGED_PER_REASON = 20   # warnings per (name, reason); the counters keep counting
-_LIVE = QoSProfile(depth=qos.EPISODE_RESULTS.depth, reliability=qos.EPISODE_RESULTS.reliability,
-                   durability=DurabilityPolicy.VOLATILE)
+_LIVE = qos.inbox(QoSProfile(depth=qos.EPISODE_RESULTS.depth, reliability=qos.EPISODE_RESULTS.reliability,
+                             durability=DurabilityPolicy.VOLATILE))
 
 
 def seal_with(guard: Guard, name: str, msg, bound: bytes = b"", side: str = PUBLISH):

@@ -42,8 +42,8 @@ VIEW = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST, reliability=Reliabi
 # Inputs: reliable, volatile, no deadline: compatible with every publisher of the system.
 INPUT = QoSProfile(depth=qos.FLEET_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
-LATCHED_INPUTS = {names.WORLD_MAP: qos.MAP, names.ORCH_PAYMENTS: qos.EPISODE_RESULTS,
-                  names.ORCH_METRICS: qos.EPISODE_RESULTS}
+LATCHED_INPUTS = {names.WORLD_MAP: qos.MAP_IN, names.ORCH_PAYMENTS: qos.EPISODE_RESULTS_IN,
+                  names.ORCH_METRICS: qos.EPISODE_RESULTS_IN}
 
 
 class VizNode(Node):
