@@ -1,0 +1,72 @@
+"""The rogue test under CPU load: how often the attack changes anything.
+
+Runs tests/system/test_rogue.py's attack test R times while H busy loops load the machine (as
+CI's did), and prints, per run, whether it passed and how many of the planner's replies in the
+attacked recording refused a route (an episode's map lost to the rogue's forged ones shows here
+even when the metrics table happens to come out equal). Run it on two checkouts in turn to
+compare them.
+Usage: python benchmarks/rogue_under_load.py [--runs 12] [--hogs 2]
+"""
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+TEST = "tests/system/test_rogue.py"
+
+
+def _busy() -> None:
+    while True:
+        pass
+
+
+def refused_routes(recording: pathlib.Path) -> list:
+    """The messages of the planner's refusing replies in a recording (its service events)."""
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+
+    from uav_crowd_msgs.srv import PlanRoute
+
+    out = []
+    with open(recording, "rb") as f:
+        for _s, _c, m in make_reader(f).iter_messages(topics=["/planner/plan_route/_service_event"]):
+            event = deserialize_message(m.data, PlanRoute.Event)
+            out += [r.message for r in event.response if not r.success]
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=12)
+    parser.add_argument("--hogs", type=int, default=2)
+    a = parser.parse_args()
+    hogs = [multiprocessing.Process(target=_busy, daemon=True) for _ in range(a.hogs)]
+    for h in hogs:
+        h.start()
+    failed = refusing = 0
+    env = {**os.environ, "UAV_CROWD_TEST_DOMAIN_ID": os.environ.get("UAV_CROWD_TEST_DOMAIN_ID", "71")}
+    try:
+        for i in range(a.runs):
+            with tempfile.TemporaryDirectory() as tmp:
+                run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", TEST,
+                                      "-k", "changes_no_outcome", f"--basetemp={tmp}"],
+                                     cwd=ROOT, env=env, capture_output=True, text=True)
+                refused = refused_routes(pathlib.Path(tmp) / "rogue0" / "attacked.mcap")
+            failed += run.returncode != 0
+            refusing += bool(refused)
+            print(f"run {i}: {'passed' if run.returncode == 0 else 'FAILED'}, {len(refused)} routes refused"
+                  + (f" ({refused[0]})" if refused else ""), flush=True)
+    finally:
+        for h in hogs:
+            h.terminate()
+    print(f"{a.runs} runs under {a.hogs} busy loops: {failed} failed, {refusing} with a refused route")
+
+
+if __name__ == "__main__":
+    main()
