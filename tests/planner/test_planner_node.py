@@ -274,3 +274,39 @@ def test_a_worker_plans_the_route_the_node_would_and_a_dead_worker_is_replaced()
         assert workers.plan(gm, (0, 0), (11, 11), algorithm="ASTAR", seed=4).path == again.path
     finally:
         workers.close()
+
+
+def test_the_workers_exit_when_the_node_process_is_killed(tmp_path):
+    """A worker holds both ends of its call queue: without its watch it would outlive a
+    planner killed (or crashed) for ever."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from launched import alive
+
+    script = tmp_path / "planner_process.py"
+    script.write_text("from planner_node.workers import PlanWorkers\n"
+                      "import time\n"
+                      "if __name__ == '__main__':\n"
+                      "    w = PlanWorkers(2)\n"
+                      "    print(*w._pool._processes, flush=True)\n"
+                      "    time.sleep(60)\n")
+    node = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    try:
+        pids = [int(p) for p in node.stdout.readline().split()]
+        assert len(pids) == 2 and all(alive(p) for p in pids), pids
+        node.send_signal(signal.SIGKILL)
+        node.wait(10)
+        deadline = time.monotonic() + 10.0
+        while any(alive(p) for p in pids) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not any(alive(p) for p in pids), "a worker outlived the node"
+    finally:
+        node.kill()
+        for p in pids if "pids" in locals() else []:
+            try:
+                os.kill(p, signal.SIGKILL)
+            except ProcessLookupError:
+                pass

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
+import os
 import threading
+import time
 from concurrent.futures.process import BrokenProcessPool
 
 from planner_node.core.plan import plan_route
@@ -18,6 +20,19 @@ from planner_node.core.plan import plan_route
 
 def _ready() -> bool:
     return True
+
+
+def _exit_with(parent: int) -> None:
+    """A worker's initializer: exit once the node's process is gone (killed, crashed). A worker
+    holds both ends of its call queue, so it would otherwise wait on it for ever."""
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(ORPHAN_CHECK_S)
+        os._exit(0)
+    threading.Thread(target=watch, daemon=True, name="orphan_watch").start()
+
+
+ORPHAN_CHECK_S = 0.5
 
 
 class PlanWorkers:
@@ -30,7 +45,8 @@ class PlanWorkers:
 
     def _start(self):
         # spawn, not fork: the node's process holds DDS threads, which a fork would copy mid-flight
-        pool = concurrent.futures.ProcessPoolExecutor(self.n, mp_context=multiprocessing.get_context("spawn"))
+        pool = concurrent.futures.ProcessPoolExecutor(self.n, mp_context=multiprocessing.get_context("spawn"),
+                                                      initializer=_exit_with, initargs=(os.getpid(),))
         for ready in [pool.submit(_ready) for _ in range(self.n)]:   # their imports now, not at the first route
             ready.result()
         return pool
