@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -65,6 +67,27 @@ def _received_bytes(ns: str) -> int:
     return sum(link["stats64"]["rx"]["bytes"] for link in json.loads(out))
 
 
+def _processes(ns: str) -> str:
+    """What still runs on a host, each process's state and command line, after asking every
+    Python one for its threads' stacks (SIGUSR1: the nodes' and the launcher's faulthandler;
+    they come out in the launch's output): what a hung launch was waiting on."""
+    pids = subprocess.run(["ip", "netns", "pids", ns], capture_output=True, text=True, timeout=30).stdout.split()
+    rows = []
+    for pid in map(int, pids):
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                state = f.read().rsplit(")", 1)[1].split()[0]
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                cmd = f.read().replace(b"\0", b" ").decode(errors="replace")[:160]
+            if "python" in cmd:
+                os.kill(pid, signal.SIGUSR1)
+        except (FileNotFoundError, ProcessLookupError):
+            continue
+        rows.append(f"  {pid} {state} {cmd}")
+    time.sleep(1.0)
+    return "\n".join(rows) or "  (none)"
+
+
 def _on_host(ns: str, peer: str, args: list) -> Launched:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET", ROS_STATIC_PEERS=peer,
                FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
@@ -86,8 +109,16 @@ def test_the_fleet_on_another_host_flies_the_runners_episodes(tmp_path, two_host
                     ["--nodes", "world,orchestrator,planner", "--episodes", str(EPISODES), "--no-viz",
                      "--record", str(bag), "--param", "world:discovery_timeout_s=120", *common, *TICK_WAIT])
     try:
+        t0 = time.monotonic()
         finished = edge.until(lambda: edge.proc.poll() is not None, timeout_s=300)
-        assert finished, "the edge did not finish in 300 s:\n" + edge.text()[-4000:] + "\n--- fleet:\n" + fleet.text()[-3000:]
+        if not finished:
+            left = _processes(edge_ns)
+            text = edge.text()
+            ended = next((i for i, line in enumerate(text.splitlines()) if "[launch] world finished" in line), None)
+            pytest.fail(f"the edge did not finish in {time.monotonic() - t0:.0f} s; still on its host:\n{left}\n"
+                        f"its warnings: {[line for line in text.splitlines() if 'WARN' in line or 'ERROR' in line][:20]}\n"
+                        f"(world finished at line {ended} of {len(text.splitlines())})\n" + text[-8000:]
+                        + "\n--- fleet:\n" + fleet.text()[-3000:])
         assert edge.proc.returncode == 0, edge.text()[-4000:] + "\n--- fleet:\n" + fleet.text()[-3000:]
     finally:
         edge.stop()

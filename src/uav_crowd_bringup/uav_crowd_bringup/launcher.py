@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import faulthandler
 import os
 import signal
 import subprocess
@@ -231,6 +232,7 @@ class Launcher:
     def run(self) -> int:
         signal.signal(signal.SIGINT, self.request_stop)
         signal.signal(signal.SIGTERM, self.request_stop)
+        faulthandler.register(signal.SIGUSR1, all_threads=True)   # where a hung launch waits, as the nodes'
         try:
             self.start()
         except LookupError as err:
