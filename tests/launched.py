@@ -56,7 +56,8 @@ class Launched:
         return [m for m in (rx.search(line) for line in list(self.lines)) if m]
 
     def until(self, predicate, timeout_s: float, step_s: float = 0.02) -> bool:
-        """Wait up to timeout_s for predicate(); stops early once the output has ended."""
+        """Wait up to timeout_s for predicate(); stops early once the output has ended (so not
+        for the process's exit, which comes a moment after its output ends: proc.wait)."""
         deadline = time.monotonic() + timeout_s
         while not predicate():
             if not self._reader.is_alive() or time.monotonic() >= deadline:

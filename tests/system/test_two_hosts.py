@@ -110,8 +110,9 @@ def test_the_fleet_on_another_host_flies_the_runners_episodes(tmp_path, two_host
                      "--record", str(bag), "--param", "world:discovery_timeout_s=120", *common, *TICK_WAIT])
     try:
         t0 = time.monotonic()
-        finished = edge.until(lambda: edge.proc.poll() is not None, timeout_s=300)
-        if not finished:
+        try:   # not Launched.until: it returns once the output has ended, maybe before the exit
+            edge.proc.wait(timeout=300)
+        except subprocess.TimeoutExpired:
             left = _processes(edge_ns)
             text = edge.text()
             ended = next((i for i, line in enumerate(text.splitlines()) if "[launch] world finished" in line), None)
@@ -119,6 +120,7 @@ def test_the_fleet_on_another_host_flies_the_runners_episodes(tmp_path, two_host
                         f"its warnings: {[line for line in text.splitlines() if 'WARN' in line or 'ERROR' in line][:20]}\n"
                         f"(world finished at line {ended} of {len(text.splitlines())})\n" + text[-8000:]
                         + "\n--- fleet:\n" + fleet.text()[-3000:])
+        edge.until(lambda: not edge._reader.is_alive(), 5.0)   # its last lines read
         assert edge.proc.returncode == 0, edge.text()[-4000:] + "\n--- fleet:\n" + fleet.text()[-3000:]
     finally:
         edge.stop()
