@@ -18,6 +18,9 @@ from concurrent.futures.process import BrokenProcessPool
 from planner_node.core.plan import plan_route
 
 
+ORPHAN_CHECK_S = 0.5   # how often a worker looks whether the node's process is still there
+
+
 def _ready() -> bool:
     return True
 
@@ -30,9 +33,6 @@ def _exit_with(parent: int) -> None:
             time.sleep(ORPHAN_CHECK_S)
         os._exit(0)
     threading.Thread(target=watch, daemon=True, name="orphan_watch").start()
-
-
-ORPHAN_CHECK_S = 0.5
 
 
 class PlanWorkers:
