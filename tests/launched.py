@@ -14,6 +14,8 @@ import time
 # and the orchestrator wait for a tick's messages longer than that.
 TICK_WAIT = ("--param", "all:tick_timeout_s=40.0", "--param", "all:first_tick_timeout_s=60.0")
 PATIENT = ("--param", "all:planner_timeout_s=30", *TICK_WAIT)   # a launch with the agents
+# what a node says when a launch compared with the runner has not done what the runner does
+LAPSES = ("answers lost", "applied without", "flying on the policy alone")
 
 
 def alive(pid: int) -> bool:

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from edge_orchestrator.conversions import metrics_from_msg
-from launched import PATIENT
+from launched import LAPSES, PATIENT
 from sim_world.core.scenario_io import resolve_scenarios, save_scenario
 from sim_world.recording.replay import iter_messages
 from uav_crowd_common import names
@@ -46,7 +46,7 @@ def launch_system(tmp_path, domain_id, method, seed, scenario=None, n_uavs=N_UAV
     assert run.returncode == 0, run.stdout[-4000:]
     if output is not None:
         output.append(run.stdout)
-    for lapse in ("answers lost", "applied without", "flying on the policy alone"):
+    for lapse in LAPSES:
         said = [line for line in run.stdout.splitlines() if lapse in line]
         assert not said, f"{lapse!r}:\n" + "\n".join(said[:10])
     return [metrics_from_msg(msg) for _t, _type, msg, _ in iter_messages(str(bag), [names.ORCH_METRICS])]

@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from launched import PATIENT, TICK_WAIT, Launched
+from launched import LAPSES, PATIENT, TICK_WAIT, Launched
 from uav_crowd_bringup.keystore_cli import create_system_keystore
 from uav_crowd_common.refusal_columns import SEPARATOR
 from uav_crowd_common.security.guard import REASONS
@@ -131,7 +131,8 @@ def test_a_rogue_without_keys_or_with_a_uav_key_changes_no_outcome(clean):
     assert _table(text) == _table(clean_text)
     # and nothing it sent replaced an authentic message unseen: no route refused (the planner
     # once lost an episode's map to its forged ones, and an equal table hid it), no answer lost
-    lapses = re.findall(r"^.*(?:no route \(|flying on the policy alone|answers lost|no answer from).*$", text, re.M)
+    said = (*LAPSES, "no route (", "no answer from")
+    lapses = [line for line in text.splitlines() if any(w in line for w in said)]
     assert not lapses, "\n".join(lapses[:10])
     world, orch = _refused(text, "world"), _refused(text, "orchestrator")
     assert world["unsigned"] > 0 and world["not_permitted"] > 0 and world["replayed"] > 0, world

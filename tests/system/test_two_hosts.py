@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from launched import PATIENT, TICK_WAIT, Launched
+from launched import LAPSES, PATIENT, TICK_WAIT, Launched
 from test_parity import EPISODES
 from edge_orchestrator.conversions import metrics_from_msg
 from sim_world.core.scenario_io import resolve_scenarios
@@ -129,7 +129,7 @@ def test_the_fleet_on_another_host_flies_the_runners_episodes(tmp_path, two_host
     assert _received_bytes(edge_ns) > 100_000 and _received_bytes(fleet_ns) > 100_000
     started = fleet.find(r"\[launch\] started (\S+) \(pid \d+\): uav_agent/(\w+)")
     assert [m.groups() for m in started] == [("uav_0-uav_1", "agents"), ("uav_2-uav_3", "agents")]
-    for lapse in ("answers lost", "applied without", "flying on the policy alone"):
+    for lapse in LAPSES:
         assert not edge.find(lapse) and not fleet.find(lapse), lapse
     assert not edge.find(r"refused \("), edge.text()[-3000:]   # every message verified
     ours = [metrics_from_msg(msg) for _t, _type, msg, _ in iter_messages(str(bag), [names.ORCH_METRICS])]

@@ -70,7 +70,7 @@ class PlannerNode(Node):
             if not self._map_waits:
                 self._wait_timer.cancel()
         for fut in came:
-            fut.set_result(True)
+            fut.set_result(None)
         self.get_logger().info(f"map version {grid_map.version}: {grid_map.size}x{grid_map.size}, "
                                f"{int(grid_map.obstacles.sum())} obstacles")
 
@@ -79,7 +79,7 @@ class PlannerNode(Node):
         if why:
             res.success, res.message = False, why
             return self.secure.seal_reply(names.SRV_PLAN_ROUTE, res, req)
-        await self._map_of(int(req.map_version))   # still not here: _plan says which it holds
+        await self._map_wait(int(req.map_version))   # still not here: _plan says which it holds
         try:
             return self.secure.seal_reply(names.SRV_PLAN_ROUTE, self._plan(req, res), req)
         except Exception as exc:  # a bad request must never take the service down
@@ -87,19 +87,17 @@ class PlannerNode(Node):
             res.success, res.message = False, f"internal error: {type(exc).__name__}: {exc}"
             return self.secure.seal_reply(names.SRV_PLAN_ROUTE, res, req)
 
-    async def _map_of(self, version: int) -> bool:
-        """True once the planner holds map `version` or a later one, waiting up to map_wait_s:
-        the agent asks as soon as its own copy of a new map has come, the planner's may be late."""
+    async def _map_wait(self, version: int) -> None:
+        """Until the planner holds map `version` or a later one, at most map_wait_s: the agent
+        asks as soon as its own copy of a new map has come, the planner's may come later."""
         with self._lock:
-            if self._map is not None and version <= self._map.version:
-                return True
             wait_s = self.get_parameter("map_wait_s").value
-            if wait_s <= 0:
-                return False
+            if (self._map is not None and version <= self._map.version) or wait_s <= 0:
+                return
             fut = Future()
             self._map_waits.append((version, fut, time.monotonic() + wait_s))
             self._wait_timer.reset()
-        return bool(await fut)
+        await fut
 
     def _expire_map_waits(self) -> None:
         now = time.monotonic()
@@ -109,7 +107,7 @@ class PlannerNode(Node):
             if not self._map_waits:
                 self._wait_timer.cancel()
         for fut in gone:
-            fut.set_result(False)
+            fut.set_result(None)
 
     def _plan(self, req: PlanRoute.Request, res: PlanRoute.Response) -> PlanRoute.Response:
         with self._lock:

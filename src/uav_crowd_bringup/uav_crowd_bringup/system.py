@@ -112,7 +112,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
     ops = operations_launch(args)   # operations mode: args.scenario is now its scenario file
     episodes = campaign or args.episodes
     episode = {"seed": args.seed, "scenario": args.scenario, "n_uavs": args.uavs, **m["campaign"]["episode"]}
-    tick0 = fleet_waits(args.uavs)
+    waits = fleet_waits(args.uavs)
     specs = []
     if "world" in wanted:
         specs.append(spec("sim_world", "world_node", names.NODE_WORLD,
@@ -121,7 +121,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
                                  "record": args.record,
                                  # launched without the planner: do not wait for it
                                  **({} if "planner" in wanted else {"wait_for_planner": False}),
-                                 "wait_for_viz": bool(getattr(args, "viz", True)), **tick0}))
+                                 "wait_for_viz": bool(getattr(args, "viz", True)), **waits}))
     if "world" in wanted and getattr(args, "viz", True):
         # the views go with the world; an observer, started early so that the recorder has its
         # topics before tick 0
@@ -132,7 +132,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
                           "edge_orchestrator.node:OrchestratorNode",
                           extra={"seed": args.seed, "method": m["name"], **m["orchestrator"],
                                  **m["campaign"]["orchestrator"],
-                                 "ledger_path": ledger_path(args), **ops, **tick0}))
+                                 "ledger_path": ledger_path(args), **ops, **waits}))
     if "planner" in wanted:
         specs.append(spec("planner_node", "planner", names.NODE_PLANNER,
                           "planner_node.node:PlannerNode",
@@ -141,7 +141,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
         for i in range(args.uavs):
             specs.append(spec("uav_agent", "agent", names.agent_name(i),
                               "uav_agent.node:AgentNode",
-                              extra={**episode, "uav_index": i, **m["agent"], **tick0}))
+                              extra={**episode, "uav_index": i, **m["agent"], **waits}))
     return specs
 
 

@@ -1,5 +1,7 @@
 """QoS profiles, one per kind of traffic; a reader of a topic anyone can publish on takes its
 kind's profile through `inbox`."""
+import copy
+
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -50,10 +52,9 @@ def inbox(profile: QoSProfile) -> QoSProfile:
     refused, the agents flying on the policy alone). A keep-all reader drops nothing; what it
     cannot hold yet the reliable writers send again. Writers stay keep-last: a keep-all writer
     would block on a reader that never acknowledges."""
-    return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=profile.depth, reliability=profile.reliability,
-                      durability=profile.durability, deadline=profile.deadline, lifespan=profile.lifespan,
-                      liveliness=profile.liveliness,
-                      liveliness_lease_duration=profile.liveliness_lease_duration)
+    reader = copy.copy(profile)
+    reader.history = HistoryPolicy.KEEP_ALL
+    return reader
 
 
 def status(deadline_s: float) -> QoSProfile:
