@@ -88,6 +88,13 @@ def _processes(ns: str) -> str:
     return "\n".join(rows) or "  (none)"
 
 
+def _around(edge: Launched, fleet: Launched, words) -> str:
+    """The lines of either host that hold one of `words`, and the edge's last 40."""
+    said = [f"{host}: {line}" for host, run in (("edge", edge), ("fleet", fleet)) for line in run.lines
+            if any(w in line for w in words)]
+    return "\n".join(said[:40]) + "\n--- the edge's last lines:\n" + "\n".join(edge.lines[-40:])
+
+
 def _on_host(ns: str, peer: str, args: list) -> Launched:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET", ROS_STATIC_PEERS=peer,
                FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
@@ -129,8 +136,8 @@ def test_the_fleet_on_another_host_flies_the_runners_episodes(tmp_path, two_host
     assert _received_bytes(edge_ns) > 100_000 and _received_bytes(fleet_ns) > 100_000
     started = fleet.find(r"\[launch\] started (\S+) \(pid \d+\): uav_agent/(\w+)")
     assert [m.groups() for m in started] == [("uav_0-uav_1", "agents"), ("uav_2-uav_3", "agents")]
-    for lapse in LAPSES:
-        assert not edge.find(lapse) and not fleet.find(lapse), lapse
+    for lapse in LAPSES:   # each with the lines around it (what was waited for, by whom)
+        assert not edge.find(lapse) and not fleet.find(lapse), _around(edge, fleet, (*LAPSES, "no answer", "WARN"))
     assert not edge.find(r"refused \("), edge.text()[-3000:]   # every message verified
     ours = [metrics_from_msg(msg) for _t, _type, msg, _ in iter_messages(str(bag), [names.ORCH_METRICS])]
     source = resolve_scenarios(None, n_uavs=N_UAVS)[0]
