@@ -35,18 +35,13 @@ def test_committed_parameters_doc_is_the_generated_one():
     assert committed == parameters_markdown(), "docs/parameters.md is stale: run `make docs`"
 
 
-# world tick_period_s: simulated seconds per tick; the orchestrator's: clock seconds per core
-# time unit (its timer mode). Same name, two quantities, so their ranges differ.
-DIFFERENT_QUANTITIES = {"tick_period_s"}
-
-
 def test_a_parameter_shared_by_nodes_has_one_type_and_range():
     by_name: dict = {}
     for table in TABLES.values():
         for p in table:
             by_name.setdefault(p.name, []).append((table.executable, p))
     for name, uses in by_name.items():
-        if len(uses) < 2 or name in DIFFERENT_QUANTITIES:
+        if len(uses) < 2:
             continue
         kinds = {(p.type_name, p.low, p.high, p.choices) for _, p in uses}
         assert len(kinds) == 1, f"{name}: {[(exe, p.range_text()) for exe, p in uses]}"

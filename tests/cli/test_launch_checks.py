@@ -35,6 +35,7 @@ def _yaml(tmp_path, text: str) -> str:
 CASES = {
     "unknown node": (["--param", "orchestr:gating=false"], "no node 'orchestr' in this launch (did you mean orchestrator?)"),
     "unknown key": (["--param", "orchestrator:nosuch_key=1"], "no parameter 'nosuch_key'"),
+    "removed key": (["--param", "orchestrator:lockstep=false"], "no parameter 'lockstep': removed (the orchestrator always follows the world's ticks"),
     "type": (["--param", "planner:max_time_budget_s=abc"], "must be a double, got a string"),
     "range, not type": (["--param", "world:tick_timeout_s=-5"], "tick_timeout_s=-5.0: must be in [0.001, 60.0]"),
     "choice": (["--param", "uav_0:policy=ppo9"], "policy=ppo9: must be one of: ppo4, ppo8, dqn4, dqn8"),

@@ -163,7 +163,7 @@ def test_wait_sets_do_not_grow_with_the_fleet(ros_context):
     """Each QoS-event handler is a Python waitable that every wake-up of the node's executor
     walks (and checks against the others): no node has one per UAV. Beyond rclpy's own (the
     /parameter_events publisher of every node) only the latched map subscriptions keep the
-    incompatible-QoS warnings, and the orchestrator its heartbeat events on /uav/status."""
+    incompatible-QoS warnings, and the orchestrator its on /uav/status."""
     from sim_world.viz.node import VizNode
 
     def waitables(n: int) -> dict:
@@ -185,4 +185,4 @@ def test_wait_sets_do_not_grow_with_the_fleet(ros_context):
     assert few == many
     assert many["world"] == many["viz"] == own, many
     assert many["planner"] == many["uav_0"] == own + 2, many     # the map subscription's two
-    assert many["orchestrator"] == own + 2 + 4, many             # + deadline, liveliness, QoS
+    assert many["orchestrator"] == own + 2 + 2, many             # + /uav/status's two

@@ -1,4 +1,4 @@
-"""Shared builder for the orchestrator tests (not a test module)."""
+"""Shared builder for the orchestrator core tests (not a test module)."""
 from edge_orchestrator.core.credentials import make_throwaway_secret
 from edge_orchestrator.core.messages import Participant
 from edge_orchestrator.core.orchestrator import Orchestrator, OrchestratorConfig
@@ -16,15 +16,3 @@ def build(n_uavs=3, mode="crowd", ledger_path=None, seed=0, **cfg):
         parts[uid] = Participant(cred)
         orch.report_status(parts[uid].status((k, 0), 1.0, 0.0), 0.0)
     return orch, parts
-
-
-
-class NodeRig:
-    """Base of the node test rigs: an orchestrator node and a probe node on one executor
-    (subclasses set self.node, self.probe, self.ex)."""
-
-    def close(self):
-        for n in (self.node, self.probe):
-            self.ex.remove_node(n)
-            n.destroy_node()
-        self.ex.shutdown()

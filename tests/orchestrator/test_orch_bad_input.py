@@ -78,7 +78,6 @@ def _cases(orch, parts):
         ("duplicate_id", lambda: orch.submit_task("t0", (1, 1), 0.5, 0.0, 10, 1.0, 2.0)),
         ("out_of_range", lambda: orch.register("uav7", UavProfile(rep_prior=2.0),
                                                orch.issue_credential("uav7", 0.0).token, 2.0)),
-        ("unknown_uav", lambda: orch.on_liveliness_lost("ghost", 2.0)),
     ]
 
 

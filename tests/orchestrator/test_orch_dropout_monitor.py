@@ -1,4 +1,4 @@
-"""DropoutMonitor: deadlines, single report per drop, return on heartbeat, QoS events."""
+"""DropoutMonitor: deadlines, single report per drop, return on heartbeat."""
 import pytest
 
 from edge_orchestrator.core.dropout import DropoutMonitor
@@ -14,8 +14,6 @@ def test_deadline_drop_and_return():
     assert mon.check_deadlines(9.0) == ["a"]         # b is reported once only
     assert mon.is_dropped("a") and mon.is_dropped("b")
     assert mon.on_heartbeat("b", 9.5) is True and not mon.is_dropped("b")
-    assert mon.on_liveliness_lost("b", 10.0) is True
-    assert mon.on_liveliness_lost("b", 10.5) is False
     with pytest.raises(KeyError):
         mon.on_heartbeat("zzz", 1.0)
     with pytest.raises(ValueError):

@@ -1,129 +1,33 @@
-"""The orchestrator node in lockstep mode (docs/lockstep.md), in-process on a private context."""
+"""The orchestrator node follows the world's ticks (docs/lockstep.md), in-process on a private context."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.parameter import Parameter
 
-from uav_crowd_msgs.msg import (AssignmentArray, Cell, EpisodeMetrics, GridMap, PaymentArray,
-                                Task, TaskOutcome, UavObservation, UavProfile, UavStatus,
-                                WorldTick)
+from uav_crowd_msgs.msg import AssignmentArray, EpisodeMetrics, PaymentArray, UavProfile, UavStatus
 from uav_crowd_msgs.srv import RegisterUav, SubmitTask
 
-from edge_orchestrator.conversions import OWNER_KINDS, metrics_from_msg, sign_outcome, sign_status
+from edge_orchestrator.conversions import OWNER_KINDS, metrics_from_msg, sign_status
 from edge_orchestrator.core.credentials import make_throwaway_secret
 from edge_orchestrator.core.messages import Participant
 from edge_orchestrator.core.orchestrator import Orchestrator
 from edge_orchestrator.core.registry import OwnerKind, UavProfile as CoreProfile
 from edge_orchestrator.core.task_pool import TERMINAL_STATES, TaskState
 from edge_orchestrator.core.lockstep import lockstep_config
-from edge_orchestrator.node import OrchestratorNode
 from sim_world.conversions import grid_map_to_msg, task_msg, tick_msg
 from sim_world.core.actions import moves
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.lockstep import Intent, WorldStepper
 from sim_world.core.scenario import rng_for, sample_episode
 from uav_agent.core.mission import StepFlags, UavMission
-from orchestrator_helpers import NodeRig
-from uav_crowd_common import names, qos
+from orchestrator_rig import Rig, grid_map as _map, task as _task, world_tick as _tick
 
 OWNER_CODE = {v: k for k, v in OWNER_KINDS.items()}
-
-
-class Rig(NodeRig):
-    """The node in lockstep mode and a probe playing world and agents over ROS."""
-
-    def __init__(self, ctx, spin_until, **params):
-        params = {"tick_timeout_s": 0.3, "seed": 7, **params}
-        self.node = OrchestratorNode(context=ctx, parameter_overrides=[
-            Parameter(k, value=v) for k, v in params.items()])
-        self.probe = rclpy.create_node("probe", context=ctx)
-        self.ex = SingleThreadedExecutor(context=ctx)
-        for n in (self.node, self.probe):
-            self.ex.add_node(n)
-        self.spin_until = spin_until
-        p = self.probe
-        self.map_pub = p.create_publisher(GridMap, names.WORLD_MAP, qos.MAP)
-        self.tick_pub = p.create_publisher(WorldTick, names.WORLD_TICK, qos.LOCKSTEP)
-        self.status_pub = p.create_publisher(UavStatus, names.UAV_STATUS, qos.status(1.0))
-        self.outcome_pub = p.create_publisher(TaskOutcome, names.UAV_OUTCOME, qos.LOCKSTEP)
-        self.got = {AssignmentArray: [], EpisodeMetrics: [], PaymentArray: []}
-        for t, topic, prof in ((AssignmentArray, names.ORCH_ASSIGNMENTS, qos.LOCKSTEP),
-                               (EpisodeMetrics, names.ORCH_METRICS, qos.EPISODE_RESULTS),
-                               (PaymentArray, names.ORCH_PAYMENTS, qos.EPISODE_RESULTS)):
-            p.create_subscription(t, topic, self.got[t].append, prof)
-        self.reg = p.create_client(RegisterUav, names.SRV_REGISTER_UAV, qos_profile=qos.SERVICE)
-        self.sub = p.create_client(SubmitTask, names.SRV_SUBMIT_TASK, qos_profile=qos.SERVICE)
-        self.parts: dict = {}
-        self.episode = 0
-        assert spin_until(self.ex, lambda: self.tick_pub.get_subscription_count() > 0
-                          and self.status_pub.get_subscription_count() > 0
-                          and self.reg.service_is_ready() and self.sub.service_is_ready(), 10.0)
-
-    def call(self, client, req):
-        fut = client.call_async(req)
-        assert self.spin_until(self.ex, fut.done, 10.0)
-        return fut.result()
-
-    def start(self, k, grid_msg, profiles, tasks):
-        """Map, registrations (uav_id -> (owner, payload, energy, rep)), submissions."""
-        self.episode = k
-        self.map_pub.publish(grid_msg)
-        for uid, (owner, cap, energy, rep) in profiles.items():
-            cred = self.node.issue_credential(uid)
-            res = self.call(self.reg, RegisterUav.Request(episode=k, credential=cred.token, profile=UavProfile(
-                uav_id=uid, owner_kind=owner, payload_capacity_kg=cap, energy_capacity=energy,
-                rep_prior=rep)))
-            assert res.accepted, res.message
-            self.parts[uid] = Participant(cred)
-        for task in tasks:
-            assert self.call(self.sub, SubmitTask.Request(episode=k, task=task)).accepted
-
-    def status(self, uid, t, cell, energy=1.0, task_id="", state=UavStatus.STATE_IDLE, payload=0.0):
-        msg = UavStatus(uav_id=uid, episode=self.episode, tick=t, cell=Cell(x=cell[0], y=cell[1]),
-                        energy=float(energy), payload_kg=float(payload), state=state,
-                        task_id=task_id or "")
-        return sign_status(msg, self.parts[uid])
-
-    def outcome(self, uid, t, task_id, success=True, collision=False):
-        msg = TaskOutcome(uav_id=uid, episode=self.episode, tick=t, task_id=task_id,
-                          success=success, collision=collision)
-        return sign_outcome(msg, self.parts[uid])
-
-    def publish(self, msgs):
-        for m in msgs:
-            (self.status_pub if isinstance(m, UavStatus) else self.outcome_pub).publish(m)
-
-    def answer(self, t, timeout=5.0) -> AssignmentArray:
-        ok = self.spin_until(self.ex, lambda: any(
-            a.tick == t and a.episode == self.episode for a in self.got[AssignmentArray]), timeout)
-        assert ok, f"no AssignmentArray for tick {t}"
-        return [a for a in self.got[AssignmentArray] if a.tick == t and a.episode == self.episode][-1]
-
 
 
 @pytest.fixture
 def rig(make_rig):
     return lambda **params: make_rig(Rig, **params)
-
-
-def _map(k=0, size=8, t_max=20):
-    return GridMap(episode=k, version=k + 1, size=size, t_max=t_max, action_set=8)
-
-
-def _task(j, goal, deadline=100):
-    return Task(task_id=f"task{j}", goal=Cell(x=goal[0], y=goal[1]), urgency=0.8,
-                payload_required_kg=0.0, deadline_tick=deadline, value=1.0)
-
-
-def _tick(k, t, uavs, steps=0, collisions=0, t_max=20):
-    """uavs: [(cell, in_contact, flags dict)] in index order."""
-    return WorldTick(episode=k, tick=t, t_max=t_max, uav_steps=steps, collision_events=collisions,
-                     uavs=[UavObservation(uav_id=f"uav_{i}", cell=Cell(x=c[0], y=c[1]), energy=1.0,
-                                          in_contact=on, alive=True, **f)
-                           for i, (c, on, f) in enumerate(uavs)])
 
 
 TWO = {"uav_0": (0, 1.0, 100.0, 0.8), "uav_1": (0, 1.0, 100.0, 0.8)}
@@ -222,7 +126,7 @@ def test_stale_tick_and_episode_messages_rejected_and_counted(rig):
     r.episode = 0
     r.spin_until(r.ex, lambda: False, 0.1)
     assert r.node.orch.snapshot() == snap and len(r.got[AssignmentArray]) == 1
-    assert r.node.episode == 0 and 5 in r.node._early   # held for episode 5's map
+    assert r.node.episode == 0 and 5 in r.node.early.held   # held for episode 5's map
     r.map_pub.publish(_map(k=5))
     assert r.spin_until(r.ex, lambda: r.node.episode == 5, 5.0)
     assert r.node.counts["abandoned"] == 1

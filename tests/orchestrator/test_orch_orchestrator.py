@@ -83,7 +83,9 @@ def test_dropout_redispatch_exactly_once_and_no_duplicate_on_return():
     assert exc.value.reason == "not_assigned"
     # second holder drops too: the single re-dispatch is used, the task fails
     second = b.uav_id
-    assert orch.on_liveliness_lost(second, 7.0)
+    third = next(u for u in others if u != second)
+    orch.heartbeat(parts[third].heartbeat(), 6.0)
+    assert orch.check_deadlines(7.0) == [second]                        # silent since 3.0
     assert orch.pool.tasks["t0"].state is TaskState.FAILED
     assert orch.dispatch_round(8.0) == []
     holders = [h.uav for h in orch.pool.tasks["t0"].history if h.state is TaskState.ASSIGNED]

@@ -62,7 +62,7 @@ def rig(tmp_path_factory):
 
 def _reports(o):
     return (dict(o.counts), {t: {u: len(v) for u, v in d.items()} for t, d in o.ep._msgs.items()},
-            sum(map(len, o._early.values())))
+            sum(map(len, o.early.held.values())))
 
 
 # node, name, type, handler(node) -> callable(msg), the permitted sender, the field it is bound
@@ -81,10 +81,10 @@ CASES = {
     "orchestrator tick": ("orchestrator", names.WORLD_TICK, WorldTick, lambda n: n._on_world_tick, "world",
                           None, lambda n: (n.episode, n.ep.tick, dict(n.counts), dict(n.ep._world))),
     "orchestrator register": ("orchestrator", names.SRV_REGISTER_UAV, RegisterUav.Request,
-                              lambda n: lambda r: n._on_register(r, RegisterUav.Response()), "uav_0",
+                              lambda n: lambda r: completed(n._on_register(r, RegisterUav.Response())), "uav_0",
                               "profile.uav_id", lambda n: set(n.orch.registry.uavs)),
     "orchestrator submit": ("orchestrator", names.SRV_SUBMIT_TASK, SubmitTask.Request,
-                            lambda n: lambda r: n._on_submit(r, SubmitTask.Response()), "world", None,
+                            lambda n: lambda r: completed(n._on_submit(r, SubmitTask.Response())), "world", None,
                             lambda n: set(n.orch.pool.tasks)),
     "planner map": ("planner", names.WORLD_MAP, GridMap, lambda n: n._on_map, "world", None, lambda n: n._map),
     "planner route": ("planner", names.SRV_PLAN_ROUTE, PlanRoute.Request,
@@ -144,6 +144,8 @@ def test_every_handler_refuses_and_counts_what_is_not_valid_and_signed(rig, case
     @SETTINGS
     @given(msg=messages(msg_type), mode=st.sampled_from(MODES))
     def run(msg, mode):
+        if who == "orchestrator" and name in SIDE:   # a request of the current episode: else it
+            msg.episode = node.episode                # waits for that episode's map, or is stale
         mode = _seal(msg, mode, g, signer, bind, name)
         before, count_before = state(node), collections.Counter(node.secure.guard.counts)
         grid = node.secure.limits.grid_of(msg)
@@ -170,7 +172,7 @@ def test_a_report_with_a_bad_field_or_no_valid_credential_never_reaches_the_epis
     if current:
         msg.episode = o.episode
     before, count_before = _reports(o), collections.Counter(o.secure.guard.counts)
-    o._lockstep_report(msg, kind)
+    o._on_report(msg, kind)
     after = _reports(o)
     assert after[1] == before[1]   # nothing offered to the episode
     added = sum(o.secure.guard.counts.values()) - sum(count_before.values())

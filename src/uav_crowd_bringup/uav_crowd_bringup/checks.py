@@ -232,6 +232,9 @@ def _no_node(node: str, names: list[str]) -> str:
 
 
 def _no_key(key: str, tables) -> str:
+    why = next((t.retired_why(key) for t in tables if t.retired_why(key)), None)
+    if why:
+        return f"no parameter {key!r}: removed ({why})"
     names = sorted({n for t in tables for n in t.names()})
     close = difflib.get_close_matches(key, names, n=1)
     hint = f"did you mean {close[0]}? " if close else ""

@@ -84,12 +84,14 @@ class Param:
 
 @dataclass(frozen=True)
 class NodeParams:
-    """The parameters of one node executable (`ros2 run <package> <executable>`)."""
+    """The parameters of one node executable (`ros2 run <package> <executable>`);
+    `retired`: (name, why) of parameters it no longer has, so a launch naming one is told why."""
 
     package: str
     executable: str
     summary: str
     params: tuple
+    retired: tuple = ()
 
     def __iter__(self):
         return iter(self.params)
@@ -99,6 +101,9 @@ class NodeParams:
 
     def names(self) -> list[str]:
         return [p.name for p in self.params]
+
+    def retired_why(self, name: str) -> Optional[str]:
+        return dict(self.retired).get(name)
 
     def help_text(self) -> str:
         """What `<executable> --help` prints: usage, then the parameter table."""
@@ -123,6 +128,9 @@ class NodeParams:
             lines.append(f"| `{p.name}` | {p.type_name} | `{show_value(p.default)}` | "
                          f"{p.range_text() or '-'} | {'yes' if p.read_only else 'no'} | "
                          f"{p.description} |")
+        if self.retired:
+            lines += ["", "Removed (a launch naming one is refused, saying why): "
+                      + ", ".join(f"`{name}`" for name, _ in self.retired) + "."]
         return "\n".join(lines)
 
 

@@ -1,7 +1,7 @@
 """Heartbeat deadlines: who has dropped out (pure, time-driven; no ROS).
 
-The node feeds it application heartbeats (`on_heartbeat`), QoS liveliness/deadline
-events (`on_liveliness_lost`) and clock ticks (`check_deadlines`). A UAV unheard for
+The facade feeds it application heartbeats (`on_heartbeat`) and clock ticks
+(`check_deadlines`). A UAV unheard for
 longer than `deadline` is dropped once (reported once); a later heartbeat brings it back
 (`on_heartbeat` returns True). What a drop means for tasks, reliability and payment is
 the Orchestrator's job; this module only keeps time.
@@ -48,13 +48,6 @@ class DropoutMonitor:
             self.dropped.discard(uav_id)
             return True
         return False
-
-    def on_liveliness_lost(self, uav_id: str, now: float) -> bool:
-        """A QoS liveliness/deadline event: drop at once. True if newly dropped."""
-        if uav_id not in self.last_heard or uav_id in self.dropped:
-            return False
-        self.dropped.add(uav_id)
-        return True
 
     def check_deadlines(self, now: float) -> list[str]:
         """UAVs newly dropped at `now` (unheard for more than `deadline`), sorted by id."""

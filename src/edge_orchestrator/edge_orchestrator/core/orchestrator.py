@@ -252,16 +252,6 @@ class Orchestrator:
                       if u in self.registry.uavs and self.registry.uavs[u].task_id is not None)
 
     @_counted
-    def on_liveliness_lost(self, uav_id: str, now: float) -> bool:
-        """QoS liveliness/deadline event from the node: drop the UAV now."""
-        now = check_time("now", now)
-        rec = self.registry.get(uav_id)
-        if self.monitor.on_liveliness_lost(rec.uav_id, now):
-            self._drop(rec, now)
-            return True
-        return False
-
-    @_counted
     def check_deadlines(self, now: float) -> list[str]:
         """Drop every UAV whose heartbeat deadline passed; returns their ids."""
         now = check_time("now", now)
