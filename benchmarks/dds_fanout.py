@@ -15,6 +15,8 @@ import subprocess
 import sys
 import time
 
+import stopping
+
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(101 + os.getpid() % 100))
 
@@ -33,7 +35,7 @@ def echo_main(index: int) -> None:
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Int64
 
-    rclpy.init()
+    rclpy.init()   # its handlers: SIGTERM from the hub shuts it down, and spin returns
     node = rclpy.create_node(f"bench_echo_{index}")
     pub = node.create_publisher(Int64, UP, _qos())
     node.create_subscription(Int64, DOWN, pub.publish, _qos())
@@ -53,10 +55,10 @@ def fanout_rtt(n: int, trips: int, start_timeout_s: float = 60.0) -> dict:
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Int64
 
-    children = [subprocess.Popen([sys.executable, __file__, "--echo", str(i)], env=dict(os.environ))
+    children = [stopping.popen([sys.executable, __file__, "--echo", str(i)], env=dict(os.environ))
                 for i in range(n)]
     context = rclpy.Context()
-    rclpy.init(context=context)
+    stopping.ros_init(context=context)
     node = rclpy.create_node("bench_fan_hub", context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -108,6 +110,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.echo is not None:
         return echo_main(args.echo)
+    stopping.stop_on_signals()
     r = fanout_rtt(args.n, args.trips)
     print(f"DDS fan-out/fan-in, {args.n} echo processes: p50 {r['p50_ms']:.3f} ms, "
           f"p99 {r['p99_ms']:.3f} ms over {r['trips']} round trips ({r['lost']} lost)")

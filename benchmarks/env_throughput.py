@@ -27,12 +27,13 @@ import argparse
 import json
 import pathlib
 import resource
-import subprocess
 import sys
 import time
 import tracemalloc
 
 import numpy as np
+
+import stopping
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "src" / "sim_world"))
 from sim_world.core.batch import BatchWorld  # noqa: E402
@@ -99,7 +100,7 @@ def bench_local(B: int, N: int, seconds: float, radius: int) -> float:
 def bench_pogema(python: pathlib.Path, agents: int, radius: int, seconds: float) -> dict:
     cmd = [str(python), str(ROOT / "benchmarks" / "pogema_peer.py"), "--agents", str(agents), "--radius",
            str(radius), "--size", "16", "--density", "0.15", "--seconds", str(seconds)]
-    return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.splitlines()[-1])
+    return json.loads(stopping.run(cmd, check=True, capture_output=True, text=True).stdout.splitlines()[-1])
 
 
 def bench_minigrid(seconds: float) -> tuple[float, str]:
@@ -127,6 +128,7 @@ def main() -> None:
     ap.add_argument("--peers-python", type=pathlib.Path, default=ROOT / ".venv-peers" / "bin" / "python",
                     help="interpreter with pogema==1.4.0 (benchmarks/requirements-peers.txt)")
     args = ap.parse_args()
+    stopping.stop_on_signals()
     results = {}
     for N in (1, 5):
         for B in BATCHES:

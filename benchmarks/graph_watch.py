@@ -19,6 +19,8 @@ import json
 import os
 import time
 
+import stopping
+
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(101 + os.getpid() % 100))
 
@@ -35,8 +37,8 @@ def watch_cpu(k: int, p: int, seconds: float, how: str) -> dict:
     from uav_crowd_common.secure_node import WATCH_PERIOD_S
 
     fleet, own = rclpy.Context(), rclpy.Context()
-    rclpy.init(context=fleet)
-    rclpy.init(context=own)
+    stopping.ros_init(context=fleet)
+    stopping.ros_init(context=own)
     try:
         talkers = [rclpy.create_node(f"uav_{i}", context=fleet) for i in range(p)]
         for t in talkers:
@@ -78,6 +80,7 @@ def main() -> None:
     parser.add_argument("--publishers", default="100", help="publishers of /uav/action (N), paired with --agents")
     parser.add_argument("--seconds", type=float, default=3.0)
     args = parser.parse_args()
+    stopping.stop_on_signals()
     out = {}
     for k, p in zip((int(x) for x in args.agents.split(",")), (int(x) for x in args.publishers.split(","))):
         idle = watch_cpu(k, p, args.seconds, "none")["cpu_ms_per_s"]   # subtracted from both

@@ -26,8 +26,9 @@ def main() -> None:
     parser.add_argument("--uavs", type=int, default=10)
     parser.add_argument("--repeats", type=int, default=2)
     a = parser.parse_args(argv[:argv.index("--")] if "--" in argv else argv)
-    run = system_ticks.subprocess.run
-    system_ticks.subprocess.run = lambda cmd, **kw: run(cmd + extra if "uav_crowd_bringup.launcher" in cmd else cmd, **kw)
+    system_ticks.stopping.stop_on_signals()
+    run = system_ticks.stopping.run
+    system_ticks.stopping.run = lambda cmd, **kw: run(cmd + extra if "uav_crowd_bringup.launcher" in cmd else cmd, **kw)
     tmp = pathlib.Path(tempfile.mkdtemp())
     scenarios = system_ticks.write_scenarios(tmp / "scen", a.uavs, 200)
     busy = []

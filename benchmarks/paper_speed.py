@@ -20,6 +20,8 @@ import subprocess
 import sys
 import tempfile
 
+import stopping
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 
@@ -31,9 +33,9 @@ def _run(pythonpath: str, out: str, seeds: str, episodes: int) -> float:
     """User CPU seconds of one evaluator run (its own child process)."""
     env = dict(os.environ, PYTHONPATH=pythonpath + os.pathsep + os.environ.get("PYTHONPATH", ""))
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime
-    subprocess.run([sys.executable, "-m", "uav_crowd_eval.cli", "--out", out, "--no-progress",
-                    "--seeds", seeds, "--episodes", str(episodes)],
-                   env=env, check=True, stdout=subprocess.DEVNULL)
+    stopping.run([sys.executable, "-m", "uav_crowd_eval.cli", "--out", out, "--no-progress",
+                  "--seeds", seeds, "--episodes", str(episodes)],
+                 env=env, check=True, stdout=subprocess.DEVNULL)
     return resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime - before
 
 
@@ -44,10 +46,11 @@ def main() -> None:
     ap.add_argument("--seeds", default="0")
     ap.add_argument("--episodes", type=int, default=20)
     args = ap.parse_args()
+    stopping.stop_on_signals()
     with tempfile.TemporaryDirectory() as tmp:
         base_tree = pathlib.Path(tmp) / "base"
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(base_tree),
-                        args.base], check=True)
+        stopping.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(base_tree),
+                      args.base], check=True)
         try:
             times = {"base": [], "new": []}
             for r in range(args.rounds):
@@ -56,8 +59,8 @@ def main() -> None:
                     times[side].append(_run(path, out, args.seeds, args.episodes))
                     print(f"round {r + 1} {side}: {times[side][-1]:.2f} s CPU", flush=True)
         finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(base_tree)],
-                           check=False)
+            stopping.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(base_tree)],
+                         check=False)
     med = {k: statistics.median(v) for k, v in times.items()}
     print(json.dumps({"base": args.base, "cpu_s_median.base": round(med["base"], 3),
                       "cpu_s_median.new": round(med["new"], 3),

@@ -22,6 +22,8 @@ import time
 
 import numpy as np
 
+import stopping
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 for pkg in ("sim_world", "planner_node"):
     sys.path.insert(0, str(ROOT / "src" / pkg))
@@ -170,10 +172,10 @@ def service_latency(n_clients: int, n_requests: int, seed: int, budget: float):
     gm.version = 1
     log = tempfile.TemporaryFile(mode="w+")
     exe = find_executable("planner_node", "planner")
-    proc = subprocess.Popen([str(exe), "--ros-args", "-p", f"max_time_budget_s:={float(budget)}"],
-                            env=env, stdout=log, stderr=subprocess.STDOUT)
+    proc = stopping.popen([str(exe), "--ros-args", "-p", f"max_time_budget_s:={float(budget)}"],
+                          env=env, stdout=log, stderr=subprocess.STDOUT)
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain)
+    stopping.ros_init(context=context, domain_id=domain)
     latencies, failures, retries = [], [], []
     try:
         pub_node = rclpy.create_node("bench_map", context=context)
@@ -267,6 +269,7 @@ def main(argv=None):
     ap.add_argument("--service-budget", type=float, default=1.0,
                     help="time budget of each service request, s")
     args = ap.parse_args(argv)
+    stopping.stop_on_signals()
     try:
         from tqdm import tqdm as progress
     except ImportError:

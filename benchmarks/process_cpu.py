@@ -17,6 +17,8 @@ import subprocess
 import sys
 import time
 
+from stopping import popen, proc_stats, stop_on_signals, under
+
 KINDS = ("world_node", "orchestrator", "viz", "uav_agent/lib/uav_agent/agents", "uav_agent/lib/uav_agent/agent",
          "planner_node/lib/planner_node/planner", "launcher")
 
@@ -33,22 +35,15 @@ def kind(cmdline: str) -> str:
 def descendants(root: int) -> dict:
     """{pid: (CPU s, command line)} of root and everything below it."""
     tick = os.sysconf("SC_CLK_TCK")
-    children, info = collections.defaultdict(list), {}
-    for pid in filter(str.isdigit, os.listdir("/proc")):
+    stats, out = proc_stats(), {}
+    for pid in [root, *under(root, stats)]:
         try:
-            stat = open(f"/proc/{pid}/stat").read()
-            cmd = open(f"/proc/{pid}/cmdline").read().replace("\0", " ")
-        except OSError:
+            with open(f"/proc/{pid}/cmdline") as f:
+                cmd = f.read().replace("\0", " ")
+        except OSError:   # gone meanwhile
             continue
-        fields = stat[stat.rindex(")") + 2:].split()
-        children[int(fields[1])].append(int(pid))
-        info[int(pid)] = ((int(fields[11]) + int(fields[12])) / tick, cmd)
-    out, todo = {}, [root]
-    while todo:
-        pid = todo.pop()
-        if pid in info:
-            out[pid] = info[pid]
-        todo += children.get(pid, [])
+        if pid in stats:
+            out[pid] = ((int(stats[pid][11]) + int(stats[pid][12])) / tick, cmd)
     return out
 
 
@@ -63,8 +58,9 @@ def main() -> None:
     args = parser.parse_args(argv[:argv.index("--")])
     if not 0 <= args.a < args.b:
         raise SystemExit("A and B: 0 <= A < B seconds")
+    stop_on_signals()
     with open(args.log, "w") as log:
-        proc = subprocess.Popen(argv[argv.index("--") + 1:], stdout=log, stderr=subprocess.STDOUT)
+        proc = popen(argv[argv.index("--") + 1:], stdout=log, stderr=subprocess.STDOUT)
         t0, snaps = time.monotonic(), {}
         while proc.poll() is None and len(snaps) < 2:
             time.sleep(0.05)

@@ -13,15 +13,19 @@ import argparse
 import multiprocessing
 import os
 import pathlib
-import subprocess
+import signal
 import sys
 import tempfile
+
+import stopping
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 TEST = "tests/system/test_rogue.py"
 
 
 def _busy() -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)   # terminate() ends it, with no traceback
+    signal.signal(signal.SIGINT, signal.SIG_IGN)    # Ctrl-C stops the benchmark, which ends it
     while True:
         pass
 
@@ -46,6 +50,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=12)
     parser.add_argument("--hogs", type=int, default=2)
     a = parser.parse_args()
+    stopping.stop_on_signals()
     hogs = [multiprocessing.Process(target=_busy, daemon=True) for _ in range(a.hogs)]
     for h in hogs:
         h.start()
@@ -54,9 +59,9 @@ def main() -> None:
     try:
         for i in range(a.runs):
             with tempfile.TemporaryDirectory() as tmp:
-                run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", TEST,
-                                      "-k", "changes_no_outcome", f"--basetemp={tmp}"],
-                                     cwd=ROOT, env=env, capture_output=True, text=True)
+                run = stopping.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", TEST,
+                                    "-k", "changes_no_outcome", f"--basetemp={tmp}"],
+                                   cwd=ROOT, env=env, capture_output=True, text=True)
                 refused = refused_routes(pathlib.Path(tmp) / "rogue0" / "attacked.mcap")
             failed += run.returncode != 0
             refusing += bool(refused)

@@ -45,7 +45,6 @@ import json
 import os
 import pathlib
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -54,6 +53,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 for _pkg in ("sim_world", "uav_crowd_common", "uav_crowd_bringup", "edge_orchestrator"):
     sys.path.insert(0, str(ROOT / "src" / _pkg))
 sys.path.insert(0, str(ROOT / "benchmarks"))
+import stopping  # noqa: E402
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(101 + os.getpid() % 100))
@@ -76,7 +76,7 @@ def pong_main() -> None:
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Int64
 
-    rclpy.init()
+    rclpy.init()   # its handlers: SIGTERM from the parent shuts it down, and the loop ends
     node = rclpy.create_node("bench_pong")
     pub = node.create_publisher(Int64, PONG, _qos())
     burst = node.create_publisher(Int64, BURST, QoSProfile(
@@ -114,8 +114,8 @@ def pingpong_and_recorder(n_trips: int, n_burst: int) -> dict:
     from sim_world.recording.recorder import GraphRecorder
     from sim_world.recording.writer import McapBagWriter
 
-    child = subprocess.Popen([sys.executable, __file__, "--pong"], env=dict(os.environ))
-    rclpy.init()
+    child = stopping.popen([sys.executable, __file__, "--pong"], env=dict(os.environ))
+    stopping.ros_init()
     node = rclpy.create_node("bench_ping")
     ex = SingleThreadedExecutor()
     ex.add_node(node)
@@ -172,8 +172,7 @@ def pingpong_and_recorder(n_trips: int, n_burst: int) -> dict:
         rec.stop()
         writer.close()
     finally:
-        child.terminate()
-        child.wait(timeout=10)
+        stopping.stop(child)
         node.destroy_node()
         rclpy.try_shutdown()
     return out
@@ -239,7 +238,7 @@ def run_system(mode: str, n: int, idle_ticks: int, tmp: pathlib.Path, timeout_s:
     if not signed:   # the only user of this switch: security_overhead below
         cmd.append("--unsigned-for-benchmark")
     t0, epoch0, cpu0 = time.perf_counter(), time.time(), _children_cpu_s()
-    run = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, cwd=ROOT)
+    run = stopping.run(cmd, capture_output=True, text=True, timeout=timeout_s, cwd=ROOT)
     wall, cpu = time.perf_counter() - t0, _children_cpu_s() - cpu0
     said = [ln for ln in run.stdout.splitlines() if "answers lost" in ln or "applied without" in ln]
     lost = len(said)
@@ -324,6 +323,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.pong:
         return pong_main()
+    stopping.stop_on_signals()
     if args.viz_overhead:
         with tempfile.TemporaryDirectory(prefix="system_ticks_") as tmpdir:
             v = viz_overhead(10, 60, pathlib.Path(tmpdir), args.viz_repeats)
