@@ -18,7 +18,11 @@ loopback (reliable, keep-last 10), rclpy on both sides, p50/p99 round trip.
 Fan-out (N <= 10): one Int64 out to N rclpy echo processes and all N answers back
 (benchmarks/dds_fanout.py); a tick holds two of these, so it is the floor for N agents.
 Recorder: McapBagWriter messages/s for 52-byte CDR messages (benchmarks/recorder_rate.py),
-and end to end: the child bursts Int64 messages over DDS into a GraphRecorder here.
+and end to end: the child bursts 52-byte std_msgs/String messages over DDS into a GraphRecorder
+here (recorder_kept_of_burst of dds_published; recorder_lost_reported: the sequence numbers the
+recorder itself saw missing). Not a plain type such as Int64, as none of the system's per-tick
+messages is: Fast DDS hands a plain type by data-sharing from the writer's own keep-last history,
+which a reader that falls behind loses, whatever its depth.
 Views (the viz node, on in every launch above): viz_overhead_ratio_n10 = the median busy tick
 of N = 10 processes with the viz node ÷ without it (--no-viz), launches taken in turn off/on
 in the same run (target <= 1.2); `--viz-overhead` runs only that part, with --viz-repeats pairs.
@@ -59,6 +63,7 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(101 + os.getpid() % 100))
 
 PING, PONG, BURST = "/bench/ping", "/bench/pong", "/bench/burst"
+BURST_CHARS = 43   # CDR: 4 header + 4 length + 43 + 1 = 52 bytes, as recorder_rate.py's messages
 WARMUP_INTERVALS = 2
 
 
@@ -74,12 +79,12 @@ def pong_main() -> None:
     """Echo /bench/ping on /bench/pong; a negative ping -M: publish M messages on /bench/burst."""
     import rclpy
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from std_msgs.msg import Int64
+    from std_msgs.msg import Int64, String
 
     rclpy.init()   # its handlers: SIGTERM from the parent shuts it down, and the loop ends
     node = rclpy.create_node("bench_pong")
     pub = node.create_publisher(Int64, PONG, _qos())
-    burst = node.create_publisher(Int64, BURST, QoSProfile(
+    burst = node.create_publisher(String, BURST, QoSProfile(
         depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE))
     state = {"burst": 0}
 
@@ -93,9 +98,8 @@ def pong_main() -> None:
         while rclpy.ok():
             rclpy.spin_once(node, timeout_sec=0.1)
             if state["burst"]:
-                out = Int64()
-                for i in range(state["burst"]):
-                    out.data = i
+                out = String(data="b" * BURST_CHARS)
+                for _ in range(state["burst"]):
                     burst.publish(out)
                 state["burst"] = 0
                 pub.publish(Int64(data=-1))   # burst sent
@@ -168,6 +172,7 @@ def pingpong_and_recorder(n_trips: int, n_burst: int) -> dict:
                 break
         received = rec.stats().get(BURST, {}).get("received", 0)
         out["recorder_dds"] = {"published": n_burst, "recorded": received,
+                               "lost_reported": rec.loss().get(BURST, 0),
                                "messages_per_s": received / max(last - t0, 1e-9)}
         rec.stop()
         writer.close()
@@ -361,7 +366,8 @@ def main() -> None:
     rec_zstd = bag_writer_rate(50_000 if args.quick else 200_000, "zstd", io.BytesIO())
     dds = mid["recorder_dds"]
     print(f"recorder: McapBagWriter (zstd, memory) {rec_zstd:,.0f} msg/s; over DDS "
-          f"{dds['messages_per_s']:,.0f} msg/s ({dds['recorded']}/{dds['published']} recorded)",
+          f"{dds['messages_per_s']:,.0f} msg/s ({dds['recorded']}/{dds['published']} recorded, "
+          f"{dds['lost_reported']} reported lost)",
           flush=True)
 
     results: dict = {}
@@ -422,6 +428,7 @@ def main() -> None:
         "recorder_messages_per_s": {"mcap_writer_zstd_memory": round(rec_zstd),
                                     "dds_end_to_end": round(dds["messages_per_s"]),
                                     "dds_recorded": dds["recorded"], "dds_published": dds["published"]},
+        "recorder_kept_of_burst": dds["recorded"], "recorder_lost_reported": dds["lost_reported"],
         "loss_lines": {k: r.get("loss_lines") for k, r in results.items()},
         # CPU of every process of the launch / its ticks, start-up included (an upper bound)
         "cpu_ms_per_tick": {k: round(r["cpu_s"] / max(r["ticks_all"], 1) * 1e3) for k, r in results.items()

@@ -270,6 +270,31 @@ def test_graph_recorder_counts_equal_published_and_latched_map_is_caught(ros_con
     assert seqs == list(range(500))
 
 
+def test_a_burst_the_recorder_has_not_taken_yet_is_kept_whole(ros_context, spin_until, tmp_path):
+    """5,000 statuses published before the recorder's executor runs once: its readers hold
+    them all (DEPTH), then it takes them a few hundred per wake-up."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    burst = 5000
+    executor, (pub_node, rec_node) = _nodes_on_one_executor(ros_context, "burster", "recorder_burst")
+    status_pub = pub_node.create_publisher(msgs.UavStatus, names.UAV_STATUS, QoSProfile(
+        depth=burst, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE))
+    writer = McapBagWriter(str(tmp_path / "burst.mcap"))
+    recorder = GraphRecorder(rec_node, writer, topics=[names.UAV_STATUS])
+    try:
+        assert spin_until(executor, lambda: status_pub.get_subscription_count() > 0, timeout_s=15.0)
+        for i in range(burst):
+            status_pub.publish(_status(i))
+        assert spin_until(executor, lambda: recorder.stats()[names.UAV_STATUS]["received"] == burst,
+                          timeout_s=30.0), recorder.stats()
+        assert recorder.stats()[names.UAV_STATUS]["seq_gaps"] == 0
+    finally:
+        recorder.stop()
+        writer.close()
+        _destroy(executor, (pub_node, rec_node))
+    assert summarize(str(tmp_path / "burst.mcap")).counts() == {names.UAV_STATUS: burst}
+
+
 def test_shared_endpoints_record_each_message_once_and_take_over_a_discovered_topic(ros_context, spin_until, tmp_path):
     """A node that records the topics it publishes or takes itself (the world node)."""
     path = tmp_path / "shared.mcap"

@@ -14,6 +14,7 @@ from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from uav_crowd_common.drain import create_drained_subscription
 from uav_crowd_common.params import NodeParams, Param, declare_all
 from uav_crowd_common.qos import QUIET_SUB
 from uav_crowd_common.runtime import run_nodes
@@ -24,6 +25,10 @@ DEFAULT_EXCLUDE = ("/rosout", "/parameter_events")
 # rmw value when the middleware does not fill a sequence number.
 _SEQ_UNSUPPORTED = 0xFFFFFFFFFFFFFFFF
 COUNT_PERIOD_S = 1.0   # publishers per recorded topic: a second publisher only ends seq tracking
+# A reader keeps up to DEPTH messages per topic the recorder has not taken yet (DDS allocates
+# them as they come): a writer's burst outruns a Python reader, and a reliable keep-last writer
+# drops what no reader has room for.
+DEPTH = 50_000
 
 RECORDER = NodeParams("sim_world", "recorder", "Records every topic (or `topics`) to one MCAP "
                       "file until SIGINT/SIGTERM.", (
@@ -94,7 +99,7 @@ class GraphRecorder:
 
     def __init__(self, node: Node, writer: McapBagWriter, topics: Optional[Iterable[str]] = None,
                  exclude: Iterable[str] = DEFAULT_EXCLUDE, discovery_period_s: float = 0.2,
-                 depth: int = 1000):
+                 depth: int = DEPTH):
         if discovery_period_s <= 0:
             raise ValueError(f"discovery_period_s must be > 0, got {discovery_period_s}")
         self.node, self.writer, self.depth = node, writer, int(depth)
@@ -180,8 +185,10 @@ class GraphRecorder:
         def on_message(data: bytes, info: dict, topic=topic, type_name=type_name) -> None:
             self._record(topic, type_name, data, info)
 
-        self._subs[topic] = self.node.create_subscription(msg_type, topic, on_message, qos, raw=True,
-                                                          event_callbacks=QUIET_SUB)
+        # drained: a burst costs an executor wake-up per few hundred messages, not one each
+        self._subs[topic] = create_drained_subscription(
+            self.node, msg_type, topic, on_message, qos, with_info=True, raw=True,
+            event_callbacks=QUIET_SUB)
         self.node.get_logger().info(
             f"recording {topic} [{type_name}] ({qos.reliability.name.lower()}, {qos.durability.name.lower()})")
 
