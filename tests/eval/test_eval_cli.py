@@ -3,6 +3,7 @@ import csv
 import json
 
 from edge_orchestrator.core.metrics import CSV_FIELDS
+from uav_crowd_eval.causes import CAUSE_FIELDS
 from uav_crowd_eval.campaign_table import CAMPAIGN_R
 from uav_crowd_eval.cli import main
 from uav_crowd_eval.methods import CAMPAIGN_RULES
@@ -19,12 +20,19 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(ARGS + ["--out", str(a)], policies=DOUBLES) == 0
     summary = json.loads((a / "summary.json").read_text())
-    assert set(summary) == set(TABLES)
+    assert set(summary) == set(TABLES) | {"tests", "differences"}
+    for t in TABLES:   # every table says how its rows were compared
+        assert summary["tests"][t] == {"kind": "paired", "unit": "(seed, episode)", "correction": "holm",
+                                       "test": "paired sign-flip permutation test",
+                                       "comparisons": summary["tests"][t]["comparisons"]}
+        assert summary["tests"][t]["comparisons"] > 0
+    assert set(summary["differences"]["table5"]) == {"centralized_ppo", "centralized_dqn"}
+    assert summary["differences"]["table5"]["centralized_ppo"]["Success"]["ref"] == "proposed"
     assert set(summary["table5"]) == {"centralized_ppo", "centralized_dqn", "proposed"}
     assert set(summary["ablation"]) == {"rl_only", "rl_ga", "rl_aco", "gating_off", "full", "rl_only@r=0.4",
                                       "rl_ga@r=0.4", "rl_aco@r=0.4", "gating_off@r=0.4", "full@r=0.4"}
     assert "proposed@r=0.4" in summary["table6"] and "proposed@p_drop=0.2" in summary["table7"]
-    for rows in summary.values():
+    for rows in (summary[t] for t in TABLES):
         for metrics in rows.values():
             for s in metrics.values():
                 assert set(s) == STAT_KEYS
@@ -35,7 +43,9 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
                     "unreliable_r0.4.csv"]
     with open(a / "episodes" / "nominal.csv") as fh:
         rows = list(csv.DictReader(fh))
-    assert list(rows[0]) == ["method", "unreliable_ratio", "p_drop", "seed", "episode", *CSV_FIELDS]
+    assert list(rows[0]) == ["method", "unreliable_ratio", "p_drop", "seed", "episode", *CSV_FIELDS, *CAUSE_FIELDS]
+    for r in rows:   # every task delivered or lost to one cause
+        assert int(r["delivered"]) + sum(int(r[c]) for c in CAUSE_FIELDS if c.startswith("lost_")) == int(r["n_tasks"])
     assert {r["method"] for r in rows} == {"centralized_ppo", "centralized_dqn", "proposed", "proposed_local",
                                            "rl_only", "rl_ga", "rl_aco", "gating_off", "full"}
     assert {r["Gini"] for r in rows if r["method"].startswith("centralized")} == {"–"}
@@ -44,7 +54,15 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
         assert (a / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     for t in TABLES:
         assert (a / f"{t}.md").read_text().startswith("| Setting")
-        assert (a / f"{t}.csv").read_text().startswith("table,row")
+        assert "paired sign-flip permutation test over (seed, episode) pairs, Holm across the" in (a / f"{t}.md").read_text()
+        with open(a / f"{t}.csv") as fh:
+            lines = list(csv.DictReader(fh))
+        assert {"diff", "diff_ci_low", "diff_ci_high", "p_paired", "p_holm", "test", "unit"} <= set(lines[0])
+        for x in lines:   # the reference rows carry no test; the compared ones name theirs
+            assert (x["test"], x["unit"]) == (("", "") if x["ref"] == "" else
+                                              ("paired sign-flip permutation test", "seed episode"))
+            assert x["p_welch"] == x["p_perm"] == ""
+        assert any(x["p_holm"] != "" for x in lines)
     with open(a / "campaign.csv") as fh:   # every campaign rule at r = 0, 0.2, 0.4
         camp = list(csv.DictReader(fh))
     assert {(x["rule"], float(x["r"])) for x in camp} == {(m, r) for m in CAMPAIGN_RULES for r in CAMPAIGN_R}

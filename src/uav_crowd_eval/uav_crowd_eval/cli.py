@@ -28,7 +28,7 @@ from uav_agent.core.evaluation import MAX_TRAIN_SEED
 from .experiments import CSV_COLUMNS, P_DROP_LEVELS, R_LEVELS, nominal_levels, plan_cells, run_cells, \
     scenario_config, with_stress
 from .families import FAMILIES, FAMILY_METHODS, MODES, family_markdown, run_family_ablation, write_family_csv
-from .report import results_md
+from .report import measured_notes, results_md
 from .tables import build_tables, markdown, summary, write_csv
 
 PAPER_SEED = MAX_TRAIN_SEED + 101   # held out: no policy ever trained on these maps
@@ -102,7 +102,9 @@ def write_episode_csvs(out: pathlib.Path, cell_rows: dict, scenario) -> list:
     return paths
 
 
-def _notes(scenario, seeds, episodes) -> list:
+def _notes(scenario, seeds, episodes, tables) -> list:
+    """What this run shows beyond its tables: the tasks no UAV can carry, the dropout draw of
+    the scenario, and report.measured_notes (computed from the tables)."""
     cfg = scenario_config(scenario)
     n_tasks = n_bad = 0
     for seed in seeds:
@@ -115,31 +117,9 @@ def _notes(scenario, seeds, episodes) -> list:
     payload = (f"{n_bad} of {n_tasks} tasks ({100.0 * n_bad / max(n_tasks, 1):.1f}%) in these episodes "
                "need more payload than any UAV of the pool carries; no method can deliver them."
                if n_bad else
-               f"Every task of these {n_tasks} can be carried by some UAV of its pool (task payloads "
-               "are drawn up to the pool's largest capacity; Eq. (13) decides which UAVs qualify).")
-    return [payload,
-            f"Dropout: a UAV drops with probability p_drop at a tick uniform in [1, {window}) "
-            "(scenario dropout_window), i.e. during the missions, which last 5-40 ticks here.",
-            "Reliability: each episode starts a fresh orchestrator whose rep_i are the owners' priors, "
-            "drawn independently of which UAVs are unreliable, so within one episode gating can only "
-            "act on what rep learns from that episode's outcomes; hence gating on and off differ little.",
-            "The paper's tables disagree with each other (Table 5 DQN Success 0.970 vs 0.292 at r = 0 in "
-            "Tables 6/8 and 0.487 at p_drop = 0 in Table 7; Table 7's baselines are identical at every p_drop), "
-            "so each of our tables is set beside the matching paper table only.",
-            "Stressors apply to every method (matched settings): the paper's centralized baselines ignore "
-            "dropout, ours fly the same stressed world and use the facade's re-dispatch after dropout.",
-            "Re-dispatch after a failed delivery (proposed and the crowd ablation variants) is the "
-            "orchestrator's redispatch_failed switch (one re-dispatch per task, as after a dropout); "
-            "the centralized baselines keep a failed task failed.",
-            "Reliability gating: rep_i^γ scales UAV i's whole row of A, so it cancels in Eq. (12) "
-            "Pr(T_j | U_i). Our dispatch draws (UAV, task) pairs jointly with probability A_ij / Σ A "
-            "(edge_orchestrator.core.dispatch.sample_pairs): Eq. (12) stays the conditional of the chosen "
-            "UAV, and reliable UAVs are sent more often. With gating off, γ = 0 and no rep threshold.",
-            "RL+GA, RL+ACO and the full system differ little from RL only: the policy's observation already "
-            "holds the geodesic (BFS) progress toward its local goal, so it flies shortest routes with or "
-            "without the planner's waypoints; the planner matters only where noise pushes a UAV off its route. The ablation per map family "
-            "below also flies ppo8_local, which sees only its (2R+1)^2 window: there the route is what "
-            "reaches the goal on mazes, serpentines, rooms and U-traps."]
+               f"Every task of these {n_tasks} can be carried by some UAV of its pool.")
+    return [payload, f"Dropout: a UAV drops with probability p_drop at a tick uniform in [1, {window}) "
+            f"(scenario dropout_window {cfg.dropout_window}, t_max {cfg.t_max})."] + measured_notes(tables)
 
 
 def scenarios_of(arg) -> list:
@@ -221,7 +201,7 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     (out / "summary.json").write_text(json.dumps(summary(tables), indent=1) + "\n")
     wall = time.perf_counter() - t0
     report = results_md(tables, scenario_config(scenario), args.seeds, args.episodes, wall,
-                        _notes(scenario, args.seeds, args.episodes))
+                        _notes(scenario, args.seeds, args.episodes, tables))
     if family_rows:
         family_md = family_markdown(family_rows, args.seeds, args.family_episodes)
         (out / "ablation_families.md").write_text(family_md)

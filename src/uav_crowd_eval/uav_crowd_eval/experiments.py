@@ -10,6 +10,7 @@ from edge_orchestrator.core.metrics import CSV_FIELDS
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.scenario import FixedMap
 
+from .causes import CAUSE_FIELDS, episode_causes
 from .methods import ABLATION, ALIASES, MAIN_METHODS, METHODS, get_method
 from .runner import resolve_policy, run_batch
 
@@ -59,10 +60,17 @@ def plan_cells(scenario) -> list:
     return out
 
 
-def episode_row(res, cell: Cell) -> dict:
-    """One per-episode CSV row: ids, then the metrics module's CSV fields."""
-    return {"method": cell.method, "unreliable_ratio": cell.r, "p_drop": cell.p_drop, "seed": res.seed,
-            "episode": res.episode_index, **res.metrics.to_csv_row()}
+def episode_row(res, cell: Cell, scenario_cfg: ScenarioConfig) -> dict:
+    """One per-episode CSV row: ids, the metrics module's CSV fields, then what Success,
+    Utility and ReachSteps are made of (causes.CAUSE_FIELDS)."""
+    ip = get_method(cell.method).orchestrator_config(scenario_cfg).incentives
+    row = {"method": cell.method, "unreliable_ratio": cell.r, "p_drop": cell.p_drop, "seed": res.seed,
+           "episode": res.episode_index, **res.metrics.to_csv_row(),
+           **episode_causes(res, scenario_cfg.t_max, ip.lambda_col, ip.lambda_pay)}
+    if abs(row["delivered"] / row["n_tasks"] - res.metrics.success) > 1e-9:   # the causes must add up
+        raise ValueError(f"causes: {row['delivered']} of {row['n_tasks']} tasks delivered, but Success is "
+                         f"{res.metrics.success} (seed {res.seed}, episode {res.episode_index}, {cell.method})")
+    return row
 
 
 def run_cells(scenario, cells, seeds, episodes: int, policies=None, chunk: int = 100,
@@ -78,12 +86,13 @@ def run_cells(scenario, cells, seeds, episodes: int, policies=None, chunk: int =
         method = get_method(cell.method)
         policy = resolve_policy(policies.get(method.policy, method.policy))
         scen = with_stress(scenario, cell.r, cell.p_drop)
+        cfg = scenario_config(scen)
         out = []
         for seed in seeds:
             for start in range(0, episodes, chunk):
                 idx = list(range(start, min(start + chunk, episodes)))
                 for res in run_batch(scen, seed, idx, method, policy):
-                    out.append(episode_row(res, cell))
+                    out.append(episode_row(res, cell, cfg))
                     key = (cell.method, cell.r, cell.p_drop, res.seed, res.episode_index)
                     if keep and key in keep:
                         kept[key] = res
@@ -97,4 +106,4 @@ def run_cells(scenario, cells, seeds, episodes: int, policies=None, chunk: int =
     return rows, kept
 
 
-CSV_COLUMNS = ID_FIELDS + CSV_FIELDS
+CSV_COLUMNS = ID_FIELDS + CSV_FIELDS + CAUSE_FIELDS

@@ -43,8 +43,10 @@ _POLICIES: dict = {}
 @dataclass
 class EpisodeResult:
     """metrics: the metrics module's EpisodeMetrics; trajectories: per UAV a (T_i, 2) array of
-    the cells it occupied (start first); events: (t, kind, uav, task, detail) dicts in order;
-    payments: uav_id -> total R_i ({} for centralized)."""
+    the cells it occupied (start first); ticks: per UAV the tick of the world step that
+    brought each later cell (len T_i - 1); events: (t, kind, uav, task, detail) dicts in order;
+    payments: uav_id -> total R_i ({} for centralized); tasks: the ids of the tasks submitted,
+    in order (uav_crowd_eval.causes reads these three)."""
 
     metrics: EpisodeMetrics
     trajectories: list
@@ -55,6 +57,8 @@ class EpisodeResult:
     payments: dict = field(default_factory=dict)
     t_end: int = 0
     ops: object = None   # operations mode: edge_orchestrator.core.ops_metrics.OpsMetrics
+    ticks: list = field(default_factory=list)
+    tasks: tuple = ()
 
 
 def resolve_policy(name_or_policy):
@@ -85,6 +89,7 @@ class _Episode:
             self.lockstep = next_episode(campaign, spec.seed, spec.episode_index)
         orch = self.orch = self.lockstep.orch
         self.lockstep.operations = spec.config.operations is not None
+        self.submitted: list = []
         self.agents = [AgentEpisode(spec, i, Participant(authority.issue(agent_name(i), 0.0)),
                                     method.lookahead, method.planner, takeoff=method.takeoff)
                        for i in range(self.n)]
@@ -97,6 +102,7 @@ class _Episode:
         self.submit(0)
         self.ids = [a.uav_id for a in self.agents]
         self.traj = [[tuple(int(v) for v in c)] for c in spec.starts]
+        self.ticks: list = [[] for _ in range(self.n)]
         self.events: list = []
         self.views: list = []
         self.air: list = []
@@ -110,6 +116,7 @@ class _Episode:
         in operations mode); deadline_tick counts from the episode start, as on the wire."""
         for task in arriving(self.spec, t):
             sub = submission(task)
+            self.submitted.append(sub["task_id"])
             self.orch.submit_task(sub["task_id"], sub["goal"], sub["urgency"], sub["payload_req"],
                                   sub["deadline_tick"] - t, sub["value"], float(t),
                                   region_radius=sub["region_radius"])
@@ -186,6 +193,7 @@ class _Episode:
         for i in range(self.n):
             if info.acted[b, i]:
                 self.traj[i].append(cells[i])
+                self.ticks[i].append(t1 - 1)
             if info.dropped[b, i]:
                 self.log(t1 - 1, "dropout", agent_name(i), self.agents[i].mission.task_id)
 
@@ -193,7 +201,7 @@ class _Episode:
         rep = self.report
         return EpisodeResult(rep.metrics, [np.array(tr, dtype=np.int64) for tr in self.traj], self.events,
                              self.method.name, int(self.spec.seed), int(self.spec.episode_index),
-                             dict(rep.payments), self.t_end, self.ops)
+                             dict(rep.payments), self.t_end, self.ops, self.ticks, tuple(self.submitted))
 
 
 class _FieldCache:

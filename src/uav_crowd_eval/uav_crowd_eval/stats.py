@@ -1,5 +1,7 @@
 """Summary statistics over evaluation episodes: mean, std, seeded bootstrap CI, Welch's t-test,
-a permutation test and a paired (sign-flip) permutation test. Pure numpy + math (scipy is not in the venv)."""
+a permutation test; for paired runs (common random numbers) a sign-flip permutation test, the
+Wilcoxon signed-rank test and a paired-bootstrap CI of the mean difference; Holm's step-down
+correction. Pure numpy + math (scipy is not in the venv)."""
 from __future__ import annotations
 
 import math
@@ -132,3 +134,98 @@ def paired_permutation_test(x, y, n_perm: int = N_PERM, seed: int = 0) -> float:
     signs = np.where(np.random.default_rng(seed).random((n_perm, d.size)) < 0.5, -1.0, 1.0)
     k = int(np.sum(np.abs((signs * d).mean(axis=1)) >= observed - 1e-12))
     return (k + 1) / (n_perm + 1)
+
+
+def paired_bootstrap_ci(x, y, level: float = 0.95, n_boot: int = N_BOOT, seed: int = 0) -> tuple:
+    """Percentile bootstrap CI of mean(x - y): resample the paired units (x_i, y_i) together."""
+    a, b = _arr(x), _arr(y)
+    if a.size != b.size:
+        raise ValueError(f"paired bootstrap: x has {a.size} values, y has {b.size}")
+    return bootstrap_ci(a - b, level, n_boot, seed)
+
+
+def bootstrap_diff_ci(x, y, level: float = 0.95, n_boot: int = N_BOOT, seed: int = 0) -> tuple:
+    """Percentile bootstrap CI of mean(x) - mean(y) for independent samples (each resampled
+    on its own, seeded): the unpaired counterpart of paired_bootstrap_ci."""
+    a, b = _arr(x), _arr(y)
+    if a.size == 0 or b.size == 0:
+        return math.nan, math.nan
+    rng = np.random.default_rng(seed)
+    d = (a[rng.integers(0, a.size, size=(n_boot, a.size))].mean(axis=1)
+         - b[rng.integers(0, b.size, size=(n_boot, b.size))].mean(axis=1))
+    lo, hi = np.quantile(d, [(1 - level) / 2, (1 + level) / 2])
+    return float(lo), float(hi)
+
+
+def _normal_sf(z: float) -> float:
+    return 0.5 * math.erfc(z / math.sqrt(2.0))
+
+
+def _ranks(a: np.ndarray) -> np.ndarray:
+    """Ranks 1..n of a, ties sharing their mean rank."""
+    order = np.argsort(a, kind="stable")
+    ranks = np.empty(a.size)
+    s = a[order]
+    i = 0
+    while i < a.size:
+        j = i
+        while j + 1 < a.size and s[j + 1] == s[i]:
+            j += 1
+        ranks[order[i:j + 1]] = (i + j) / 2.0 + 1.0
+        i = j + 1
+    return ranks
+
+
+WILCOXON_EXACT_MAX = 25   # up to this many non-zero differences: the exact null distribution
+
+
+def wilcoxon_signed_rank(x, y, exact_max: int = WILCOXON_EXACT_MAX) -> dict:
+    """Two-sided Wilcoxon signed-rank test of the paired differences d = x - y.
+
+    Zero differences are dropped (Wilcoxon's rule), tied |d| share their mean rank. With at most
+    exact_max non-zero differences the p-value is exact: the null distribution of W+ over all
+    2^n sign assignments of the (tied) ranks, counted on doubled ranks so that half ranks stay
+    integers. Above it, the normal approximation with the tie correction of the variance,
+    n(n+1)(2n+1)/24 - sum(t^3 - t)/48, no continuity correction.
+    Returns {w_plus, n (non-zero pairs), p, method ("exact" | "normal" | None)}; no non-zero
+    difference: p = 1."""
+    a, b = _arr(x), _arr(y)
+    if a.size != b.size:
+        raise ValueError(f"Wilcoxon: x has {a.size} values, y has {b.size}")
+    d = a - b
+    d = d[np.abs(d) > 1e-12]
+    n = int(d.size)
+    if n == 0:
+        return {"w_plus": 0.0, "n": 0, "p": 1.0, "method": None}
+    r = _ranks(np.abs(d))
+    w_plus = float(r[d > 0].sum())
+    if n <= exact_max:
+        twice = np.rint(2 * r).astype(np.int64)
+        counts = np.zeros(int(twice.sum()) + 1)
+        counts[0] = 1.0
+        for k in twice:   # each rank is in W+ or not: the distribution of 2 W+
+            counts[k:] = counts[k:] + counts[:-k]
+        counts /= counts.sum()
+        w2 = int(round(2 * w_plus))
+        p = 2.0 * min(counts[:w2 + 1].sum(), counts[w2:].sum())
+        return {"w_plus": w_plus, "n": n, "p": float(min(p, 1.0)), "method": "exact"}
+    _, t = np.unique(np.abs(d), return_counts=True)
+    var = n * (n + 1) * (2 * n + 1) / 24.0 - float(np.sum(t ** 3 - t)) / 48.0
+    z = (w_plus - n * (n + 1) / 4.0) / math.sqrt(var) if var > 0 else 0.0
+    return {"w_plus": w_plus, "n": n, "p": float(min(2.0 * _normal_sf(abs(z)), 1.0)), "method": "normal"}
+
+
+def holm(pvalues) -> list:
+    """Holm's step-down adjustment of a family of p-values, in the given order; None entries
+    (no test) are passed through and are not counted in the family's size m."""
+    idx = [i for i, p in enumerate(pvalues) if p is not None]
+    m = len(idx)
+    out = list(pvalues)
+    running = 0.0
+    for rank, i in enumerate(sorted(idx, key=lambda i: pvalues[i])):
+        p = float(pvalues[i])
+        if not 0.0 <= p <= 1.0:
+            raise ValueError(f"pvalues[{i}]: must be in [0, 1], got {p!r}")
+        running = max(running, min(1.0, (m - rank) * p))
+        out[i] = running
+    return out
