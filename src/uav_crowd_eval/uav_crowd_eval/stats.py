@@ -130,6 +130,8 @@ def paired_permutation_test(x, y, n_perm: int = N_PERM, seed: int = 0) -> float:
     if a.size == 0:
         return math.nan
     d = a - b
+    if not np.any(d):   # every sign pattern gives the observed 0
+        return 1.0
     observed = abs(d.mean())
     signs = np.where(np.random.default_rng(seed).random((n_perm, d.size)) < 0.5, -1.0, 1.0)
     k = int(np.sum(np.abs((signs * d).mean(axis=1)) >= observed - 1e-12))

@@ -48,6 +48,8 @@ TITLES = {
 EPISODE_UNIT = ("seed", "episode")
 CROWD_ONLY = ("Payment", "Gini")   # not applicable to a centralized row (P = 0 by construction)
 PAIRED_TEST = "paired sign-flip permutation test"
+# sign draws per paired test: p >= 1 / (N + 1), so Holm over a family of m can reach m / (N + 1)
+TABLE_N_PERM = 10000
 UNPAIRED_TEST = "unpaired permutation test"
 
 
@@ -174,11 +176,11 @@ def compare(x: list, y: list, paired: bool, seed: int) -> dict:
     if paired:
         lo, hi = paired_bootstrap_ci(x, y, seed=seed)
         return {"diff": sum(x) / len(x) - sum(y) / len(y), "ci_low": lo, "ci_high": hi,
-                "p": paired_permutation_test(x, y, seed=seed + 1), "p_wilcoxon": wilcoxon_signed_rank(x, y)["p"],
+                "p": paired_permutation_test(x, y, TABLE_N_PERM, seed=seed + 1), "p_wilcoxon": wilcoxon_signed_rank(x, y)["p"],
                 "p_welch": None, "n": len(x)}
     lo, hi = bootstrap_diff_ci(x, y, seed=seed)
     return {"diff": sum(x) / len(x) - sum(y) / len(y), "ci_low": lo, "ci_high": hi,
-            "p": permutation_test(x, y, seed=seed + 1), "p_wilcoxon": None,
+            "p": permutation_test(x, y, TABLE_N_PERM, seed=seed + 1), "p_wilcoxon": None,
             "p_welch": welch_t_test(x, y)["p"], "n": len(x)}
 
 
