@@ -190,7 +190,9 @@ def _parts(units: list, runs: dict, ref_runs: dict) -> dict:
     totals over the runs for a count, else its means); {} where the runs carry no such columns.
     Also "recovered" (tasks delivered after a re-dispatch, totals) and "runs" (per side)."""
     out = {}
-    sample = next(iter(runs.values()))[0]
+    if not units:
+        return out
+    sample = runs[units[0]][0]
     if any(col not in sample for parts in PARTS.values() for col, _, _ in parts) or "redispatched_delivered" not in sample:
         return out
     n = sum(len(runs[k]) for k in units)
@@ -261,7 +263,7 @@ def family_size(rows: list) -> int:
     return sum(1 for r in rows for c in r.cmp.values() if c and "p_holm" in c)
 
 
-def test_label(rows: list) -> str:
+def comparison_label(rows: list) -> str:
     """The table's test, unit and correction, in words."""
     lay = rows[0].layout
     kind = (f"{lay.test} over {lay.unit_name} pairs" if lay.paired
@@ -313,25 +315,11 @@ def markdown(table: str, rows: list) -> str:
                      + " | ".join(fmt_stat(r.stats[m], m) for m in shown) + " |")
     units = next((c["n"] for r in rows for c in r.cmp.values() if c), 0)
     lines += ["", f"Difference row − {lay.reference} (Δ [95% {'paired-' if lay.paired else ''}bootstrap CI] "
-              f"Holm-adjusted p; {units} {lay.unit_name} units): {test_label(rows)}.", "",
+              f"Holm-adjusted p; {units} {lay.unit_name} units): {comparison_label(rows)}.", "",
               "| Setting | Method | " + " | ".join(f"Δ {m}" for m in shown) + " |", "|" + "---|" * (len(shown) + 2)]
     for r in rows:
         if r.ref is not None:
             lines.append(f"| {r.setting} | {r.label} | " + " | ".join(fmt_cmp(r.cmp.get(m), m) for m in shown) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def paper_markdown(table: str, rows: list) -> str:
-    """The paper's published values for the same rows ("–" not applicable or not printed)."""
-    shown = rows[0].layout.shown
-    lines = ["| Setting | Method | " + " | ".join(shown) + " |", "|" + "---|" * (len(shown) + 2)]
-    for r in rows:
-        cells = []
-        for m in shown:
-            pv = paper_value(table, r.key, m)
-            cells.append(NOT_APPLICABLE if pv is None else
-                         fmt(pv[0], m) + ("" if pv[1] is None else f" ± {fmt(pv[1], m)}"))
-        lines.append(f"| {r.setting} | {r.label} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -365,7 +353,7 @@ def write_csv(path, table: str, rows: list) -> None:
                        lay.test if r.ref else "", " ".join(lay.unit) if r.ref else ""])
 
 
-def tests(tables: dict) -> dict:
+def designs(tables: dict) -> dict:
     """summary.json's `tests`: per table how its rows were compared."""
     out = {}
     for t, rows in tables.items():
@@ -376,10 +364,10 @@ def tests(tables: dict) -> dict:
 
 
 def summary(tables: dict) -> dict:
-    """summary.json: {table: {row: {metric: {mean, std, ci_low, ci_high, n}}}, "tests": tests(),
+    """summary.json: {table: {row: {metric: {mean, std, ci_low, ci_high, n}}}, "tests": designs(),
     "differences": {table: {row: {metric: {diff, ci_low, ci_high, p, p_holm, ref}}}}}."""
     out = {t: {r.key: {m: dict(r.stats[m]) for m in SUMMARY_METRICS} for r in rows} for t, rows in tables.items()}
-    out["tests"] = tests(tables)
+    out["tests"] = designs(tables)
     out["differences"] = {t: {r.key: {m: {"ref": r.ref, **{k: c.get(k) for k in ("diff", "ci_low", "ci_high", "p", "p_holm")}}
                                       for m, c in r.cmp.items() if c}
                               for r in rows if r.ref is not None} for t, rows in tables.items()}
