@@ -8,10 +8,10 @@ the same maps (the runs share their random numbers, so every test is paired, per
                             the policy steering to the planner route's waypoint `lookahead`
                             cells ahead, re-planned when it strays (UavMission)
   greedy_direction          the free move nearest (Euclidean) the goal, from the local window
-  greedy_geodesic           argmax of edge_context's BFS progress: the oracle that mode holds
+  greedy_geodesic           argmax of bfs_oracle's BFS progress: the oracle that mode holds
   random                    a uniform action
 Modes: `local` (the paper's o_t: a (2R+1)^2 window, nothing beyond it; policy ppo8_local) and
-`edge_context` (the edge's BFS progress features; policy ppo8).
+`bfs_oracle` (the edge's BFS progress features; policy ppo8).
 Every UAV leaves the depot by the take-off rule (uav_agent.core.takeoff: a slot per UAV,
 --takeoff-gap ticks apart, and no UAV in the air within --takeoff-clearance cells) and every
 route is flown with UavMission's stall rule (--stall); ReachTicks (arrival tick, ground
@@ -32,7 +32,7 @@ conflicts_per_step.…, why.…, p_planner_gain.MODE.FAMILY, planner_gain.…, p
 rl_vs_greedy.…, rules.MODE.FAMILY, lookahead_sweep, checkpoints, targets.
 
   python benchmarks/policy_quality.py [--maps 100] [--families random maze rooms serpentine u_trap]
-                                      [--modes local edge_context] [--lookahead 2] [--quick]
+                                      [--modes local bfs_oracle] [--lookahead 2] [--quick]
                                       [--takeoff-gap 2] [--takeoff-clearance 1] [--stall 10]
 """
 from __future__ import annotations
@@ -60,7 +60,7 @@ from uav_crowd_eval.stats import bootstrap_ci, paired_permutation_test  # noqa: 
 
 FAMILIES = {"random": "uniform", "maze": "maze", "rooms": "rooms", "serpentine": "serpentine",
             "u_trap": "u_trap"}   # benchmark key -> map family file (data/scenarios/families/)
-MODE_POLICY = {"local": "ppo8_local", "edge_context": "ppo8"}
+MODE_POLICY = {"local": "ppo8_local", "bfs_oracle": "ppo8_oracle"}
 GUIDED = {"rl_ga": "GA", "rl_aco": "ACO", "rl_ga_aco": "GA_ACO", "rl_astar": "ASTAR"}
 BASELINE_METHODS = ("greedy_direction", "greedy_geodesic", "random")
 METHODS = ("rl_only", *GUIDED, *BASELINE_METHODS)

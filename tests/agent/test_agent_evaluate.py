@@ -11,7 +11,7 @@ from uav_agent.core.evaluation import EVAL_SEED, evaluate_policy
 from uav_agent.core.policy import load_policy
 
 
-@pytest.mark.parametrize("name", ["ppo4", "dqn8"])
+@pytest.mark.parametrize("name", ["ppo4_oracle", "dqn8_oracle"])
 def test_shipped_policy_reaches_goal_on_an_empty_map(name):
     pol = load_policy(name)
     cfg = ScenarioConfig(grid_size=10, obstacle_density=0.0, n_uavs=1, action_set=pol.action_set)
@@ -22,22 +22,22 @@ def test_shipped_policy_reaches_goal_on_an_empty_map(name):
 
 
 def test_evaluate_returns_sane_metrics_on_held_out_maps():
-    res = evaluate_policy(load_policy("dqn4"), ScenarioConfig(n_uavs=1), n_maps=8)
+    res = evaluate_policy(load_policy("dqn4_oracle"), ScenarioConfig(n_uavs=1), n_maps=8)
     assert res["episodes"] == 8
     assert 0.0 <= res["success"][0] <= 1.0 and res["success"][0] >= 0.75
     assert res["reach_ratio"][0] >= 1.0 and res["reach_steps"][0] >= 1.0
     assert 0.0 <= res["coll"][0] <= 1.0 and 0.0 < res["energy_left"][0] <= 1.0
     with pytest.raises(ValueError, match="seed"):
-        evaluate_policy(load_policy("dqn4"), n_maps=2, seed=3)  # a training seed
+        evaluate_policy(load_policy("dqn4_oracle"), n_maps=2, seed=3)  # a training seed
 
 
 def test_guided_evaluation_follows_planner_waypoints():
-    res = evaluate_policy(load_policy("ppo8"), ScenarioConfig(n_uavs=1), n_maps=4, guidance="ASTAR")
+    res = evaluate_policy(load_policy("ppo8_oracle"), ScenarioConfig(n_uavs=1), n_maps=4, guidance="ASTAR")
     assert res["success"][0] == 1.0 and res["reach_ratio"][0] <= 1.5
 
 
 def test_evaluate_cli_prints_json(capsys):
-    assert evaluate_cli.main(["--policy", "ppo8", "--maps", "3", "--json"]) == 0
+    assert evaluate_cli.main(["--policy", "ppo8_oracle", "--maps", "3", "--json"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert out["episodes"] == 3 and len(out["success"]) == 2
 
@@ -48,8 +48,8 @@ def test_evaluate_cli_refuses_a_checkpoint_of_another_observation(capsys):
     assert evaluate_cli.main(["--policy", "ppo8_local", "--obs-radius", "2", "--maps", "2"]) != 0
     err = capsys.readouterr().err
     assert "radius=3" in err and "radius=2" in err and "radius, obs_dim differ" in err
-    assert evaluate_cli.main(["--policy", "ppo8", "--obs-mode", "local", "--maps", "2"]) != 0
-    assert "mode=edge_context" in capsys.readouterr().err
+    assert evaluate_cli.main(["--policy", "ppo8_oracle", "--obs-mode", "local", "--maps", "2"]) != 0
+    assert "mode=bfs_oracle" in capsys.readouterr().err
 
 
 def test_train_cli_writes_checkpoint_csv_and_png(tmp_path):
@@ -60,7 +60,8 @@ def test_train_cli_writes_checkpoint_csv_and_png(tmp_path):
         assert (tmp_path / f"tiny{suffix}").stat().st_size > 0
     meta = json.loads((tmp_path / "tiny.json").read_text())
     assert meta["algo"] == "ppo" and meta["action_set"] == 4 and meta["grid_size"] == 8
-    assert load_policy(tmp_path / "tiny.pt").act(np.zeros(32, np.float32)) in range(4)
+    assert meta["obs_mode"] == "local"   # the paper's o_t unless --obs-mode says otherwise
+    assert load_policy(tmp_path / "tiny.pt").act(np.zeros(156, np.float32)) in range(4)
 
 
 def test_per_map_reduces_each_maps_uavs_and_keeps_an_all_nan_map_nan():

@@ -32,7 +32,7 @@ from uav_crowd_msgs.srv import PlanRoute, RegisterUav
 SECRET = "agent-node-test-secret-0123456789"
 N, SEED, ME = 3, 0, 1
 CFG = default_scenario().replace(n_uavs=N)
-EDGE, LOCAL = ObservationSpec("edge_context"), ObservationSpec("local", 3)
+EDGE, LOCAL = ObservationSpec("bfs_oracle"), ObservationSpec("local", 3)
 
 
 class Rig:
@@ -84,7 +84,9 @@ class Rig:
         self.extra_nodes.append((node, ex, stop, thread))
 
     def start_agent(self, index=ME, **params):
-        base = dict(uav_index=index, n_uavs=N, seed=SEED, planner="none", tick_timeout_s=5.0)
+        # the oracle checkpoint: these tests compute its observation by hand (the default is ppo8_local)
+        base = dict(uav_index=index, n_uavs=N, seed=SEED, planner="none", tick_timeout_s=5.0,
+                    policy="ppo8_oracle", lookahead=3)
         base.update(params)
         self.agent = AgentNode(f"uav_{index}", context=self.context,
                                parameter_overrides=[Parameter(k, value=v) for k, v in base.items()])
@@ -179,7 +181,7 @@ def answer(rig, spin_until, tick, arr, timeout_s=5.0, statuses=1, outcomes=0):
     return acts[-1] if acts else None
 
 
-def expected_action(spec, cell, goal, others, energy=1.0, policy="ppo8"):
+def expected_action(spec, cell, goal, others, energy=1.0, policy="ppo8_oracle"):
     blocked = spec.grid.blocked()
     obs = observe_one(blocked, cell, goal, energy, None, others, distance_field(~blocked, goal, 8))
     return int(load_policy(policy).act(obs[None])[0]), obs
@@ -335,14 +337,14 @@ def test_goes_silent_for_good_at_its_dropout_tick(rig, spin_until, tmp_path):
     assert len(rig.got) == n   # no status, no action
 
 
-@pytest.mark.parametrize("policy", ["ppo8", "ppo8_local"])
+@pytest.mark.parametrize("policy", ["ppo8_oracle", "ppo8_local"])
 def test_observation_equals_the_runner_row(rig, spin_until, policy):
     """Tick 1 of a real world stepper: UAV 0 loses its task, UAV 2 takes one; the agent's
     observation, in its checkpoint's mode, is the runner's observe() row of the world after
     the runner's calls."""
     rig.serve_register()
     agent = rig.start_agent(policy=policy)
-    assert agent.obs_spec == ObservationSpec(*{"ppo8": ("edge_context", None), "ppo8_local": ("local", 3)}[policy], 8)
+    assert agent.obs_spec == ObservationSpec(*{"ppo8_oracle": ("bfs_oracle", None), "ppo8_local": ("local", 3)}[policy], 8)
     rig.connect(spin_until)
     spec = sample_episode(CFG, SEED, 0)
     stepper = WorldStepper(spec)
@@ -361,7 +363,7 @@ def test_observation_equals_the_runner_row(rig, spin_until, policy):
     w.activate([0], [2])
     row = observe(w, agent.obs_spec)[0, ME]
     np.testing.assert_array_equal(agent.last_obs, row)
-    if policy != "ppo8":
+    if policy != "ppo8_oracle":
         return
     blocked = spec.grid.blocked()
     stale = conv.observation(spec.grid, views, ME, g1, EDGE, lambda g: distance_field(~blocked, g, 8))  # the tick's dispatch ignored
@@ -403,5 +405,18 @@ def test_parameters_are_checked(ros_context, monkeypatch):
     with pytest.raises(ValueError, match="uav_index"):
         AgentNode("uav_7", context=ros_context, parameter_overrides=[Parameter("uav_index", value=7),
                                                                       Parameter("n_uavs", value=5)])
-    with pytest.raises(ValueError, match=r"policy: ppo4: .*checkpoint \(mode=edge_context.*A4\).*wanted .*A8.*action_set differ"):
-        AgentNode("uav_0", context=ros_context, parameter_overrides=[Parameter("policy", value="ppo4")])
+    with pytest.raises(ValueError, match=r"policy: ppo4_oracle: .*checkpoint \(mode=bfs_oracle.*A4\).*wanted .*A8.*action_set differ"):
+        AgentNode("uav_0", context=ros_context, parameter_overrides=[Parameter("policy", value="ppo4_oracle")])
+
+
+def test_the_default_agent_flies_the_papers_observation(ros_context, monkeypatch):
+    """With no policy parameter an agent flies ppo8_local (the `local` o_t) two route cells
+    ahead, the default of every method; the oracle checkpoint flies only when named."""
+    monkeypatch.setenv("UAV_CROWD_SECRET", SECRET)
+    agent = AgentNode("uav_0", context=ros_context)
+    try:
+        assert agent.get_parameter("policy").value == "ppo8_local"
+        assert agent.get_parameter("lookahead").value == 2
+        assert agent.obs_spec == ObservationSpec("local", 3, 8)
+    finally:
+        agent.destroy_node()

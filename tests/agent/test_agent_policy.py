@@ -7,7 +7,7 @@ import torch
 
 from sim_world.core.observation import OBS_DIM
 from uav_agent.core.networks import build_network
-from uav_agent.core.policy import SHIPPED, load_network, load_policy, policy_from_network, save_checkpoint
+from uav_agent.core.policy import ORACLE_SHIPPED, load_network, load_policy, policy_from_network, save_checkpoint
 
 
 def _meta(algo, a):
@@ -37,7 +37,7 @@ def test_round_trip_gives_identical_actions(tmp_path, algo, a):
     assert load_policy(tmp_path / "x.json").act(obs[0]) == after.act(obs[0])
 
 
-@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("name", ORACLE_SHIPPED)
 def test_shipped_checkpoints_load_by_name(name):
     pol = load_policy(name)
     assert pol.algo == name[:3] and pol.action_set == int(name[3])
@@ -47,7 +47,7 @@ def test_shipped_checkpoints_load_by_name(name):
     assert meta["steps"] > 0 and "seed" in meta and meta["grid_size"] == 16
 
 
-@pytest.mark.parametrize("name", ["ppo8", "dqn4"])
+@pytest.mark.parametrize("name", ["ppo8_oracle", "dqn4_oracle"])
 def test_batch_act_equals_per_row(name):
     pol = load_policy(name)
     obs = _obs(50, seed=7)
@@ -60,7 +60,7 @@ def test_batch_act_equals_per_row(name):
 
 
 def test_bad_input_raises():
-    pol = load_policy("dqn8")
+    pol = load_policy("dqn8_oracle")
     with pytest.raises(ValueError, match="obs"):
         pol.act(np.zeros(OBS_DIM - 1))
     with pytest.raises(ValueError, match="policy"):

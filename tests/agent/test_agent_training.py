@@ -49,7 +49,7 @@ def test_cooperative_ppo_runs_with_several_uavs():
 def test_train_env_masks_arrived_uavs_and_resets():
     env = TrainEnv(SMALL.replace(n_uavs=2, start_mode="depot"), n_envs=4, seed=0, pool_size=8)
     obs = env.reset()
-    assert obs.shape == (8, 32)
+    assert obs.shape == (8, 9 + 3 * 49)   # the local o_t by default
     rng = np.random.default_rng(0)
     seen_done = False
     for _ in range(60):

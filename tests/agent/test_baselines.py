@@ -1,4 +1,4 @@
-"""Baselines: greedy_direction (local window only), greedy_geodesic (edge_context oracle), random."""
+"""Baselines: greedy_direction (local window only), greedy_geodesic (bfs_oracle oracle), random."""
 import json
 
 import numpy as np
@@ -11,7 +11,7 @@ from sim_world.core.grid_map import GridMap
 from sim_world.core.observation import (LocalObserver, ObservationSpec, build_observations,
                                         check_compatible)
 from sim_world.core.scenario import FixedMap, Task, sample_episode
-from uav_agent.core.policy import BASELINE_NAMES, LOCAL_SHIPPED, POLICY_NAMES, SHIPPED, load_policy
+from uav_agent.core.policy import BASELINE_NAMES, LOCAL_SHIPPED, ORACLE_SHIPPED, POLICY_NAMES, SHIPPED, load_policy
 
 
 def make_spec(size, starts, goal, obstacles=()):
@@ -82,14 +82,16 @@ def test_random_is_seeded_and_uniform_over_the_action_set():
 
 def test_names_specs_and_bad_input():
     assert set(BASELINE_NAMES) == {"greedy_direction", "greedy_geodesic", "random"}
-    assert POLICY_NAMES == SHIPPED + LOCAL_SHIPPED + BASELINE_NAMES
+    assert POLICY_NAMES == SHIPPED + BASELINE_NAMES and SHIPPED == LOCAL_SHIPPED + ORACLE_SHIPPED
+    with pytest.raises(ValueError, match=r"policy: 'ppo8' is now 'ppo8_oracle' .*bfs_oracle.*ppo8_local"):
+        load_policy("ppo8")   # the oracle's old name
     g = load_policy("greedy_direction", action_set=4, radius=2)
     assert g.obs_spec == ObservationSpec("local", 2, 4) and g.obs_dim == 9 + 75 and g.action_set == 4
     with pytest.raises(ValueError, match=r"obs: shape must be \(84,\)"):
         g.act(np.zeros(32))
     with pytest.raises(ValueError, match="observation: checkpoint"):
-        check_compatible(load_policy("ppo8").obs_spec, ObservationSpec("local", 3, 8))
-    check_compatible(load_policy("ppo8").obs_spec, ObservationSpec("edge_context", action_set=8))
+        check_compatible(load_policy("ppo8_oracle").obs_spec, ObservationSpec("local", 3, 8))
+    check_compatible(load_policy("ppo8_oracle").obs_spec, ObservationSpec("bfs_oracle", action_set=8))
     with pytest.raises(ValueError, match="policy: 'greedy'"):
         load_policy("greedy")
 
@@ -97,8 +99,8 @@ def test_names_specs_and_bad_input():
 def test_checkpoint_of_another_mode_is_refused_naming_both(tmp_path):
     from uav_agent.core.policy import CHECKPOINT_DIR
     for ext in ("pt", "npz"):
-        (tmp_path / f"x.{ext}").write_bytes((CHECKPOINT_DIR / f"ppo8.{ext}").read_bytes())
-    meta = json.loads((CHECKPOINT_DIR / "ppo8.json").read_text())
+        (tmp_path / f"x.{ext}").write_bytes((CHECKPOINT_DIR / f"ppo8_oracle.{ext}").read_bytes())
+    meta = json.loads((CHECKPOINT_DIR / "ppo8_oracle.json").read_text())
     (tmp_path / "x.json").write_text(json.dumps({**meta, "obs_mode": "local", "obs_radius": 3}))
     with pytest.raises(ValueError, match="obs_dim: checkpoint records 32"):
         load_policy(tmp_path / "x.pt")

@@ -78,7 +78,7 @@ def test_guided_training_steers_to_the_shortest_routes_waypoint_on_a_family_mix(
     scale = 1.0 / (env.G - 1)
     np.testing.assert_allclose(obs[:, 2:4], way.reshape(-1, 2) * scale, rtol=1e-6)  # the goal entries
     with pytest.raises(ValueError, match="guide_lookahead"):
-        TrainEnv(COOP, 2, 0, pool_size=4, guide_lookahead=2)   # edge_context: refused
+        TrainEnv(COOP, 2, 0, pool_size=4, guide_lookahead=2, obs_spec=ObservationSpec("bfs_oracle"))   # refused
     net, hist, meta = train("ppo", mix, steps=4 * 16 * 3 * 2, seed=1, n_envs=4, rollout=16, pool_size=8,
                             hidden=(16, 16), obs_mode="local", guide_lookahead=2)
     assert meta["families"] == ["uniform", "maze"] and meta["hyperparameters"]["guide_lookahead"] == 2

@@ -25,16 +25,16 @@ def test_the_export_is_the_state_dicts_head(name):
 
 def test_a_stale_export_is_ignored(tmp_path):
     for ext in ("pt", "json"):
-        shutil.copy(CHECKPOINT_DIR / f"ppo4.{ext}", tmp_path / f"mine.{ext}")
-    shutil.copy(CHECKPOINT_DIR / "dqn4.npz", tmp_path / "mine.npz")   # exported from another .pt
+        shutil.copy(CHECKPOINT_DIR / f"ppo4_oracle.{ext}", tmp_path / f"mine.{ext}")
+    shutil.copy(CHECKPOINT_DIR / "dqn4_oracle.npz", tmp_path / "mine.npz")   # exported from another .pt
     loaded = load_policy(tmp_path / "mine.pt")
-    reference = policy_from_network(*load_network("ppo4"))
+    reference = policy_from_network(*load_network("ppo4_oracle"))
     assert all(np.array_equal(w, w2) for (w, _), (w2, _) in zip(loaded.layers, reference.layers))
 
 
 def test_an_agent_process_never_imports_torch():
     code = ("import sys; from uav_agent.node import AgentNode; from uav_agent.core.policy import load_policy; "
-            "[load_policy(n) for n in ('ppo4', 'ppo8', 'dqn4', 'dqn8')]; print('torch' in sys.modules)")
+            "[load_policy(n) for n in ('ppo4_oracle', 'ppo8_oracle', 'dqn4_oracle', 'dqn8_oracle')]; print('torch' in sys.modules)")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "False"

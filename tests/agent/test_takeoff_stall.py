@@ -34,7 +34,7 @@ def test_a_bad_rule_is_refused_naming_the_field(field, kwargs):
         TakeoffRule(**kwargs)
     from uav_crowd_eval.methods import MethodConfig
     with pytest.raises(ValueError, match=f"takeoff_{field}"):   # a method is refused when made
-        MethodConfig("m", "M", "crowd", "ppo8", **{f"takeoff_{k}": v for k, v in kwargs.items()})
+        MethodConfig("m", "M", "crowd", "ppo8_oracle", **{f"takeoff_{k}": v for k, v in kwargs.items()})
 
 
 def test_a_stalled_uav_steers_to_the_next_route_cell_until_it_gains_one():

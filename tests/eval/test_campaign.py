@@ -93,7 +93,7 @@ def test_batched_campaigns_equal_single_campaigns():
 
 def test_every_campaign_rule_redispatches_alike_and_only_the_oracle_knows_truth():
     for name, m in CAMPAIGN_METHODS.items():
-        assert m.redispatch_failed and m.mode == "crowd" and m.policy == "ppo8"
+        assert m.redispatch_failed and m.mode == "crowd" and m.policy == "ppo8_local"
         assert m.oracle == (name == "oracle")
     assert campaign_method("random").orchestrator_config(CFG).dispatch.rule == "random"
     with pytest.raises(ValueError, match="^method:"):   # the launcher's lookup refuses them

@@ -21,8 +21,8 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     summary = json.loads((a / "summary.json").read_text())
     assert set(summary) == set(TABLES)
     assert set(summary["table5"]) == {"centralized_ppo", "centralized_dqn", "proposed"}
-    assert set(summary["ablation"]) == {"rl_only", "rl_ga", "rl_aco", "gating_off", "full", "rl_only@r=0.4",
-                                      "rl_ga@r=0.4", "rl_aco@r=0.4", "gating_off@r=0.4", "full@r=0.4"}
+    ablation = ("rl_only", "rl_ga", "rl_aco", "gating_off", "no_redispatch", "full")
+    assert set(summary["ablation"]) == {*ablation, *(f"{m}@r=0.4" for m in ablation)}
     assert "proposed@r=0.4" in summary["table6"] and "proposed@p_drop=0.2" in summary["table7"]
     for rows in summary.values():
         for metrics in rows.values():
@@ -36,8 +36,9 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     with open(a / "episodes" / "nominal.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == ["method", "unreliable_ratio", "p_drop", "seed", "episode", *CSV_FIELDS]
-    assert {r["method"] for r in rows} == {"centralized_ppo", "centralized_dqn", "proposed", "proposed_local",
-                                           "rl_only", "rl_ga", "rl_aco", "gating_off", "full"}
+    assert {r["method"] for r in rows} == {"centralized_ppo", "centralized_dqn", "proposed", "proposed_greedy",
+                                           "centralized_greedy", "rl_only", "rl_ga", "rl_aco", "gating_off",
+                                           "no_redispatch", "full", "proposed_oracle_obs"}
     assert {r["Gini"] for r in rows if r["method"].startswith("centralized")} == {"–"}
     for name in ("fig8_utility_decomposition", "fig9_nominal", "fig10_unreliable", "fig11_dropout",
                  "fig12_trajectories", "fig13_campaign", "fig14_operations"):
@@ -58,7 +59,7 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     doc = (a / "RESULTS.md").read_text()
     with open(a / "ablation_families.csv") as fh:
         fam = list(csv.DictReader(fh))
-    assert len(fam) == 5 * 2 * 4 and {r["mode"] for r in fam} == {"edge_context", "local"}
+    assert len(fam) == 5 * 2 * 4 and {r["mode"] for r in fam} == {"bfs_oracle", "local"}
     assert {r["family"] for r in fam} == {"uniform", "maze", "rooms", "serpentine", "u_trap"}
     assert all((r["p_vs_full"] == "") == (r["method"] == "full") for r in fam)
     assert "## Ablation per map family" in doc and "seeds 1000101 (held out" in doc

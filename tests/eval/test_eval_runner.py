@@ -42,7 +42,7 @@ def test_centralized_tiny_episode_by_hand():
     assert m.energy_left == pytest.approx(0.7, abs=1e-6)
     assert m.payment == 0.0 and m.gini is None
     assert m.to_csv_row()["Gini"] == NOT_APPLICABLE
-    assert [e["kind"] for e in res.events] == ["assign", "delivered", "end"]
+    assert [e["kind"] for e in res.events] == ["assign", "plan", "delivered", "end"]   # the same route as proposed
 
 
 def test_proposed_tiny_episode_payment_by_hand():
@@ -83,10 +83,12 @@ def test_failed_delivery_is_redispatched_for_proposed_only():
                      unreliable_action_noise=0.0, unreliable_delivery_failure=1.0)
     prop = run_episode(fixed, 0, 0, "proposed", POLICY)
     cent = run_episode(fixed, 0, 0, "centralized_ppo", POLICY)
-    assert [e["kind"] for e in prop.events].count("delivery_failed") == 2  # once, then re-dispatched
-    assert any(e["kind"] == "redispatch" for e in prop.events)
-    assert [e["kind"] for e in cent.events].count("delivery_failed") == 1
-    assert prop.metrics.success == cent.metrics.success == 0.0
+    once = run_episode(fixed, 0, 0, "no_redispatch", POLICY)
+    for res in (prop, cent):   # every method re-dispatches alike: once, then the task fails
+        assert [e["kind"] for e in res.events].count("delivery_failed") == 2
+        assert any(e["kind"] == "redispatch" for e in res.events)
+    assert [e["kind"] for e in once.events].count("delivery_failed") == 1   # its own ablation row
+    assert prop.metrics.success == cent.metrics.success == once.metrics.success == 0.0
 
 
 def test_full_is_proposed_and_bad_names_refused():
@@ -103,7 +105,7 @@ def test_full_is_proposed_and_bad_names_refused():
 
 
 def test_a_local_mode_policy_reads_its_own_window():
-    """proposed_local: the runner feeds ppo8_local the `local` o_t (its recorded mode and R);
+    """proposed (ppo8_local by default): the runner feeds it the `local` o_t (its recorded mode and R);
     a batch equals its single episodes there too."""
     from uav_agent.core.policy import load_policy
     pol, widths = load_policy("ppo8_local"), []
@@ -116,14 +118,14 @@ def test_a_local_mode_policy_reads_its_own_window():
             return pol.act(obs)
 
     cfg = default_scenario()
-    batch = run_batch(cfg, 2, range(3), "proposed_local", Spy())
+    batch = run_batch(cfg, 2, range(3), "proposed", Spy())
     assert widths and set(widths) == {pol.obs_spec.obs_dim} == {156}
-    assert [r.metrics for r in batch] == [run_episode(cfg, 2, k, "proposed_local").metrics for k in range(3)]
+    assert [r.metrics for r in batch] == [run_episode(cfg, 2, k, "proposed").metrics for k in range(3)]
     assert any(e["kind"] == "delivered" for r in batch for e in r.events)
 
 
 def test_doubles_shared():
-    assert set(DOUBLES) == {"ppo8", "dqn8"}
+    assert set(DOUBLES) == {"ppo8_local", "dqn8_local", "ppo8_oracle"}
 
 
 def test_a_uav_that_arrives_on_its_dropout_tick_reports_nothing():

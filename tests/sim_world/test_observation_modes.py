@@ -73,25 +73,28 @@ def test_local_window_sees_nothing_beyond_it():
     assert not np.array_equal(oa, LocalObserver(3)(BatchWorld([c]))[0, 0])
 
 
-def test_observe_dispatch_and_edge_context_unchanged():
+def test_observe_dispatch_and_bfs_oracle_unchanged():
     w = BatchWorld(sample_episodes(ScenarioConfig(), 3, 4))
-    assert np.array_equal(observe(w, ObservationSpec()), build_observations(w))
+    assert np.array_equal(observe(w, ObservationSpec("bfs_oracle")), build_observations(w))
+    assert ObservationSpec() == ObservationSpec("local", 3)   # the paper's o_t is the default
     assert observe(w, ObservationSpec("local", 2)).shape == (4, 5, local_obs_dim(2))
     with pytest.raises(ValueError, match="observer: radius"):
         observe(w, ObservationSpec("local", 2), observer=LocalObserver(3))
 
 
 def test_spec_dims_meta_and_checker():
-    assert ObservationSpec().obs_dim == OBS_DIM and ObservationSpec("local").obs_dim == 9 + 3 * 49
-    assert ObservationSpec("edge_context", 5).radius is None
+    assert ObservationSpec("bfs_oracle").obs_dim == OBS_DIM and ObservationSpec().obs_dim == 9 + 3 * 49
+    assert ObservationSpec("bfs_oracle", 5).radius is None
     local = ObservationSpec("local", 3, 8)
     assert ObservationSpec.from_meta({**local.to_meta(), "action_set": 8}) == local
-    assert ObservationSpec.from_meta({"obs_dim": 32, "action_set": 4}) == ObservationSpec(action_set=4)
+    oracle4 = ObservationSpec("bfs_oracle", action_set=4)
+    assert ObservationSpec.from_meta({"obs_dim": 32, "action_set": 4}) == oracle4   # before the modes
+    assert ObservationSpec.from_meta({"obs_mode": "edge_context", "action_set": 4}) == oracle4   # its old name
     check_compatible(local, ObservationSpec("local", 3))  # action set None matches any
     with pytest.raises(ValueError) as e:
-        check_compatible(local, ObservationSpec("edge_context", action_set=8))
+        check_compatible(local, ObservationSpec("bfs_oracle", action_set=8))
     msg = str(e.value)
-    assert "mode=local, radius=3, obs_dim=156" in msg and "mode=edge_context" in msg and "mode, radius, obs_dim" in msg
+    assert "mode=local, radius=3, obs_dim=156" in msg and "mode=bfs_oracle" in msg and "mode, radius, obs_dim" in msg
     with pytest.raises(ValueError, match="radius, obs_dim differ"):
         check_compatible(local, ObservationSpec("local", 2, 8))
     with pytest.raises(ValueError, match="action_set differ"):

@@ -5,9 +5,13 @@ loads on the first gym.make.
 """
 from __future__ import annotations
 
-# id: (action set, observation mode); the local-observation envs read a (2R+1)^2 window, R = 3
-ENV_IDS = {"UavCrowd-Nav-v0": (8, "edge_context"), "UavCrowd-Nav4-v0": (4, "edge_context"),
-           "UavCrowd-NavLocal-v0": (8, "local"), "UavCrowd-NavLocal4-v0": (4, "local")}
+# id: (action set, observation mode); the local-observation envs read a (2R+1)^2 window, R = 3.
+# Nav-v1 is the paper's o_t (local); Nav-v0 meant the BFS oracle and keeps that meaning, as a
+# Gymnasium id does when its successor changes; the oracle's own ids say what it is.
+ENV_IDS = {"UavCrowd-Nav-v1": (8, "local"), "UavCrowd-Nav4-v1": (4, "local"),
+           "UavCrowd-NavLocal-v0": (8, "local"), "UavCrowd-NavLocal4-v0": (4, "local"),
+           "UavCrowd-NavOracle-v0": (8, "bfs_oracle"), "UavCrowd-NavOracle4-v0": (4, "bfs_oracle"),
+           "UavCrowd-Nav-v0": (8, "bfs_oracle"), "UavCrowd-Nav4-v0": (4, "bfs_oracle")}
 
 
 def register_envs() -> list[str]:

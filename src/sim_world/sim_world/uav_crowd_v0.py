@@ -1,16 +1,16 @@
-"""The PettingZoo module of the world, shaped as PettingZoo's own env modules are:
-`from sim_world import uav_crowd_v0; env = uav_crowd_v0.parallel_env(obs_mode="local")`.
-
-Keyword arguments go to UavCrowdParallelEnv (config, action_set, reward_weights,
-render_mode, obs_mode, obs_radius); env() is the AEC form of the same env.
+"""The first PettingZoo module of the world, kept with its meaning: its default observation is
+the `bfs_oracle` (the whole-map BFS progress). New code imports uav_crowd_v1, whose default is
+the paper's o_t (`local`); this one differs from it only in that default and its name.
 """
 from __future__ import annotations
 
-from .core.pettingzoo_env import UavCrowdParallelEnv
+from . import uav_crowd_v1
 
 
-def parallel_env(**kwargs) -> UavCrowdParallelEnv:
-    return UavCrowdParallelEnv(**kwargs)
+def parallel_env(**kwargs):
+    env = uav_crowd_v1.parallel_env(**{"obs_mode": "bfs_oracle", **kwargs})
+    env.metadata = {**env.metadata, "name": "uav_crowd_v0"}
+    return env
 
 
 def env(**kwargs):

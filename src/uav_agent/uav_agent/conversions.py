@@ -63,7 +63,7 @@ def assignments_of(entries) -> list:
 def observation(grid, views, me: int, goal, spec: ObservationSpec, field_of=None,
                 withdrawn: Iterable[int] = (), assigned: Iterable[int] = ()) -> np.ndarray:
     """This UAV's o_t in the policy's mode: the runner's observe() row (rep None -> 1.0).
-    field_of(goal): the BFS distance field to goal (edge_context only)."""
+    field_of(goal): the BFS distance field to goal (bfs_oracle only)."""
     v = views[me]
     return observe_uav(spec, grid, cell_of(v.cell), goal, float(v.energy), None,
                        others_in_air(views, me, withdrawn, assigned), field_of)

@@ -1,9 +1,11 @@
 """`evaluate`: Success, ReachSteps, Coll (event/step), EnergyLeft of a policy, mean ± std.
 
-  evaluate --policy dqn8 --maps 500                      # held-out maps (seed EVAL_SEED)
+  evaluate --maps 500                                    # ppo8_local (the default) on held-out maps
   evaluate --policy runs/ppo4.pt --grid 20 --density 0.25
-  evaluate --policy ppo8 --scenario src/sim_world/sim_world/data/scenarios/   # FILE or FOLDER
-  evaluate --policy dqn8 --guidance GA_ACO               # steer by the planner's waypoints
+  evaluate --scenario src/sim_world/sim_world/data/scenarios/   # FILE or FOLDER
+  evaluate --policy dqn8_local --guidance GA_ACO         # steer by the planner's waypoints
+  evaluate --policy greedy_direction --guidance GA_ACO   # the hand-written rule on the same routes
+  evaluate --policy ppo8_oracle                          # the BFS oracle's reference checkpoint
   evaluate --policy ppo8_local --obs-mode local --obs-radius 3   # refused unless the checkpoint reads that
 Held-out seeds: EVAL_SEED = 1000003 (default) and VAL_SEED = 1000001; training seeds are
 0..999999, so no evaluated map is ever a training map. A fixed-map scenario file is flown
@@ -23,7 +25,8 @@ from uav_crowd_common.cli import USER_ERRORS, add_debug, guarded
 
 from .core.evaluation import EVAL_SEED, MAX_TRAIN_SEED, evaluate_policy, specs_from_source
 from .core.mission import LOOKAHEAD
-from .core.policy import fit_spec, load_policy
+from .core.policy import DEFAULT_POLICY, fit_spec, load_policy
+from sim_world.core.observation import MODES
 
 
 def _scenario_specs(path: str, policy, n_maps: int, seed: int) -> list:
@@ -44,7 +47,7 @@ def _scenario_specs(path: str, policy, n_maps: int, seed: int) -> list:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="evaluate", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--policy", default="dqn8", help="a shipped name or baseline (policy.POLICY_NAMES) or a checkpoint path")
+    p.add_argument("--policy", default=DEFAULT_POLICY, help="a shipped name or baseline (policy.POLICY_NAMES) or a checkpoint path")
     p.add_argument("--maps", type=int, default=500, help="held-out maps (per scenario file)")
     p.add_argument("--grid", type=int, default=16)
     p.add_argument("--density", type=float, default=0.15)
@@ -55,7 +58,7 @@ def main(argv=None) -> int:
     p.add_argument("--guidance", default=None, help="planner algorithm for waypoints (GA_ACO, ASTAR, ...)")
     p.add_argument("--lookahead", type=int, default=None,
                    help="waypoint cells ahead on the route (default: mission.LOOKAHEAD of the policy's mode)")
-    p.add_argument("--obs-mode", choices=("edge_context", "local"), default=None,
+    p.add_argument("--obs-mode", choices=MODES, default=None,
                    help="the observation wanted (default: the checkpoint's); another is refused")
     p.add_argument("--obs-radius", type=int, default=None, help="the local window radius R wanted")
     p.add_argument("--json", action="store_true", help="print only the JSON line")

@@ -3,7 +3,8 @@ docs/parameters.md print it)."""
 from __future__ import annotations
 
 from uav_agent.conversions import PLANNERS
-from uav_agent.core.policy import LOCAL_SHIPPED, SHIPPED
+from uav_agent.core.mission import LOOKAHEAD
+from uav_agent.core.policy import DEFAULT_POLICY, SHIPPED
 from uav_crowd_common.names import MAX_UAVS
 from uav_crowd_common.params import NodeParams, Param
 
@@ -14,9 +15,9 @@ AGENT = NodeParams("uav_agent", "agent", "One UAV of the lockstep system (node a
     Param("seed", 0, "base seed of every random draw (as the world's)", low=0, high=2**31 - 1, read_only=True),
     Param("n_uavs", 5, "UAVs of the scenario (as the world's)", low=1, high=MAX_UAVS, read_only=True),
     Param("campaign", "", "the run's campaign pool options, as the world's (this UAV's declared profile)", read_only=True),
-    Param("policy", "ppo8", "navigation policy checkpoint", choices=SHIPPED + LOCAL_SHIPPED, read_only=True),
+    Param("policy", DEFAULT_POLICY, "navigation policy checkpoint (*_local: the paper's o_t; *_oracle: the BFS oracle)", choices=SHIPPED, read_only=True),
     Param("planner", "GA_ACO", "route planner the policy follows; none: fly to the task goal", choices=PLANNERS, read_only=True),
-    Param("lookahead", 3, "local goal = the route cell this many cells past the furthest reached", low=1, high=1000, read_only=True),
+    Param("lookahead", LOOKAHEAD["local"], "local goal = the route cell this many cells past the furthest reached", low=1, high=1000, read_only=True),
     Param("takeoff_gap", 0, "ticks between two UAVs' take-off slots (uav_agent.core.takeoff); 0: all at tick 0", low=0, high=1000, read_only=True),
     Param("takeoff_clearance", 0, "take off only with no UAV in the air within this many cells; 0: no check", low=0, high=64, read_only=True),
     Param("planner_budget_s", 5.0, "time budget of each route request", low=0.001, high=3600.0, read_only=True),

@@ -1,9 +1,10 @@
 """`train`: PPO or DQN on the batch world; checkpoint (state_dict + JSON), CSV log, PNG curve.
 
-  train --algo dqn --action-set 8 --steps 200000 --seed 0 --out runs/ --name dqn8
+  train --algo dqn --action-set 8 --steps 200000 --seed 0 --out runs/ --name dqn8_local
   train --algo ppo --action-set 8 --cooperative --out runs/          # 3 UAVs share the policy
   train --figures --out figures/      # Figures 6 and 7: trains the five runs, draws both PNGs
-  train --algo ppo --obs-mode local --n-uavs 5 --name ppo8_local   # the paper's o_t, cooperative
+  train --algo ppo --n-uavs 5 --name ppo8_local     # the paper's o_t (local, the default), cooperative
+  train --algo ppo --obs-mode bfs_oracle --name ppo8_oracle   # the whole-map BFS oracle
   train --algo ppo --obs-mode local --n-uavs 5 --families uniform maze --guide-lookahead 2
 """
 from __future__ import annotations
@@ -20,6 +21,7 @@ from uav_crowd_common.cli import add_debug, guarded
 from .core.evaluation import evaluate_policy
 from .core.policy import policy_from_network, save_checkpoint
 from .core.training import read_csv, train, training_source, write_csv
+from sim_world.core.observation import DEFAULT_MODE, MODES
 
 COOPERATIVE_UAVS = 3
 FIG6 = [("dqn", 4, 1), ("ppo", 4, 1)]
@@ -120,7 +122,7 @@ def main(argv=None) -> int:
     p.add_argument("--reuse", action="store_true", help="--figures: reuse existing CSV logs")
     p.add_argument("--pool-size", type=int, default=1024, help="training maps drawn up front")
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (ppo 128, dqn 64)")
-    p.add_argument("--obs-mode", choices=("edge_context", "local"), default="edge_context",
+    p.add_argument("--obs-mode", choices=MODES, default=DEFAULT_MODE,
                    help="what the policy reads (sim_world.core.observation)")
     p.add_argument("--obs-radius", type=int, default=None, help="local window radius R (default 3)")
     p.add_argument("--families", nargs="+", default=None,

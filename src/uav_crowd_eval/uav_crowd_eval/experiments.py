@@ -10,7 +10,7 @@ from edge_orchestrator.core.metrics import CSV_FIELDS
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.scenario import FixedMap
 
-from .methods import ABLATION, ALIASES, MAIN_METHODS, METHODS, get_method
+from .methods import ABLATION, ALIASES, MAIN_METHODS, METHODS, RULE_METHODS, get_method
 from .runner import resolve_policy, run_batch
 
 R_LEVELS = (0.0, 0.2, 0.4)       # Table 6 / 8 / Figure 10
@@ -45,11 +45,13 @@ def nominal_levels(scenario) -> tuple:
 
 def plan_cells(scenario) -> list:
     """Nominal: every method (aliases reuse their twin); r and p_drop sweeps: the three main
-    methods; the ablation variants again at r = ABLATION_R. Deduplicated, in a fixed order."""
+    methods and greedy_direction flying each dispatch's routes; the ablation variants again at
+    r = ABLATION_R. Deduplicated, in a fixed order."""
     r0, p0 = nominal_levels(scenario)
+    swept = MAIN_METHODS + RULE_METHODS
     cells = [Cell(m, r0, p0) for m in METHODS if m not in ALIASES]
-    cells += [Cell(m, r, p0) for r in R_LEVELS for m in MAIN_METHODS]
-    cells += [Cell(m, r0, p) for p in P_DROP_LEVELS for m in MAIN_METHODS]
+    cells += [Cell(m, r, p0) for r in R_LEVELS for m in swept]
+    cells += [Cell(m, r0, p) for p in P_DROP_LEVELS for m in swept]
     cells += [Cell(m, ABLATION_R, p0) for m in METHODS if m not in ALIASES and m in ABLATION]
     seen, out = set(), []
     for c in cells:

@@ -3,7 +3,7 @@
 The whole system (crowd dispatch, incentives, the runner's lockstep) on every map family of
 sim_world (data/scenarios/families/), in both observation modes, with the ablation's route
 choices: RL only, RL+GA, RL+ACO and the full system (GA_ACO). Modes:
-  edge_context  ppo8, lookahead 3: the edge hands the BFS progress over (an oracle)
+  bfs_oracle  ppo8, lookahead 3: the edge hands the BFS progress over (an oracle)
   local         ppo8_local, lookahead 2: the paper's o_t window; the route is all it knows
                 of the map beyond it (lookahead 2: benchmarks/policy_quality.py's sweep)
 Every row of a (family, mode) flies the same episodes (same seeds and indices: common random
@@ -25,7 +25,7 @@ from .runner import resolve_policy, run_batch
 from .stats import paired_permutation_test, summarize
 
 FAMILY_METHODS = ("rl_only", "rl_ga", "rl_aco", "full")
-MODES = {"edge_context": ("ppo8", LOOKAHEAD["edge_context"]), "local": ("ppo8_local", LOOKAHEAD["local"])}
+MODES = {"bfs_oracle": ("ppo8_oracle", LOOKAHEAD["bfs_oracle"]), "local": ("ppo8_local", LOOKAHEAD["local"])}
 METRICS = (("Success", "success"), ("ReachSteps", "reach_steps"), ("Coll(event/step)", "coll_per_step"))
 COLUMNS = ("family", "mode", "method", "episodes") + tuple(
     f"{name} {part}" for name, _ in METRICS for part in ("mean", "ci_low", "ci_high")) + ("p_vs_full",)
@@ -72,7 +72,7 @@ def family_markdown(rows: list, seeds, episodes: int) -> str:
              f"The whole system on each map family, seeds {', '.join(map(str, seeds))} (held out: above "
              f"every training seed) x {episodes} episodes; mean [95% bootstrap CI]; p: paired sign-flip "
              "permutation test of per-episode Success against the full system of the same family and mode "
-             "(the rows share their episodes). edge_context: ppo8, which reads the BFS progress (an oracle); "
+             "(the rows share their episodes). bfs_oracle: ppo8, which reads the BFS progress (an oracle); "
              "local: ppo8_local, the paper's o_t window.", "",
              "| family | mode | method | Success | ReachSteps | Coll(event/step) | p vs full |",
              "|---|---|---|---|---|---|---|"]

@@ -1,14 +1,19 @@
 """The compared methods of Sections 5.4 and 5.8: one MethodConfig per method.
 
-A method fixes how the orchestrator dispatches (mode, reliability gating), which policy
-flies, and whether the planner guides it:
+Every method flies the same navigation stack: the paper's o_t (the `local` window policy,
+ppo8_local or dqn8_local) following the planner's GA_ACO route (lookahead 2), with the same
+re-dispatch rule (a failed delivery or a dropout re-queues the task once). They differ in what
+the paper compares: dispatch, reliability and incentives.
   centralized_ppo / centralized_dqn  orchestrator mode "centralized": nearest feasible UAV,
-        no reliability, no payments; the policy (ppo8 / dqn8) flies straight to the task goal.
-  proposed  crowd dispatch (Algorithm 3) with reliability gating, GA_ACO route, the policy
-        following its waypoints, one re-dispatch after a dropout or a failed delivery,
-        incentives (Eqs. 2-6).
-  rl_only, rl_ga, rl_aco, gating_off, full  the ablation of Section 5.8 (full == proposed).
-  proposed_local  proposed with ppo8_local (the `local` observation mode, lookahead 2).
+        no reliability, no payments; ppo8_local / dqn8_local.
+  proposed  crowd dispatch (Algorithm 3) with reliability gating, incentives (Eqs. 2-6).
+  proposed_greedy / centralized_greedy  the same dispatch with `greedy_direction`, the
+        hand-written myopic rule, flying the same routes: what learning adds.
+  rl_only, rl_ga, rl_aco, gating_off, full  the ablation of Section 5.8 (full == proposed);
+        no_redispatch: proposed without re-dispatch after a failed delivery (a rule, not a
+        crowd mechanism, so its own ablation row).
+  proposed_oracle_obs  a labelled reference: proposed flying ppo8_oracle, whose observation
+        holds the whole-map BFS progress (an oracle no UAV has).
 Name a method by its key in METHODS (e.g. run_episode(..., method="proposed")) or pass a
 MethodConfig.
 """
@@ -20,6 +25,7 @@ from typing import Optional
 from edge_orchestrator.core.lockstep import lockstep_config
 from edge_orchestrator.core.orchestrator import MODES, OrchestratorConfig
 from uav_agent.core.mission import LOOKAHEAD
+from uav_agent.core.policy import DEFAULT_POLICY
 from uav_agent.core.takeoff import TakeoffRule
 
 PLANNERS = ("GA", "ACO", "GA_ACO", "ASTAR")
@@ -29,7 +35,7 @@ PLANNERS = ("GA", "ACO", "GA_ACO", "ASTAR")
 class MethodConfig:
     """name: key in METHODS; label: as printed in the tables.
     mode: orchestrator mode ("crowd" | "centralized"); policy: a shipped policy name
-    ("ppo8", "dqn8", ...) or checkpoint path; planner: None (fly to the task goal) or a
+    ("ppo8_local", "greedy_direction", ...) or checkpoint path; planner: None (fly to the task goal) or a
     planner algorithm whose route the policy follows; gating: reliability gating of Eq. (11);
     lookahead: the local goal is the route cell this many cells past the furthest route cell
     reached; planner_budget_s: the planner's time budget (generous, so it never binds and
@@ -41,12 +47,12 @@ class MethodConfig:
     name: str
     label: str
     mode: str
-    policy: str
-    planner: Optional[str] = None
+    policy: str = DEFAULT_POLICY
+    planner: Optional[str] = "GA_ACO"
     gating: bool = True
-    lookahead: int = 3
+    lookahead: int = LOOKAHEAD["local"]
     planner_budget_s: float = 5.0
-    redispatch_failed: bool = False
+    redispatch_failed: bool = True
     dispatch: tuple = ()      # (field, value) pairs of DispatchParams (campaign rules)
     eta: Optional[float] = None   # Eq. (3)'s rate; None: IncentiveParams' default
     eta_n0: float = 0.0       # Eq. (3)'s averaging start (incentives.reliability_rate); 0: none
@@ -82,26 +88,34 @@ class MethodConfig:
                                **dict(self.dispatch))
 
 
-_PROPOSED = MethodConfig("proposed", "Proposed (Crowdsourced)", "crowd", "ppo8", "GA_ACO", True,
-                         redispatch_failed=True)
+_PROPOSED = MethodConfig("proposed", "Proposed (Crowdsourced)", "crowd")
+_CENTRALIZED = MethodConfig("centralized_ppo", "Centralized PPO", "centralized")
 
 METHODS: dict[str, MethodConfig] = {m.name: m for m in (
-    MethodConfig("centralized_ppo", "Centralized PPO", "centralized", "ppo8"),
-    MethodConfig("centralized_dqn", "Centralized DQN", "centralized", "dqn8"),
+    _CENTRALIZED,
+    replace(_CENTRALIZED, name="centralized_dqn", label="Centralized DQN", policy="dqn8_local"),
     _PROPOSED,
+    replace(_PROPOSED, name="proposed_greedy", label="Proposed, greedy_direction", policy="greedy_direction"),
+    replace(_CENTRALIZED, name="centralized_greedy", label="Centralized, greedy_direction",
+            policy="greedy_direction"),
     replace(_PROPOSED, name="rl_only", label="RL only", planner=None),
     replace(_PROPOSED, name="rl_ga", label="RL+GA", planner="GA"),
     replace(_PROPOSED, name="rl_aco", label="RL+ACO", planner="ACO"),
     replace(_PROPOSED, name="gating_off", label="Gating off", gating=False),
+    replace(_PROPOSED, name="no_redispatch", label="No re-dispatch after failure", redispatch_failed=False),
     replace(_PROPOSED, name="full", label="Full system"),
-    # the paper's o_t (observation mode `local`): the policy sees a window, the route the rest
-    replace(_PROPOSED, name="proposed_local", label="Proposed, local o_t", policy="ppo8_local",
-            lookahead=LOOKAHEAD["local"]),
+    replace(_PROPOSED, name="proposed_oracle_obs", label="Reference: proposed, BFS-oracle observation",
+            policy="ppo8_oracle", lookahead=LOOKAHEAD["bfs_oracle"]),
 )}
 
 MAIN_METHODS = ("centralized_ppo", "centralized_dqn", "proposed")
 BASELINES = ("centralized_ppo", "centralized_dqn")
-ABLATION = ("rl_only", "rl_ga", "rl_aco", "gating_off", "full")
+# the hand-written rule flying each dispatch's routes, shown beside the learned rows
+GREEDY = {"proposed": "proposed_greedy", "centralized_ppo": "centralized_greedy",
+          "centralized_dqn": "centralized_greedy"}
+RULE_METHODS = ("centralized_greedy", "proposed_greedy")
+REFERENCE = "proposed_oracle_obs"   # a labelled reference row, never a compared method
+ABLATION = ("rl_only", "rl_ga", "rl_aco", "gating_off", "no_redispatch", "full")
 # identical configurations (only the name differs): the evaluator runs one and reuses it
 ALIASES = {"full": "proposed"}
 

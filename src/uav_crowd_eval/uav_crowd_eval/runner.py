@@ -225,7 +225,7 @@ def run_specs(specs, method, policy=None, campaigns=None) -> list:
     observer = observer_for(obs_spec)
     campaigns = campaigns or [None] * len(specs)
     eps = [_Episode(s, method, world, b, c) for b, (s, c) in enumerate(zip(specs, campaigns))]
-    cache = _FieldCache(world) if obs_spec.mode == "edge_context" else None
+    cache = _FieldCache(world) if obs_spec.mode == "bfs_oracle" else None
     for t in range(world.T + 1):   # an episode ends at the latest at its tick t_max
         for e in eps:
             if not e.done:

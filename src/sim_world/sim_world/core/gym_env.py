@@ -1,7 +1,8 @@
 """Gymnasium face of the world: one UAV navigating to the disaster region (B = 1 BatchWorld).
 
-Ids in sim_world.registration.ENV_IDS ("UavCrowd-Nav-v0" A8, "UavCrowd-Nav4-v0" A4 in the
-edge_context mode; "UavCrowd-NavLocal-v0", "UavCrowd-NavLocal4-v0" in the local mode),
+Ids in sim_world.registration.ENV_IDS ("UavCrowd-Nav-v1" A8, "UavCrowd-Nav4-v1" A4 in the
+local mode, the paper's o_t; "UavCrowd-NavOracle-v0", "UavCrowd-NavOracle4-v0" in the
+bfs_oracle mode, which the v0 "UavCrowd-Nav" ids also keep),
 registered on `import sim_world`. Observation: the obs_mode's float32 vector in [-1, 1]
 (ObservationSpec(obs_mode, obs_radius).obs_dim); reward: reward.step_reward, with the
 potential-based shaping on the BFS distance when reward_weights.shaping > 0 (as the
@@ -17,7 +18,7 @@ import numpy as np
 
 from .batch import BatchWorld
 from .config import ScenarioConfig
-from .observation import ObservationSpec, observe, observer_for
+from .observation import DEFAULT_MODE, ObservationSpec, observe, observer_for
 from .render import rgb_array
 from .reward import RewardWeights, potential_distance, step_reward
 from .scenario import sample_episode
@@ -39,7 +40,7 @@ class UavNavEnv(gym.Env):
 
     def __init__(self, config: ScenarioConfig | None = None, action_set: int | None = None,
                  reward_weights: RewardWeights | None = None, render_mode: str | None = None,
-                 obs_mode: str = "edge_context", obs_radius: int | None = None):
+                 obs_mode: str = DEFAULT_MODE, obs_radius: int | None = None):
         base = config if config is not None else default_scenario()
         self.config = base.replace(n_uavs=1, action_set=action_set or base.action_set)
         self.obs_spec = ObservationSpec(obs_mode, obs_radius, self.config.action_set)

@@ -3,7 +3,7 @@
 Agents "uav_0".."uav_{N-1}"; UAV i flies to the goal of task i mod n_tasks (radius 0). An
 agent leaves `agents` when it terminates (reached, terminal crash, out of energy, dropped
 out) or is truncated (T_max). Observations (obs_mode, obs_radius) and rewards as in the
-Gymnasium face; the PettingZoo module is sim_world.uav_crowd_v0 (parallel_env()).
+Gymnasium face; the PettingZoo module is sim_world.uav_crowd_v1 (parallel_env(); local by default).
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from pettingzoo import ParallelEnv
 from .batch import BatchWorld
 from .config import ScenarioConfig
 from .gym_env import info_dict
-from .observation import ObservationSpec, observe, observer_for
+from .observation import DEFAULT_MODE, ObservationSpec, observe, observer_for
 from .render import rgb_array
 from .reward import RewardWeights, step_reward
 from .scenario import sample_episode
@@ -24,11 +24,11 @@ from .scenario_io import default_scenario
 
 
 class UavCrowdParallelEnv(ParallelEnv):
-    metadata = {"render_modes": ["rgb_array"], "name": "uav_crowd_v0", "render_fps": 8}
+    metadata = {"render_modes": ["rgb_array"], "name": "uav_crowd_v1", "render_fps": 8}
 
     def __init__(self, config: ScenarioConfig | None = None, action_set: int | None = None,
                  reward_weights: RewardWeights | None = None, render_mode: str | None = None,
-                 obs_mode: str = "edge_context", obs_radius: int | None = None):
+                 obs_mode: str = DEFAULT_MODE, obs_radius: int | None = None):
         base = config if config is not None else default_scenario()
         self.config = base.replace(action_set=action_set or base.action_set)
         self.obs_spec = ObservationSpec(obs_mode, obs_radius, self.config.action_set)

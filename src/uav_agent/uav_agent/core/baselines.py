@@ -2,7 +2,7 @@
 
 - greedy_direction: from the `local` observation only, the free move (not blocked, no UAV in
   the air there) that leaves the UAV nearest (Euclidean) to its local goal.
-- greedy_geodesic: argmax of the `edge_context` progress entries, i.e. a step along the BFS
+- greedy_geodesic: argmax of the `bfs_oracle` progress entries, i.e. a step along the BFS
   shortest path the edge hands over (the oracle that mode contains).
 - random: a uniform action from a seeded generator.
 Ties go to the lowest action index (MOVE_NAMES order).
@@ -16,7 +16,7 @@ from sim_world.core.observation import DEFAULT_RADIUS, ObservationSpec
 from sim_world.core.observation.local import CHANNELS, N_SCALARS
 from uav_crowd_common.seeding import rng_for
 
-_PROGRESS = 24  # first progress_<dir> entry of edge_context (observation/edge_context.py)
+_PROGRESS = 24  # first progress_<dir> entry of bfs_oracle (observation/bfs_oracle.py)
 
 
 class Baseline:
@@ -67,7 +67,7 @@ class GreedyGeodesic(Baseline):
     name = "greedy_geodesic"
 
     def __init__(self, action_set: int = 8):
-        super().__init__(ObservationSpec("edge_context", action_set=action_set))
+        super().__init__(ObservationSpec("bfs_oracle", action_set=action_set))
 
     def _choose(self, obs):
         return np.argmax(obs[:, _PROGRESS:_PROGRESS + self.action_set], axis=1)
@@ -77,7 +77,7 @@ class RandomPolicy(Baseline):
     name = "random"
 
     def __init__(self, action_set: int = 8, seed: int = 0, spec: ObservationSpec | None = None):
-        spec = spec or ObservationSpec("edge_context")
+        spec = spec or ObservationSpec("bfs_oracle")
         super().__init__(ObservationSpec(spec.mode, spec.radius, action_set))
         self.rng = rng_for(seed, 0, "random_policy")
 
@@ -96,5 +96,5 @@ def make_baseline(name: str, action_set: int = 8, radius: int = DEFAULT_RADIUS, 
     if name == "greedy_geodesic":
         return GreedyGeodesic(action_set)
     if name == "random":
-        return RandomPolicy(action_set, seed, ObservationSpec(mode or "edge_context", radius))
+        return RandomPolicy(action_set, seed, ObservationSpec(mode or "bfs_oracle", radius))
     raise ValueError(f"policy: {name!r} is not a baseline {tuple(BASELINES)}")

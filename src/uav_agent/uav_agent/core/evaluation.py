@@ -161,7 +161,7 @@ def run_episodes(policy, specs, guidance: str | None = None, lookahead: int = 3,
         if guide is None:
             obs = observe(world, spec, full, observer=observer)
         else:
-            goals, fields = guide.goals_and_fields(world, spec.mode == "edge_context")
+            goals, fields = guide.goals_and_fields(world, spec.mode == "bfs_oracle")
             obs = observe(world.observed(goals, world.alive & world.enabled & ~world.arrived), spec,
                           fields, observer=observer)
         a = policy.act(obs.reshape(-1, obs.shape[-1])).reshape(world.B, world.N)

@@ -11,8 +11,8 @@ from typing import Optional
 Cell = tuple[int, int]
 # lookahead L per observation mode: 3 cells ahead is often across a wall for a policy that
 # sees only its window (benchmarks/policy_quality.py's sweep on mazes: L = 1 0.807, 2 0.967,
-# 3 0.897); edge_context policies read the BFS progress to any waypoint and keep 3
-LOOKAHEAD = {"edge_context": 3, "local": 2}
+# 3 0.897); bfs_oracle policies read the BFS progress to any waypoint and keep 3
+LOOKAHEAD = {"bfs_oracle": 3, "local": 2}
 # after this many ticks without reaching a further route cell the local goal is the route's
 # next cell (L = 1) until the UAV gains ground: a UAV stuck in a dead end beside its route
 # that it cannot see out of (its own trace, no map oracle; policy_quality on mazes, local

@@ -23,10 +23,16 @@ from sim_world.core.observation import DEFAULT_RADIUS, ObservationSpec, check_co
 from .baselines import BASELINES, make_baseline
 
 CHECKPOINT_DIR = pathlib.Path(__file__).resolve().parent.parent / "data" / "checkpoints"
-SHIPPED = ("ppo4", "ppo8", "dqn4", "dqn8")  # edge_context checkpoints under CHECKPOINT_DIR
-LOCAL_SHIPPED = ("ppo8_local", "ppo4_local", "dqn8_local", "dqn4_local")  # local-mode checkpoints there (make checkpoints-local)
+# Checkpoints under CHECKPOINT_DIR. `local`: the paper's o_t, the default of every method, node
+# and CLI (make checkpoints-local). `bfs_oracle`: the whole-map BFS progress, a labelled reference.
+LOCAL_SHIPPED = ("ppo8_local", "ppo4_local", "dqn8_local", "dqn4_local")
+ORACLE_SHIPPED = ("ppo4_oracle", "ppo8_oracle", "dqn4_oracle", "dqn8_oracle")
+SHIPPED = LOCAL_SHIPPED + ORACLE_SHIPPED
+DEFAULT_POLICY = "ppo8_local"
+# the oracle checkpoints' names before the rename: refused, naming the new ones
+RENAMED = {old: f"{old}_oracle" for old in ("ppo4", "ppo8", "dqn4", "dqn8")}
 BASELINE_NAMES = tuple(BASELINES)
-POLICY_NAMES = SHIPPED + LOCAL_SHIPPED + BASELINE_NAMES  # every name load_policy takes
+POLICY_NAMES = SHIPPED + BASELINE_NAMES  # every name load_policy takes
 
 
 class Policy:
@@ -101,7 +107,10 @@ def _sha256(path: pathlib.Path) -> str:
 
 def _resolve(name_or_path) -> pathlib.Path:
     s = str(name_or_path)
-    if s in SHIPPED + LOCAL_SHIPPED:
+    if s in RENAMED:
+        raise ValueError(f"policy: {s!r} is now {RENAMED[s]!r} (it reads the bfs_oracle observation, the "
+                         f"whole-map BFS progress); the paper's o_t is {s}_local")
+    if s in SHIPPED:
         return CHECKPOINT_DIR / f"{s}.pt"
     p = pathlib.Path(s)
     if p.suffix in (".json", ".npz"):   # the files train writes beside NAME.pt
@@ -117,7 +126,7 @@ def fit_spec(policy, action_set: int, mode: str | None = None, radius: int | Non
     """The ObservationSpec to feed `policy` where the scenario flies `action_set` (and, when
     given, the wanted mode and radius): its checkpoint's own, once check_compatible has
     refused a checkpoint that does not fit (naming both). The agent node, the runner and
-    `evaluate` all ask here before flying a policy (one with no obs_spec reads edge_context)."""
+    `evaluate` all ask here before flying a policy (one with no obs_spec reads the default, local)."""
     own = getattr(policy, "obs_spec", ObservationSpec())
     wanted = ObservationSpec(mode or own.mode, radius if mode or radius else own.radius, int(action_set))
     try:
@@ -172,7 +181,7 @@ def policy_from_network(net, meta: dict) -> Policy:
 
 
 def load_policy(name_or_path, *, action_set: int = 8, radius: int = DEFAULT_RADIUS, seed: int = 0):
-    """A shipped name (SHIPPED, LOCAL_SHIPPED) or a path to NAME.pt / NAME.json:
+    """A shipped name (SHIPPED) or a path to NAME.pt / NAME.json:
     from NAME.npz when it was exported from this very NAME.pt (no torch), else from the
     state_dict. A baseline name ("greedy_direction", "greedy_geodesic", "random") builds
     that baseline for action_set (radius: greedy_direction's window; seed: random's)."""

@@ -36,7 +36,7 @@ class PPOConfig:
     pool_start: int = 64        # maps drawn up front; the rest one per vector step
     seed: int = 0
     threads: int = 1
-    obs_mode: str = "edge_context"  # or "local" (observation/local.py, window radius obs_radius)
+    obs_mode: str = "local"  # or "bfs_oracle" (observation/local.py, window radius obs_radius)
     obs_radius: int | None = None
     guide_lookahead: int = 0        # local mode: steer to the route's waypoint L ahead (envs.TrainEnv)
     guide_share: float = 0.5        # of the episodes, when guide_lookahead > 0

@@ -1,4 +1,4 @@
-"""Observation mode `edge_context`: o_t of Section 5.2 plus the edge's bounded map context.
+"""Observation mode `bfs_oracle`: o_t plus the whole-map BFS progress, an oracle no UAV has.
 
 o_t = [x_t, y_t, x_g, y_g, dx, dy, local obstacle indicators, E_t, reliability/context], made
 exact here as a float32 vector of OBS_DIM = 32, each entry in [-1, 1]:
