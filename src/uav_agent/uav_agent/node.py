@@ -64,7 +64,9 @@ class AgentNode(Node):
             raise ValueError(f"uav_index: must be in [0, {self.n_uavs - 1}] (n_uavs = {self.n_uavs}), got {self.uav_index}")
         self.scenarios = resolve_scenarios(self.scenario_path or None, n_uavs=self.n_uavs)
         self.source = EpisodeSource(self.scenarios, self.seed, v["campaign"])   # a campaign: its declared profile
-        self.policy = load_policy(self.policy_name)
+        # a baseline (greedy_direction) is built for the scenario's action set; a checkpoint has its own
+        self.policy = load_policy(self.policy_name, action_set=int(getattr(self.scenarios[0], "config",
+                                                                           self.scenarios[0]).action_set))
         for src in self.scenarios:   # the checkpoint's mode and R, or refused naming both
             self.obs_spec = fit_spec(self.policy, int(getattr(src, "config", src).action_set))
         self.secure = SecureNode(self, owned=(names.UAV_ACTION,))
