@@ -11,7 +11,7 @@ from sim_world.core.config import ScenarioConfig
 from sim_world.core.scenario import FixedMap
 
 from .causes import CAUSE_FIELDS, episode_causes
-from .methods import ABLATION, ALIASES, MAIN_METHODS, METHODS, get_method
+from .methods import ABLATION, ALIASES, MAIN_METHODS, METHODS, RULE_METHODS, get_method
 from .runner import resolve_policy, run_batch
 
 R_LEVELS = (0.0, 0.2, 0.4)       # Table 6 / 8 / Figure 10
@@ -46,11 +46,13 @@ def nominal_levels(scenario) -> tuple:
 
 def plan_cells(scenario) -> list:
     """Nominal: every method (aliases reuse their twin); r and p_drop sweeps: the three main
-    methods; the ablation variants again at r = ABLATION_R. Deduplicated, in a fixed order."""
+    methods and greedy_direction flying each dispatch's routes; the ablation variants again at
+    r = ABLATION_R. Deduplicated, in a fixed order."""
     r0, p0 = nominal_levels(scenario)
+    swept = MAIN_METHODS + RULE_METHODS
     cells = [Cell(m, r0, p0) for m in METHODS if m not in ALIASES]
-    cells += [Cell(m, r, p0) for r in R_LEVELS for m in MAIN_METHODS]
-    cells += [Cell(m, r0, p) for p in P_DROP_LEVELS for m in MAIN_METHODS]
+    cells += [Cell(m, r, p0) for r in R_LEVELS for m in swept]
+    cells += [Cell(m, r0, p) for p in P_DROP_LEVELS for m in swept]
     cells += [Cell(m, ABLATION_R, p0) for m in METHODS if m not in ALIASES and m in ABLATION]
     seen, out = set(), []
     for c in cells:
@@ -60,10 +62,11 @@ def plan_cells(scenario) -> list:
     return out
 
 
-def episode_row(res, cell: Cell, scenario_cfg: ScenarioConfig) -> dict:
+def episode_row(res, cell: Cell, scenario_cfg: ScenarioConfig, method=None) -> dict:
     """One per-episode CSV row: ids, the metrics module's CSV fields, then what Success,
-    Utility and ReachSteps are made of (causes.CAUSE_FIELDS)."""
-    ip = get_method(cell.method).orchestrator_config(scenario_cfg).incentives
+    Utility and ReachSteps are made of (causes.CAUSE_FIELDS); method: the MethodConfig flown
+    (default the cell's), whose λ_col, λ_pay split Utility."""
+    ip = get_method(method or cell.method).orchestrator_config(scenario_cfg).incentives
     row = {"method": cell.method, "unreliable_ratio": cell.r, "p_drop": cell.p_drop, "seed": res.seed,
            "episode": res.episode_index, **res.metrics.to_csv_row(),
            **episode_causes(res, scenario_cfg.t_max, ip.lambda_col, ip.lambda_pay)}
