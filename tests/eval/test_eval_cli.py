@@ -82,6 +82,9 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     assert all((r["p_vs_full"] == "") == (r["method"] == "full") for r in fam)
     assert "## Ablation per map family" in doc and "seeds 1000101 (held out" in doc
     assert "Paper:" in doc and "λ_pay = 0.1" in doc and "Success with several tasks" in doc
+    assert "because" not in doc and "differ little" not in doc   # no canned reasons or notes
+    assert doc.count("paired sign-flip permutation test over (seed, episode) pairs, Holm across the") == len(TABLES)
+    assert "docs/paper_differences.md" in doc and "What each difference is made of" in doc
     assert main(ARGS + ["--out", str(b), "--campaign", "4"], policies=DOUBLES) == 0
     for name in csvs:
         assert (a / "episodes" / name).read_bytes() == (b / "episodes" / name).read_bytes()

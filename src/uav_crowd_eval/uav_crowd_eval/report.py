@@ -11,7 +11,8 @@ from edge_orchestrator.core.incentives import IncentiveParams
 from . import causes, runner
 from .methods import METHODS
 from .paper_values import paper_value
-from .tables import fmt, fmt_diff, fmt_p, markdown
+from .stats import N_BOOT
+from .tables import TABLE_N_PERM, fmt, fmt_diff, fmt_p, markdown
 
 PAPER_DIFFERENCES = "docs/paper_differences.md"
 PAPER_DIFFERENCES_LINK = f"[{PAPER_DIFFERENCES}](../paper_differences.md)"   # from docs/results/
@@ -97,6 +98,8 @@ def measured_notes(tables: dict) -> list:
     notes = []
     for table in ("table6", "table7"):
         rows = tables.get(table, [])
+        if not rows:
+            continue
         by_key = {r.key: r for r in rows}
         for r in _last_setting(rows):
             ref = by_key.get(r.ref)
@@ -110,11 +113,17 @@ def measured_notes(tables: dict) -> list:
                              f"{'' if mine.redispatch_failed else ' not'}: tasks delivered after a re-dispatch "
                              f"{rec['ref']:.0f} vs {rec['row']:.0f} in {r.parts['runs']} episodes, so "
                              f"{r.label} − {ref.label} ({_cmp_text(r, 'Success')}) holds a rule difference.")
-            if table == "table7":
+        if table == "table7":
+            lost = {}
+            for r in _last_setting(rows):
                 drop = next((p for p in r.parts.get("Success", []) if p["part"] == "lost_dropout"), None)
-                if drop is not None:
-                    notes.append(f"{name} at {r.setting}: tasks lost to dropout in {r.parts['runs']} episodes: "
-                                 f"{ref.label} {drop['ref']:.0f}, {r.label} {drop['row']:.0f}.")
+                if drop is not None and r.ref is not None:
+                    lost.setdefault(by_key[r.ref].label, drop["ref"])
+                    lost[r.label] = drop["row"]
+            if lost:
+                notes.append(f"{rows[0].layout.title.split(':')[0]} at {rows[-1].setting}: tasks lost to dropout "
+                             f"in {rows[-1].stats['Success']['n']} episodes: "
+                             + ", ".join(f"{k} {v:.0f}" for k, v in lost.items()) + ".")
     ablation = tables.get("ablation", [])
     for method in dict.fromkeys(r.method for r in ablation if r.ref is not None):
         mine = [r for r in ablation if r.method == method]
@@ -140,12 +149,13 @@ def definitions(scenario_cfg, seeds, episodes: int) -> str:
              "- Payment and Gini are not applicable (–) to the centralized baselines (P = 0 by construction) "
              "and are not compared there.",
              f"- Statistics: mean ± sample std (ddof 1) over episodes, all seeds pooled (seeds {list(seeds)}, "
-             f"{episodes} episodes each); 95% percentile bootstrap CI of the mean (2000 resamples, seeded). "
-             "Every row of a table flies the same (seed, episode) pairs (common random numbers), so each "
-             "compared row is matched to its reference by (seed, episode): Δ = mean of the paired "
-             "differences, its paired-bootstrap 95% CI (the pairs resampled), the two-sided paired sign-flip "
-             "permutation test (2000 sign draws, seeded; the Wilcoxon signed-rank p is in the CSV), and Holm's "
-             "step-down correction across the comparisons of each table (each table names its family). "
+             f"{episodes} episodes each); 95% percentile bootstrap CI of the mean ({N_BOOT} resamples, seeded). "
+             "The rows of a table share random numbers on a unit that the table names (in the per-episode "
+             "tables every method flies the same (seed, episode) pairs), so each compared row is matched to "
+             "its reference by unit: Δ = mean of the paired differences, its paired-bootstrap 95% CI (the units "
+             f"resampled), the two-sided paired sign-flip permutation test ({TABLE_N_PERM} sign draws, seeded; "
+             "the Wilcoxon signed-rank p is in the CSV), and Holm's step-down correction across the comparisons of each "
+             "table (each table says how many). "
              "Own implementations, no scipy.",
              "- What a difference is made of (`uav_crowd_eval/causes.py`, per episode, columns of "
              "`episodes/*.csv`): every task ends delivered or lost to exactly one cause, so a Success "
