@@ -101,3 +101,14 @@ def test_paired_test_finds_a_small_shift_an_unpaired_test_misses():
     lo, hi = paired_bootstrap_ci(x, base, seed=2)
     assert lo < 0.1 < hi and hi - lo < 0.03 and (lo, hi) == paired_bootstrap_ci(x, base, seed=2)
     assert paired_bootstrap_ci([3.0, 4.0], [1.0, 2.0]) == (2.0, 2.0)
+
+
+def test_paired_permutation_is_exact_for_few_pairs():
+    from uav_crowd_eval.stats import paired_permutation_test
+    # 5 positive differences: only all-plus and all-minus reach |mean| = 3, so p = 2 / 32
+    assert paired_permutation_test([1, 2, 3, 4, 5], [0] * 5, n_perm=100) == pytest.approx(2 / 32)
+    # d = 1, 1, 1, 3: |sum| = 6 only when every sign agrees, 2 of the 16 patterns
+    assert paired_permutation_test([1, 1, 1, 3], [0] * 4, n_perm=100) == pytest.approx(2 / 16)
+    assert paired_permutation_test([0, 0], [0, 0]) == 1.0
+    # above 2^n > n_perm: seeded draws, close to the exact 2 / 2^12
+    assert paired_permutation_test(np.arange(1, 13), np.zeros(12), n_perm=2000, seed=5) < 0.005

@@ -123,7 +123,8 @@ def permutation_test(x, y, n_perm: int = N_PERM, seed: int = 0) -> float:
 
 def paired_permutation_test(x, y, n_perm: int = N_PERM, seed: int = 0) -> float:
     """Two-sided paired (sign-flip) permutation test of mean(x - y) = 0, for runs that share
-    random numbers pairwise (same seed, same episode); seeded, (k + 1) / (n + 1)."""
+    random numbers pairwise (same seed, same episode). Exact (every sign pattern) where the
+    2^n patterns are no more than n_perm draws, else n_perm seeded draws, (k + 1) / (n + 1)."""
     a, b = _arr(x), _arr(y)
     if a.size != b.size:
         raise ValueError(f"paired test: x has {a.size} values, y has {b.size}")
@@ -133,6 +134,10 @@ def paired_permutation_test(x, y, n_perm: int = N_PERM, seed: int = 0) -> float:
     if not np.any(d):   # every sign pattern gives the observed 0
         return 1.0
     observed = abs(d.mean())
+    if 2 ** d.size <= n_perm:
+        patterns = (np.arange(2 ** d.size)[:, None] >> np.arange(d.size)) & 1
+        signs = np.where(patterns == 1, -1.0, 1.0)
+        return float(np.mean(np.abs((signs * d).mean(axis=1)) >= observed - 1e-12))
     signs = np.where(np.random.default_rng(seed).random((n_perm, d.size)) < 0.5, -1.0, 1.0)
     k = int(np.sum(np.abs((signs * d).mean(axis=1)) >= observed - 1e-12))
     return (k + 1) / (n_perm + 1)
