@@ -86,12 +86,12 @@ def test_dropout_redispatch_in_a_flown_episode_adds_up():
         assert recompose(row, metric) == pytest.approx(row[metric], abs=1e-9)
 
 
-@pytest.mark.parametrize("method,lost", [("proposed", "lost_failed_delivery"), ("centralized_ppo", "lost_failed_delivery")])
-def test_failed_deliveries_and_the_other_causes_in_flown_episodes(method, lost):
+@pytest.mark.parametrize("method", ["proposed", "centralized_ppo"])
+def test_failed_deliveries_and_the_other_causes_in_flown_episodes(method):
     fixed = corridor(starts=((0, 0), (0, 2)), goal=(7, 0), size=8, unreliable_ratio=1.0,
                      unreliable_action_noise=0.0, unreliable_delivery_failure=1.0)
     row = _row(run_episode(fixed, 0, 0, method, POLICY), method, fixed.config)
-    assert row[lost] == 1 and row["delivered"] == 0 and row["reach_tail"] > 0
+    assert row["lost_failed_delivery"] == 1 and row["delivered"] == 0 and row["reach_tail"] > 0
     short = corridor(starts=((0, 0),), goal=(7, 0), size=8, t_max=4)   # 7 moves needed, 4 ticks
     row = _row(run_episode(short, 0, 0, method, POLICY), method, short.config)
     assert row["lost_timeout"] == 1 and row["reach_route"] == 4.0

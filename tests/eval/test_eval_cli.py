@@ -55,7 +55,8 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
         assert (a / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     for t in TABLES:
         assert (a / f"{t}.md").read_text().startswith("| Setting")
-        assert "paired sign-flip permutation test over (seed, episode) pairs, Holm across the" in (a / f"{t}.md").read_text()
+        md = (a / f"{t}.md").read_text()
+        assert "paired sign-flip permutation test over (seed, episode) pairs, Holm across the" in md
         with open(a / f"{t}.csv") as fh:
             lines = list(csv.DictReader(fh))
         assert {"diff", "diff_ci_low", "diff_ci_high", "p_paired", "p_holm", "test", "unit"} <= set(lines[0])

@@ -59,8 +59,10 @@ def test_reasons_name_the_dominant_cause_with_its_numbers():
     assert "of it, dropout −0.167 (10 vs 0 tasks lost in 20 episodes)" in drop
     assert "dropout" not in fail and "failed deliveries" not in drop
     # Utility's largest part is the task value lost, then the payment the baseline does not make
-    assert "Utility −2.200 [" in fail and "of it, V_task −2.500 (12.500 vs 15.000), λ_pay·P +0.300 (0.000 vs 0.300)" in fail
-    assert "ReachSteps +32.3 [" in fail and "of it, undelivered, counted to T_max +33.3 (33.3 vs 0.0), route flown −1.0" in fail
+    assert "Utility −2.200 [" in fail
+    assert "of it, V_task −2.500 (12.500 vs 15.000), λ_pay·P +0.300 (0.000 vs 0.300)" in fail
+    assert "ReachSteps +32.3 [" in fail
+    assert "of it, undelivered, counted to T_max +33.3 (33.3 vs 0.0), route flown −1.0" in fail
     # other numbers, other text: fewer failures
     fewer = report.difference_text({r.key: r for r in tables_of(cells(fail_every=5))}["failing"])
     assert "failed deliveries −0.067 (4 vs 0 tasks lost in 20 episodes)" in fewer and fewer != fail
@@ -112,8 +114,8 @@ def test_table_names_its_test_unit_and_holm_family(tmp_path):
     assert lines[("failing", "EnergyLeft")]["p_holm"] == ""   # not shown: outside the family
     assert lines[("failing", "Payment")]["diff"] == ""   # not applicable to a centralized row
     s = summary({"test": rows})
-    assert s["tests"]["test"] == {"kind": "paired", "unit": "(seed, episode)", "test": "paired sign-flip permutation test",
-                                  "correction": "holm", "comparisons": 6}
+    assert s["tests"]["test"] == {"kind": "paired", "unit": "(seed, episode)", "correction": "holm",
+                                  "test": "paired sign-flip permutation test", "comparisons": 6}
     assert s["test"]["failing"]["Success"]["n"] == 20
 
 

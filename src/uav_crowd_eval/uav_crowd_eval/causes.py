@@ -100,7 +100,8 @@ def episode_causes(res, t_max: int, lambda_col: float, lambda_pay: float) -> dic
             out["delivered"] += 1
             out["redispatched_delivered"] += len(flights) > 1
         else:
-            out["lost_unassigned" if not flights else OUTCOMES.get(flights[-1]["how"], f"lost_{flights[-1]['how']}")] += 1
+            how = flights[-1]["how"] if flights else "unassigned"
+            out[OUTCOMES.get(how, f"lost_{how}")] += 1
         horizon = flights[-1]["end"] if done else min(t_end, t_max)
         held = route = 0
         for a in flights:

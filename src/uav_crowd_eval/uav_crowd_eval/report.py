@@ -154,8 +154,8 @@ def definitions(scenario_cfg, seeds, episodes: int) -> str:
              "tables every method flies the same (seed, episode) pairs), so each compared row is matched to "
              "its reference by unit: Δ = mean of the paired differences, its paired-bootstrap 95% CI (the units "
              f"resampled), the two-sided paired sign-flip permutation test ({TABLE_N_PERM} sign draws, seeded; "
-             "the Wilcoxon signed-rank p is in the CSV), and Holm's step-down correction across the comparisons of each "
-             "table (each table says how many). "
+             "the Wilcoxon signed-rank p is in the CSV), and Holm's step-down correction across the "
+             "comparisons of each table (each table says how many). "
              "Own implementations, no scipy.",
              "- What a difference is made of (`uav_crowd_eval/causes.py`, per episode, columns of "
              "`episodes/*.csv`): every task ends delivered or lost to exactly one cause, so a Success "

@@ -176,8 +176,8 @@ def compare(x: list, y: list, paired: bool, seed: int) -> dict:
     if paired:
         lo, hi = paired_bootstrap_ci(x, y, seed=seed)
         return {"diff": sum(x) / len(x) - sum(y) / len(y), "ci_low": lo, "ci_high": hi,
-                "p": paired_permutation_test(x, y, TABLE_N_PERM, seed=seed + 1), "p_wilcoxon": wilcoxon_signed_rank(x, y)["p"],
-                "p_welch": None, "n": len(x)}
+                "p": paired_permutation_test(x, y, TABLE_N_PERM, seed=seed + 1),
+                "p_wilcoxon": wilcoxon_signed_rank(x, y)["p"], "p_welch": None, "n": len(x)}
     lo, hi = bootstrap_diff_ci(x, y, seed=seed)
     return {"diff": sum(x) / len(x) - sum(y) / len(y), "ci_low": lo, "ci_high": hi,
             "p": permutation_test(x, y, TABLE_N_PERM, seed=seed + 1), "p_wilcoxon": None,
@@ -193,7 +193,8 @@ def _parts(units: list, runs: dict, ref_runs: dict) -> dict:
     if not units:
         return out
     sample = runs[units[0]][0]
-    if any(col not in sample for parts in PARTS.values() for col, _, _ in parts) or "redispatched_delivered" not in sample:
+    needed = [col for parts in PARTS.values() for col, _, _ in parts] + ["redispatched_delivered"]
+    if any(col not in sample for col in needed):
         return out
     n = sum(len(runs[k]) for k in units)
     for metric, parts in PARTS.items():
@@ -298,11 +299,11 @@ def fmt_p(p) -> str:
 
 
 def fmt_cmp(c: Optional[dict], metric: str) -> str:
-    """"Δ [CI] p_Holm" of one comparison."""
+    """"Δ [CI] p (Holm p)" of one comparison."""
     if c is None:
         return NOT_APPLICABLE
     return (f"{fmt_diff(c['diff'], metric)} [{fmt_diff(c['ci_low'], metric)}, {fmt_diff(c['ci_high'], metric)}] "
-            f"p {fmt_p(c.get('p_holm'))}")
+            f"p {fmt_p(c['p'])} (Holm {fmt_p(c.get('p_holm'))})")
 
 
 def markdown(table: str, rows: list) -> str:
@@ -314,8 +315,8 @@ def markdown(table: str, rows: list) -> str:
         lines.append(f"| {r.setting} | {r.label} | {r.stats['Success']['n']} | "
                      + " | ".join(fmt_stat(r.stats[m], m) for m in shown) + " |")
     units = next((c["n"] for r in rows for c in r.cmp.values() if c), 0)
-    lines += ["", f"Difference row − {lay.reference} (Δ [95% {'paired-' if lay.paired else ''}bootstrap CI] "
-              f"Holm-adjusted p; {units} {lay.unit_name} units): {comparison_label(rows)}.", "",
+    lines += ["", f"Difference row − {lay.reference}: Δ [95% {'paired-' if lay.paired else ''}bootstrap CI] "
+              f"p (Holm-adjusted p), {units} {lay.unit_name} units; {comparison_label(rows)}.", "",
               "| Setting | Method | " + " | ".join(f"Δ {m}" for m in shown) + " |", "|" + "---|" * (len(shown) + 2)]
     for r in rows:
         if r.ref is not None:
@@ -365,10 +366,10 @@ def designs(tables: dict) -> dict:
 
 def summary(tables: dict) -> dict:
     """summary.json: {table: {row: {metric: {mean, std, ci_low, ci_high, n}}}, "tests": designs(),
-    "differences": {table: {row: {metric: {diff, ci_low, ci_high, p, p_holm, ref}}}}}."""
+    "differences": {table: {row: {metric: {ref, diff, ci_low, ci_high, p, p_holm, p_wilcoxon}}}}}."""
     out = {t: {r.key: {m: dict(r.stats[m]) for m in SUMMARY_METRICS} for r in rows} for t, rows in tables.items()}
     out["tests"] = designs(tables)
-    out["differences"] = {t: {r.key: {m: {"ref": r.ref, **{k: c.get(k) for k in ("diff", "ci_low", "ci_high", "p", "p_holm")}}
-                                      for m, c in r.cmp.items() if c}
+    keys = ("diff", "ci_low", "ci_high", "p", "p_holm", "p_wilcoxon")
+    out["differences"] = {t: {r.key: {m: {"ref": r.ref, **{k: c.get(k) for k in keys}} for m, c in r.cmp.items() if c}
                               for r in rows if r.ref is not None} for t, rows in tables.items()}
     return out
