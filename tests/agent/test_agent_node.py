@@ -88,6 +88,7 @@ class Rig:
         base = dict(uav_index=index, n_uavs=N, seed=SEED, planner="none", tick_timeout_s=5.0,
                     policy="ppo8_oracle", lookahead=3)
         base.update(params)
+        base.setdefault("obs_mode", "bfs_oracle" if base["policy"].endswith("_oracle") else "local")
         self.agent = AgentNode(f"uav_{index}", context=self.context,
                                parameter_overrides=[Parameter(k, value=v) for k, v in base.items()])
         self.executor.add_node(self.agent)
@@ -406,7 +407,10 @@ def test_parameters_are_checked(ros_context, monkeypatch):
         AgentNode("uav_7", context=ros_context, parameter_overrides=[Parameter("uav_index", value=7),
                                                                       Parameter("n_uavs", value=5)])
     with pytest.raises(ValueError, match=r"policy: ppo4_oracle: .*checkpoint \(mode=bfs_oracle.*A4\).*wanted .*A8.*action_set differ"):
-        AgentNode("uav_0", context=ros_context, parameter_overrides=[Parameter("policy", value="ppo4_oracle")])
+        AgentNode("uav_0", context=ros_context, parameter_overrides=[Parameter("policy", value="ppo4_oracle"),
+                                                                      Parameter("obs_mode", value="bfs_oracle")])
+    with pytest.raises(ValueError, match=r"obs_mode: 'local' is asked for, but policy ppo8_oracle reads 'bfs_oracle'"):
+        AgentNode("uav_0", context=ros_context, parameter_overrides=[Parameter("policy", value="ppo8_oracle")])
 
 
 def test_the_default_agent_flies_the_papers_observation(ros_context, monkeypatch):

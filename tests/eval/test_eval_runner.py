@@ -10,9 +10,13 @@ from sim_world.core.scenario_io import default_scenario
 from uav_crowd_eval.methods import METHODS, get_method
 from uav_crowd_eval.runner import run_batch, run_episode, run_specs
 
-from eval_helpers import DOUBLES, GeodesicGreedy, corridor
+from uav_agent.core.policy import load_policy
 
-POLICY = GeodesicGreedy()
+from eval_helpers import DOUBLES, corridor
+
+# the hand-written rule: on the open corridors below it flies straight at the goal, so the
+# episodes are hand-checkable whatever the shipped checkpoints do
+POLICY = load_policy("greedy_direction")
 
 
 @pytest.mark.parametrize("method", ["centralized_ppo", "proposed", "gating_off"])
@@ -91,6 +95,17 @@ def test_failed_delivery_is_redispatched_for_proposed_only():
     assert prop.metrics.success == cent.metrics.success == once.metrics.success == 0.0
 
 
+def test_a_method_flies_only_the_observation_it_names():
+    """Every method reads the paper's o_t; the oracle checkpoint is refused there, naming both
+    modes, and flies only in the labelled reference method."""
+    cfg = default_scenario()
+    with pytest.raises(ValueError, match=r"obs_mode: 'local' is asked for, but policy ppo8_oracle reads 'bfs_oracle'"):
+        run_episode(cfg, 0, 0, "proposed", "ppo8_oracle")
+    assert run_episode(cfg, 0, 0, "proposed_oracle_obs").metrics.success >= 0
+    for name in ("proposed", "centralized_ppo", "centralized_dqn", "proposed_greedy", "centralized_greedy"):
+        assert METHODS[name].obs_mode == "local" and METHODS[name].planner == "GA_ACO"
+
+
 def test_full_is_proposed_and_bad_names_refused():
     cfg = default_scenario()
     assert run_episode(cfg, 0, 2, "full", POLICY).metrics == run_episode(cfg, 0, 2, "proposed", POLICY).metrics
@@ -99,9 +114,7 @@ def test_full_is_proposed_and_bad_names_refused():
     with pytest.raises(ValueError, match="method"):
         get_method("nope")
     with pytest.raises(ValueError, match=r"checkpoint \(.*A4\) does not fit the wanted \(.*A8\): action_set differ"):
-        class Four(GeodesicGreedy):
-            action_set = 4
-        run_episode(cfg, 0, 0, "proposed", Four())
+        run_episode(cfg, 0, 0, "proposed", load_policy("greedy_direction", action_set=4))
 
 
 def test_a_local_mode_policy_reads_its_own_window():

@@ -33,7 +33,7 @@ from sim_world.core.campaign import EpisodeSource
 from sim_world.core.scenario_io import resolve_scenarios
 from uav_agent import conversions as conv, fleet_reader
 from uav_agent.core.agent_core import STATS, AgentEpisode
-from uav_agent.core.policy import fit_spec, load_policy
+from uav_agent.core.policy import fit_spec, load_policy, require_mode
 from uav_agent.core.takeoff import TakeoffRule
 from uav_agent.params import AGENT
 from uav_crowd_common import names, qos
@@ -67,6 +67,7 @@ class AgentNode(Node):
         # a baseline (greedy_direction) is built for the scenario's action set; a checkpoint has its own
         self.policy = load_policy(self.policy_name, action_set=int(getattr(self.scenarios[0], "config",
                                                                            self.scenarios[0]).action_set))
+        require_mode(self.policy, v["obs_mode"])
         for src in self.scenarios:   # the checkpoint's mode and R, or refused naming both
             self.obs_spec = fit_spec(self.policy, int(getattr(src, "config", src).action_set))
         self.secure = SecureNode(self, owned=(names.UAV_ACTION,))

@@ -3,6 +3,7 @@ docs/parameters.md print it)."""
 from __future__ import annotations
 
 from uav_agent.conversions import PLANNERS
+from sim_world.core.observation import DEFAULT_MODE, MODES
 from uav_agent.core.mission import LOOKAHEAD
 from uav_agent.core.policy import BASELINE_NAMES, DEFAULT_POLICY, SHIPPED
 from uav_crowd_common.names import MAX_UAVS
@@ -16,6 +17,7 @@ AGENT = NodeParams("uav_agent", "agent", "One UAV of the lockstep system (node a
     Param("n_uavs", 5, "UAVs of the scenario (as the world's)", low=1, high=MAX_UAVS, read_only=True),
     Param("campaign", "", "the run's campaign pool options, as the world's (this UAV's declared profile)", read_only=True),
     Param("policy", DEFAULT_POLICY, "navigation policy: a checkpoint (*_local: the paper's o_t; *_oracle: the BFS oracle) or a hand-written rule", choices=SHIPPED + BASELINE_NAMES, read_only=True),
+    Param("obs_mode", DEFAULT_MODE, "the observation the policy must read (local: the paper's o_t; bfs_oracle only when asked for)", choices=MODES, read_only=True),
     Param("planner", "GA_ACO", "route planner the policy follows; none: fly to the task goal", choices=PLANNERS, read_only=True),
     Param("lookahead", LOOKAHEAD["local"], "local goal = the route cell this many cells past the furthest reached", low=1, high=1000, read_only=True),
     Param("takeoff_gap", 0, "ticks between two UAVs' take-off slots (uav_agent.core.takeoff); 0: all at tick 0", low=0, high=1000, read_only=True),

@@ -48,6 +48,8 @@ def plan_launch(args: argparse.Namespace) -> tuple[list[NodeSpec], list[str]]:
     if args.params_file:
         problems += _params_file(args.params_file, specs, table_of)
     problems += _files(args, specs)
+    if not problems:
+        problems += _policy_modes(specs)
     try:
         check_live(args)
     except ValueError as err:
@@ -126,6 +128,24 @@ def _typed_params(args, specs, table_of) -> list[str]:
             if why:
                 out.append(f"--param {item}: {why}")
                 break
+    return out
+
+
+def _policy_modes(specs) -> list[str]:
+    """Each agent's policy reads the observation its obs_mode asks for (the oracle checkpoints
+    only where bfs_oracle is asked for by name), said once per (policy, mode)."""
+    from uav_agent.core.policy import load_policy, require_mode
+
+    out = []
+    for spec in specs:
+        p = spec.parameters
+        if "policy" not in p or "obs_mode" not in p:
+            continue
+        try:
+            require_mode(load_policy(p["policy"]), p["obs_mode"])
+        except ValueError as err:
+            if str(err) not in out:
+                out.append(str(err))
     return out
 
 

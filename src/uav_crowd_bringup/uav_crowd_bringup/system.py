@@ -178,7 +178,7 @@ def method_parameters(name: str, campaign_args=None) -> dict:
     return {"name": m.name, "campaign": campaign_parameters(campaign_args, m),
             "orchestrator": {"mode": m.mode, "gating": m.gating,
                              "redispatch_failed": m.redispatch_failed},
-            "agent": {"policy": m.policy, "planner": m.planner or "none",
+            "agent": {"policy": m.policy, "obs_mode": m.obs_mode, "planner": m.planner or "none",
                       "lookahead": m.lookahead, "planner_budget_s": m.planner_budget_s,
                       "takeoff_gap": m.takeoff_gap, "takeoff_clearance": m.takeoff_clearance}}
 

@@ -25,6 +25,8 @@ from typing import Optional
 from edge_orchestrator.core.lockstep import lockstep_config
 from edge_orchestrator.core.orchestrator import MODES, OrchestratorConfig
 from uav_agent.core.mission import LOOKAHEAD
+from sim_world.core.observation import DEFAULT_MODE
+from sim_world.core.observation import MODES as OBS_MODES
 from uav_agent.core.policy import DEFAULT_POLICY
 from uav_agent.core.takeoff import TakeoffRule
 
@@ -59,6 +61,7 @@ class MethodConfig:
     oracle: bool = False      # the campaign runner hands the pool's truth to Eq. (11)
     takeoff_gap: int = 0
     takeoff_clearance: int = 0
+    obs_mode: str = DEFAULT_MODE   # what the policy must read (policy.require_mode)
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -70,6 +73,8 @@ class MethodConfig:
         if not 0 < self.planner_budget_s <= 3600:
             raise ValueError(f"planner_budget_s: must be in (0, 3600], got {self.planner_budget_s!r}")
         TakeoffRule(self.takeoff_gap, self.takeoff_clearance)   # refused here, naming the field
+        if self.obs_mode not in OBS_MODES:
+            raise ValueError(f"obs_mode: must be one of {OBS_MODES}, got {self.obs_mode!r}")
 
     @property
     def takeoff(self) -> TakeoffRule:
@@ -105,7 +110,7 @@ METHODS: dict[str, MethodConfig] = {m.name: m for m in (
     replace(_PROPOSED, name="no_redispatch", label="No re-dispatch after failure", redispatch_failed=False),
     replace(_PROPOSED, name="full", label="Full system"),
     replace(_PROPOSED, name="proposed_oracle_obs", label="Reference: proposed, BFS-oracle observation",
-            policy="ppo8_oracle", lookahead=LOOKAHEAD["bfs_oracle"]),
+            policy="ppo8_oracle", lookahead=LOOKAHEAD["bfs_oracle"], obs_mode="bfs_oracle"),
 )}
 
 MAIN_METHODS = ("centralized_ppo", "centralized_dqn", "proposed")

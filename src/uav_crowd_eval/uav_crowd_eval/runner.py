@@ -32,7 +32,7 @@ from sim_world.core.operations import arriving
 from sim_world.core.scenario import sample_episode
 
 from uav_agent.core.agent_core import AgentEpisode, dispatch_indices, in_air
-from uav_agent.core.policy import fit_spec
+from uav_agent.core.policy import fit_spec, require_mode
 from uav_crowd_common.names import agent_name
 
 from .methods import MethodConfig, get_method
@@ -221,6 +221,7 @@ def run_specs(specs, method, policy=None, campaigns=None) -> list:
     method = get_method(method)
     policy = resolve_policy(policy if policy is not None else method.policy)
     world = BatchWorld(specs)
+    require_mode(policy, method.obs_mode)            # the oracle only where a method names it
     obs_spec = fit_spec(policy, world.action_set)   # the checkpoint's mode and R, or refused
     observer = observer_for(obs_spec)
     campaigns = campaigns or [None] * len(specs)

@@ -136,6 +136,15 @@ def fit_spec(policy, action_set: int, mode: str | None = None, radius: int | Non
     return wanted
 
 
+def require_mode(policy, mode: str) -> None:
+    """Refuse a policy whose observation mode is not the one a method or node asks for,
+    naming both (obs_mode: the oracle flies only where it is asked for by name)."""
+    own = getattr(policy, "obs_spec", ObservationSpec()).mode
+    if own != mode:
+        raise ValueError(f"obs_mode: {mode!r} is asked for, but policy {getattr(policy, 'name', '') or '?'} "
+                         f"reads {own!r}")
+
+
 META_KEYS = ("algo", "action_set", "obs_dim", "hidden", "activation")
 
 
