@@ -59,7 +59,8 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     doc = (a / "RESULTS.md").read_text()
     with open(a / "ablation_families.csv") as fh:
         fam = list(csv.DictReader(fh))
-    assert len(fam) == 5 * 2 * 4 and {r["mode"] for r in fam} == {"bfs_oracle", "local"}
+    assert len(fam) == 5 * 3 * 2 and {r["navigator"] for r in fam} == {"ppo8_local", "greedy_direction", "ppo8_oracle"}
+    assert all((r["p_learned_vs_rule"] != "") == (r["navigator"] == "ppo8_local") for r in fam)
     assert {r["family"] for r in fam} == {"uniform", "maze", "rooms", "serpentine", "u_trap"}
     assert all((r["p_vs_full"] == "") == (r["method"] == "full") for r in fam)
     assert "## Ablation per map family" in doc and "seeds 1000101 (held out" in doc

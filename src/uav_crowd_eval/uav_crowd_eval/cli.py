@@ -27,7 +27,7 @@ from uav_agent.core.evaluation import MAX_TRAIN_SEED
 
 from .experiments import CSV_COLUMNS, P_DROP_LEVELS, R_LEVELS, nominal_levels, plan_cells, run_cells, \
     scenario_config, with_stress
-from .families import FAMILIES, FAMILY_METHODS, MODES, family_markdown, run_family_ablation, write_family_csv
+from .families import FAMILIES, FAMILY_METHODS, NAVIGATORS, family_markdown, run_family_ablation, write_family_csv
 from .report import results_md
 from .tables import build_tables, markdown, summary, write_csv
 
@@ -184,7 +184,7 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     cells = plan_cells(scenario)
     r0, p0 = nominal_levels(scenario)
     keep = {(m, r0, p0, args.seeds[0], k) for m in FIG12 for k in range(min(args.episodes, 10))}
-    n_family = len(FAMILIES) * len(MODES) * len(FAMILY_METHODS) * len(args.seeds) * args.family_episodes
+    n_family = len(FAMILIES) * len(NAVIGATORS) * len(FAMILY_METHODS) * len(args.seeds) * args.family_episodes
     total = len(cells) * len(args.seeds) * args.episodes
     from tqdm import tqdm
     with tqdm(total=total + n_family, desc="episodes", unit="ep", disable=args.no_progress, file=sys.stderr) as bar:
