@@ -9,9 +9,11 @@ from uav_crowd_eval.causes import CAUSE_FIELDS, LOSSES, PARTS, attempts, episode
 from uav_crowd_eval.experiments import Cell, episode_row
 from uav_crowd_eval.runner import run_episode, run_specs
 
-from eval_helpers import GeodesicGreedy, corridor
+from uav_agent.core.policy import load_policy
 
-POLICY = GeodesicGreedy()
+from eval_helpers import corridor
+
+POLICY = load_policy("greedy_direction")   # the `local` rule: hand-checkable flights
 NEVER = 10**6
 
 
