@@ -112,3 +112,13 @@ def test_paired_permutation_is_exact_for_few_pairs():
     assert paired_permutation_test([0, 0], [0, 0]) == 1.0
     # above 2^n > n_perm: seeded draws, close to the exact 2 / 2^12
     assert paired_permutation_test(np.arange(1, 13), np.zeros(12), n_perm=2000, seed=5) < 0.005
+
+
+def test_paired_tests_refuse_a_missing_value():
+    from uav_crowd_eval.stats import paired_bootstrap_ci, paired_permutation_test, wilcoxon_signed_rank
+    for test, name in ((paired_permutation_test, "paired test"), (paired_bootstrap_ci, "paired bootstrap"),
+                       (wilcoxon_signed_rank, "Wilcoxon")):
+        with pytest.raises(ValueError, match=f"{name}: a pair holds None"):
+            test([1.0, None, 3.0], [1.0, 2.0, None])
+        with pytest.raises(ValueError, match=f"{name}: x has 2 values, y has 3"):
+            test([1.0, 2.0], [1.0, 2.0, 3.0])

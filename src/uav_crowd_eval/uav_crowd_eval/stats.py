@@ -121,16 +121,24 @@ def permutation_test(x, y, n_perm: int = N_PERM, seed: int = 0) -> float:
     return (k + 1) / (n_perm + 1)
 
 
+def _differences(x, y, test: str) -> np.ndarray:
+    """x - y for paired samples: as many values each and no None (dropping one would shift
+    every later pair)."""
+    if any(v is None for v in x) or any(v is None for v in y):
+        raise ValueError(f"{test}: a pair holds None; pair only units where both values apply")
+    a, b = _arr(x), _arr(y)
+    if a.size != b.size:
+        raise ValueError(f"{test}: x has {a.size} values, y has {b.size}")
+    return a - b
+
+
 def paired_permutation_test(x, y, n_perm: int = N_PERM, seed: int = 0) -> float:
     """Two-sided paired (sign-flip) permutation test of mean(x - y) = 0, for runs that share
     random numbers pairwise (same seed, same episode). Exact (every sign pattern) where the
     2^n patterns are no more than n_perm draws, else n_perm seeded draws, (k + 1) / (n + 1)."""
-    a, b = _arr(x), _arr(y)
-    if a.size != b.size:
-        raise ValueError(f"paired test: x has {a.size} values, y has {b.size}")
-    if a.size == 0:
+    d = _differences(x, y, "paired test")
+    if d.size == 0:
         return math.nan
-    d = a - b
     if not np.any(d):   # every sign pattern gives the observed 0
         return 1.0
     observed = abs(d.mean())
@@ -145,10 +153,7 @@ def paired_permutation_test(x, y, n_perm: int = N_PERM, seed: int = 0) -> float:
 
 def paired_bootstrap_ci(x, y, level: float = 0.95, n_boot: int = N_BOOT, seed: int = 0) -> tuple:
     """Percentile bootstrap CI of mean(x - y): resample the paired units (x_i, y_i) together."""
-    a, b = _arr(x), _arr(y)
-    if a.size != b.size:
-        raise ValueError(f"paired bootstrap: x has {a.size} values, y has {b.size}")
-    return bootstrap_ci(a - b, level, n_boot, seed)
+    return bootstrap_ci(_differences(x, y, "paired bootstrap"), level, n_boot, seed)
 
 
 def bootstrap_diff_ci(x, y, level: float = 0.95, n_boot: int = N_BOOT, seed: int = 0) -> tuple:
@@ -196,10 +201,7 @@ def wilcoxon_signed_rank(x, y, exact_max: int = WILCOXON_EXACT_MAX) -> dict:
     n(n+1)(2n+1)/24 - sum(t^3 - t)/48, no continuity correction.
     Returns {w_plus, n (non-zero pairs), p, method ("exact" | "normal" | None)}; no non-zero
     difference: p = 1."""
-    a, b = _arr(x), _arr(y)
-    if a.size != b.size:
-        raise ValueError(f"Wilcoxon: x has {a.size} values, y has {b.size}")
-    d = a - b
+    d = _differences(x, y, "Wilcoxon")
     d = d[np.abs(d) > 1e-12]
     n = int(d.size)
     if n == 0:
