@@ -102,12 +102,13 @@ def test_every_campaign_rule_redispatches_alike_and_only_the_oracle_knows_truth(
 
 def test_first_attempt_counts_only_the_first_uav_sent():
     class R:
-        events = [{"kind": "assign", "uav": "a", "task": "t0"},
-                  {"kind": "delivery_failed", "uav": "a", "task": "t0"},
-                  {"kind": "redispatch", "uav": "b", "task": "t0"},
-                  {"kind": "delivered", "uav": "b", "task": "t0"},
-                  {"kind": "assign", "uav": "c", "task": "t1"},
-                  {"kind": "delivered", "uav": "c", "task": "t1"}]
+        t_end = 10
+        events = [{"t": 0, "kind": "assign", "uav": "a", "task": "t0"},
+                  {"t": 1, "kind": "delivery_failed", "uav": "a", "task": "t0"},
+                  {"t": 1, "kind": "redispatch", "uav": "b", "task": "t0"},
+                  {"t": 3, "kind": "delivered", "uav": "b", "task": "t0"},
+                  {"t": 0, "kind": "assign", "uav": "c", "task": "t1"},
+                  {"t": 2, "kind": "delivered", "uav": "c", "task": "t1"}]
     assert first_attempt(R, 3) == pytest.approx(1 / 3)   # t1 only; t2 never assigned
 
 

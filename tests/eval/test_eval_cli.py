@@ -12,7 +12,8 @@ from uav_crowd_eval.operations import OPS_RULES
 from eval_helpers import DOUBLES
 
 ARGS = ["--quick", "--seeds", "1000101", "--episodes", "2", "--family-episodes", "1", "--no-progress"]
-TABLES = ("table5", "table6", "table7", "table8", "ablation")
+TABLES = ("table5", "table6", "table7", "table8", "table6_campaign", "table7_campaign", "table8_campaign",
+          "ablation")
 STAT_KEYS = {"mean", "std", "ci_low", "ci_high", "n"}
 
 
@@ -26,9 +27,17 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
                                        "test": "paired sign-flip permutation test",
                                        "comparisons": summary["tests"][t]["comparisons"]}
         assert summary["tests"][t]["comparisons"] > 0
-    assert set(summary["differences"]["table5"]) == {"centralized_ppo", "centralized_dqn"}
-    assert summary["differences"]["table5"]["centralized_ppo"]["Success"]["ref"] == "proposed"
-    assert set(summary["table5"]) == {"centralized_ppo", "centralized_dqn", "proposed"}
+    assert set(summary["differences"]["table5"]) == {"centralized_ppo", "centralized_dqn", "proposed_greedy",
+                                                     "centralized_greedy", "proposed_oracle_obs"}
+    diff5 = summary["differences"]["table5"]
+    assert diff5["centralized_ppo"]["Success"]["ref"] == diff5["proposed_oracle_obs"]["Success"]["ref"] == "proposed"
+    # the rule is tested against the learned policy flying the same dispatch and routes
+    assert diff5["proposed_greedy"]["Success"]["ref"] == "proposed"
+    assert diff5["centralized_greedy"]["Success"]["ref"] == "centralized_ppo"
+    assert set(summary["table5"]) == {"centralized_ppo", "centralized_dqn", "proposed", "proposed_greedy",
+                                      "centralized_greedy", "proposed_oracle_obs"}
+    assert "proposed_greedy@r=0.4" in summary["table6_campaign"]
+    assert "a reference, not a method" in (a / "table5.md").read_text()
     ablation = ("rl_only", "rl_ga", "rl_aco", "gating_off", "no_redispatch", "full")
     assert set(summary["ablation"]) == {*ablation, *(f"{m}@r=0.4" for m in ablation)}
     assert "proposed@r=0.4" in summary["table6"] and "proposed@p_drop=0.2" in summary["table7"]
@@ -39,11 +48,12 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     assert summary["table5"]["centralized_ppo"]["Gini"]["n"] == 0
     assert summary["table5"]["proposed"]["Gini"]["n"] == 2
     csvs = sorted(p.name for p in (a / "episodes").iterdir())
-    assert csvs == ["dropout_p0.1.csv", "dropout_p0.2.csv", "nominal.csv", "unreliable_r0.2.csv",
+    assert csvs == ["campaigns.csv", "dropout_p0.1.csv", "dropout_p0.2.csv", "nominal.csv", "unreliable_r0.2.csv",
                     "unreliable_r0.4.csv"]
     with open(a / "episodes" / "nominal.csv") as fh:
         rows = list(csv.DictReader(fh))
-    assert list(rows[0]) == ["method", "unreliable_ratio", "p_drop", "seed", "episode", *CSV_FIELDS, *CAUSE_FIELDS]
+    assert list(rows[0]) == ["method", "unreliable_ratio", "p_drop", "seed", "episode", *CSV_FIELDS,
+                             "FirstAttempt", *CAUSE_FIELDS]
     for r in rows:   # every task delivered or lost to one cause
         assert int(r["delivered"]) + sum(int(r[c]) for c in CAUSE_FIELDS if c.startswith("lost_")) == int(r["n_tasks"])
     assert {r["method"] for r in rows} == {"centralized_ppo", "centralized_dqn", "proposed", "proposed_greedy",
@@ -88,8 +98,11 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     assert doc.count("paired sign-flip permutation test over (seed, episode) pairs, Holm across the") == len(TABLES)
     assert "docs/paper_differences.md" in doc and "What each difference is made of" in doc
     assert main(ARGS + ["--out", str(b), "--campaign", "4"], policies=DOUBLES) == 0
-    for name in csvs:
-        assert (a / "episodes" / name).read_bytes() == (b / "episodes" / name).read_bytes()
+    for name in csvs:   # the same episodes again; the campaigns are longer with --campaign 4
+        if name != "campaigns.csv":
+            assert (a / "episodes" / name).read_bytes() == (b / "episodes" / name).read_bytes()
+    with open(b / "episodes" / "campaigns.csv") as fh:
+        assert {r["campaign_episode"] for r in csv.DictReader(fh)} == {"2", "3"}   # the second half of 4
     assert "(1 x 2 episodes" in (a / "campaign.md").read_text()   # --campaign K: the campaigns' length
     assert "(1 x 4 episodes" in (b / "campaign.md").read_text()
 

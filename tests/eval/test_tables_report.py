@@ -26,6 +26,7 @@ def episode(seed, k, method, lost=None):
             "Gini": 0.1 if method == "proposed" else "–", "Coll(event/step)": 0.0,
             "ReachSteps": sum(parts.values()), "EnergyLeft": 0.9, "V_task": v, "C_col": c_col, "Rejections": 0,
             "n_tasks": N_TASKS, "delivered": delivered, "redispatched_delivered": 0, **lost,
+            "first_delivered": delivered, "FirstAttempt": delivered / N_TASKS,
             "U_col": c_col, "U_pay": 0.1 * pay, **parts}
 
 

@@ -24,6 +24,7 @@ from sim_world.core.campaign import (ParticipantPool, PoolOptions, campaign_epis
 from sim_world.core.config import ScenarioConfig
 from uav_crowd_common.names import agent_name
 
+from .causes import first_delivered
 from .methods import campaign_method
 from .runner import resolve_policy, run_specs
 
@@ -52,14 +53,8 @@ class CampaignResult:
 
 def first_attempt(res, n_tasks: int) -> float:
     """Share of an episode's n_tasks tasks delivered by the first UAV sent to them (a task
-    never assigned counts as not delivered at the first attempt)."""
-    first, done = {}, set()
-    for e in res.events:
-        if e["kind"] == "assign" and e["task"] not in first:
-            first[e["task"]] = e["uav"]
-        elif e["kind"] == "delivered" and first.get(e["task"]) == e["uav"]:
-            done.add(e["task"])
-    return len(done) / n_tasks
+    never assigned counts as not delivered at the first attempt; causes.first_delivered)."""
+    return first_delivered(res) / n_tasks
 
 
 def _check(scenario, seeds, episodes, first_episode) -> list:

@@ -14,7 +14,7 @@ routes beside them.
 """
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from .campaign import run_campaigns
 from .campaign_table import POOL
@@ -34,6 +34,11 @@ CAMPAIGN_TABLE_METHODS = {
 LABELS = {name: m.label for name, m in CAMPAIGN_TABLE_METHODS.items()}
 
 
+@dataclass(frozen=True)
+class CampaignCell(Cell):
+    """A (method, r, p_drop) flown as campaigns: a key of its own beside the per-episode Cell."""
+
+
 def campaign_cells(scenario) -> list:
     """Every (method, r, p_drop) the campaign tables need: the r sweep (Tables 6 and 8) and
     the p_drop sweep (Table 7), deduplicated in order."""
@@ -42,7 +47,7 @@ def campaign_cells(scenario) -> list:
     out = []
     for r, p in levels:
         for m in CAMPAIGN_TABLE_METHODS:
-            cell = Cell(m, r, p)
+            cell = CampaignCell(m, r, p)
             if cell not in out:
                 out.append(cell)
     return out
@@ -50,8 +55,7 @@ def campaign_cells(scenario) -> list:
 
 def run_campaign_cells(scenario, seeds, episodes: int, policies=None, progress=None) -> dict:
     """{Cell: [per-episode row]} over the second half of each seed's campaign; a row is
-    experiments.episode_row's plus `first_attempt` (the share of tasks delivered by the first
-    UAV sent) and `campaign_episode` (k)."""
+    experiments.episode_row's plus `campaign_episode` (k)."""
     if episodes < 2:
         raise ValueError(f"episodes: a campaign table needs K >= 2 (a second half), got {episodes}")
     half = episodes // 2
@@ -64,8 +68,7 @@ def run_campaign_cells(scenario, seeds, episodes: int, policies=None, progress=N
         for c in run_campaigns(stressed, seeds, episodes, method, policy, POOL, progress):
             for k in range(half, episodes):
                 res = c.episodes[k]
-                out.append({**episode_row(res, cell, scenario_config(stressed), method), "campaign_episode": k,
-                            "first_attempt": float(c.first[k])})
+                out.append({**episode_row(res, cell, scenario_config(stressed), method), "campaign_episode": k})
         rows[cell] = out
     return rows
 

@@ -9,7 +9,9 @@ Success: every task of the episode ends in exactly one of
     lost_collision       its last holder crashed (collision_mode "terminal"; "bounce" never ends
                          a flight, so there it is 0)
     lost_energy          its last holder's battery emptied
-so Success = 1 - sum(lost_*) / n_tasks, exactly (success_parts).
+so Success = 1 - sum(lost_*) / n_tasks, exactly (success_parts). first_delivered: the tasks
+delivered by the first UAV sent to them (FirstAttempt = first_delivered / n_tasks: what rep
+buys, since a re-dispatch hides a bad first choice from Success).
 Utility (Eq. 1): V_task - U_col - U_pay with U_col = lambda_col C_col and U_pay = lambda_pay P.
 ReachSteps: per task, its ticks up to its delivery (T_max if not delivered) are
     reach_route   held by a UAV that moved at that tick's step
@@ -29,7 +31,7 @@ OUTCOMES = {"delivered": "delivered", "delivery_failed": "lost_failed_delivery",
 LOSSES = ("lost_unassigned", "lost_dropout", "lost_failed_delivery", "lost_timeout", "lost_collision",
           "lost_energy")
 REACH_PARTS = ("reach_route", "reach_stall", "reach_unheld", "reach_tail")
-CAUSE_FIELDS = ("n_tasks", "delivered", "redispatched_delivered") + LOSSES + ("U_col", "U_pay") + REACH_PARTS
+CAUSE_FIELDS = ("n_tasks", "delivered", "redispatched_delivered", "first_delivered") + LOSSES + ("U_col", "U_pay") + REACH_PARTS
 # how the text names each part
 NAMES = {"lost_unassigned": "never assigned", "lost_dropout": "dropout",
          "lost_failed_delivery": "failed deliveries", "lost_timeout": "timeouts",
@@ -69,6 +71,14 @@ def attempts(res) -> list:
     for a in open_.values():   # a result cut short: held until its last tick
         a["end"], a["how"] = t_end, "timeout"
     return out
+
+
+def first_delivered(res) -> int:
+    """Tasks delivered by the first UAV sent to them (a task never assigned is not)."""
+    first, done = {}, set()
+    for a in attempts(res):
+        first.setdefault(a["task"], a)
+    return sum(a["how"] == "delivered" for a in first.values())
 
 
 def _moved_ticks(res, uav_index: int) -> set:
@@ -116,6 +126,7 @@ def episode_causes(res, t_max: int, lambda_col: float, lambda_pay: float) -> dic
         reach["reach_unheld"] += horizon - held
         reach["reach_tail"] += 0 if done else t_max - horizon
     out["n_tasks"] = len(tasks)
+    out["first_delivered"] = first_delivered(res)
     out.update({k: v / len(tasks) for k, v in reach.items()})
     out["U_col"] = lambda_col * float(res.metrics.c_col)
     out["U_pay"] = lambda_pay * float(res.metrics.payment)

@@ -29,7 +29,7 @@ from .experiments import CSV_COLUMNS, P_DROP_LEVELS, R_LEVELS, nominal_levels, p
     scenario_config, with_stress
 from .families import FAMILIES, FAMILY_METHODS, NAVIGATORS, family_markdown, run_family_ablation, write_family_csv
 from .report import measured_notes, results_md
-from .tables import build_tables, markdown, summary, write_csv
+from .tables import build_tables, markdown, summary, table_layouts, write_csv
 
 PAPER_SEED = MAX_TRAIN_SEED + 101   # held out: no policy ever trained on these maps
 QUICK = {"seeds": (PAPER_SEED, PAPER_SEED + 1), "episodes": 4, "family_episodes": 2}
@@ -38,6 +38,10 @@ FULL = {"seeds": tuple(PAPER_SEED + i for i in range(5)), "episodes": 60, "famil
 CAMPAIGN_SEED = PAPER_SEED + 200   # held out as well
 CAMPAIGNS = {"quick": ((CAMPAIGN_SEED,), 2),
              "full": (tuple(CAMPAIGN_SEED + i for i in range(4)), 20)}   # (seeds, episodes K)
+# Tables 6-8 as campaigns (campaign_tables.py): more seeds, since their unit is (seed, episode)
+# of the second halves; the first four are the campaign table's
+CAMPAIGN_TABLES = {"quick": ((CAMPAIGN_SEED,), 2),
+                   "full": (tuple(CAMPAIGN_SEED + i for i in range(8)), 20)}
 OPERATIONS_SEED = PAPER_SEED + 300   # held out as well
 OPERATIONS = {"quick": ((OPERATIONS_SEED,), 200, (0.5,)),
               "full": (tuple(OPERATIONS_SEED + i for i in range(4)), 1000, (0.1, 0.5, 1.0))}
@@ -100,6 +104,15 @@ def write_episode_csvs(out: pathlib.Path, cell_rows: dict, scenario) -> list:
             w.writerows(rows)
         paths.append(path)
     return paths
+
+
+def write_campaign_csv(path: pathlib.Path, cell_rows: dict) -> None:
+    """The campaign tables' per-episode rows (second halves), one file."""
+    rows = [r for cell_rows_ in cell_rows.values() for r in cell_rows_]
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(CSV_COLUMNS) + ["campaign_episode"], lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
 
 
 def _notes(scenario, seeds, episodes, tables) -> list:
@@ -166,13 +179,20 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     keep = {(m, r0, p0, args.seeds[0], k) for m in FIG12 for k in range(min(args.episodes, 10))}
     n_family = len(FAMILIES) * len(NAVIGATORS) * len(FAMILY_METHODS) * len(args.seeds) * args.family_episodes
     total = len(cells) * len(args.seeds) * args.episodes
+    from .campaign_tables import campaign_episode_count, run_campaign_cells
+    ct_seeds, ct_k = CAMPAIGN_TABLES["quick" if args.quick else "full"]
+    ct_k = args.campaign or ct_k
+    n_campaign = campaign_episode_count(scenario, ct_seeds, ct_k)
     from tqdm import tqdm
-    with tqdm(total=total + n_family, desc="episodes", unit="ep", disable=args.no_progress, file=sys.stderr) as bar:
+    with tqdm(total=total + n_family + n_campaign, desc="episodes", unit="ep", disable=args.no_progress,
+              file=sys.stderr) as bar:
         cell_rows, kept = run_cells(scenario, cells, args.seeds, args.episodes, policies, progress=bar, keep=keep)
         family_rows = (run_family_ablation(args.seeds, args.family_episodes, policies, progress=bar)
                        if args.family_episodes else [])
+        campaign_cell_rows = run_campaign_cells(scenario, ct_seeds, ct_k, policies, progress=bar)
     write_episode_csvs(out, cell_rows, scenario)
-    tables = build_tables(cell_rows, scenario)
+    write_campaign_csv(out / "episodes" / "campaigns.csv", campaign_cell_rows)
+    tables = build_tables({**cell_rows, **campaign_cell_rows}, scenario, table_layouts(scenario, campaigns=True))
     for name, rows in tables.items():
         (out / f"{name}.md").write_text(markdown(name, rows))
         write_csv(out / f"{name}.csv", name, rows)

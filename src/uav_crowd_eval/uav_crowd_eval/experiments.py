@@ -70,6 +70,7 @@ def episode_row(res, cell: Cell, scenario_cfg: ScenarioConfig, method=None) -> d
     row = {"method": cell.method, "unreliable_ratio": cell.r, "p_drop": cell.p_drop, "seed": res.seed,
            "episode": res.episode_index, **res.metrics.to_csv_row(),
            **episode_causes(res, scenario_cfg.t_max, ip.lambda_col, ip.lambda_pay)}
+    row["FirstAttempt"] = row["first_delivered"] / row["n_tasks"]
     if abs(row["delivered"] / row["n_tasks"] - res.metrics.success) > 1e-9:   # the causes must add up
         raise ValueError(f"causes: {row['delivered']} of {row['n_tasks']} tasks delivered, but Success is "
                          f"{res.metrics.success} (seed {res.seed}, episode {res.episode_index}, {cell.method})")
@@ -109,4 +110,4 @@ def run_cells(scenario, cells, seeds, episodes: int, policies=None, chunk: int =
     return rows, kept
 
 
-CSV_COLUMNS = ID_FIELDS + CSV_FIELDS + CAUSE_FIELDS
+CSV_COLUMNS = ID_FIELDS + CSV_FIELDS + ("FirstAttempt",) + CAUSE_FIELDS

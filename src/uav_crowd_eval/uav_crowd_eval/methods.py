@@ -115,10 +115,9 @@ METHODS: dict[str, MethodConfig] = {m.name: m for m in (
 
 MAIN_METHODS = ("centralized_ppo", "centralized_dqn", "proposed")
 BASELINES = ("centralized_ppo", "centralized_dqn")
-# the hand-written rule flying each dispatch's routes, shown beside the learned rows
-GREEDY = {"proposed": "proposed_greedy", "centralized_ppo": "centralized_greedy",
-          "centralized_dqn": "centralized_greedy"}
-RULE_METHODS = ("centralized_greedy", "proposed_greedy")
+# the hand-written rule flying each dispatch's routes, and the learned row it is tested against
+RULE_TWINS = {"proposed_greedy": "proposed", "centralized_greedy": "centralized_ppo"}
+RULE_METHODS = tuple(RULE_TWINS)
 REFERENCE = "proposed_oracle_obs"   # a labelled reference row, never a compared method
 ABLATION = ("rl_only", "rl_ga", "rl_aco", "gating_off", "no_redispatch", "full")
 # identical configurations (only the name differs): the evaluator runs one and reuses it

@@ -68,5 +68,6 @@ PAPER = {"table5": TABLE5, "table6": TABLE6, "table7": TABLE7, "table8": TABLE8,
 
 
 def paper_value(table: str, row: str, metric: str):
-    """(mean, std or None), or None where the paper prints no value."""
-    return PAPER.get(table, {}).get(row, {}).get(metric)
+    """(mean, std or None), or None where the paper prints no value. A table flown as
+    campaigns ("table6_campaign") is set beside the paper's table of the same number."""
+    return PAPER.get(table.removesuffix("_campaign"), {}).get(row, {}).get(metric)

@@ -25,26 +25,32 @@ from edge_orchestrator.core.metrics import METRIC_FIELDS, NOT_APPLICABLE
 
 from .causes import COUNTED, PARTS, part_value
 from .experiments import ABLATION_R, P_DROP_LEVELS, R_LEVELS, Cell, nominal_levels
-from .methods import ABLATION, CAMPAIGN_METHODS, MAIN_METHODS, METHODS
+from .methods import ABLATION, CAMPAIGN_METHODS, MAIN_METHODS, METHODS, REFERENCE, RULE_TWINS
 from .paper_values import paper_value
 from .stats import (bootstrap_diff_ci, holm, paired_bootstrap_ci, paired_permutation_test, permutation_test,
                     summarize, welch_t_test, wilcoxon_signed_rank)
 
-SUMMARY_METRICS = METRIC_FIELDS + ("V_task", "C_col")
+SUMMARY_METRICS = METRIC_FIELDS + ("V_task", "C_col", "FirstAttempt")
 SHOWN = {
     "table5": METRIC_FIELDS,
-    "table6": ("Success", "Utility", "Payment", "Gini", "ReachSteps"),
+    "table6": ("Success", "FirstAttempt", "Utility", "Payment", "Gini", "ReachSteps"),
     "table7": ("Success", "Utility", "Payment", "Gini", "ReachSteps"),
     "table8": ("Success", "Utility", "Coll(event/step)", "ReachSteps"),
     "ablation": ("Success", "Utility", "Payment", "Gini", "Coll(event/step)", "ReachSteps"),
 }
+SHOWN.update({f"{t}_campaign": ("FirstAttempt",) + tuple(m for m in SHOWN[t] if m != "FirstAttempt")
+              for t in ("table6", "table7", "table8")})
 TITLES = {
     "table5": "Table 5: overall comparison (nominal)",
     "table6": "Table 6: unreliable ratio r",
     "table7": "Table 7: participation dropout p_drop",
     "table8": "Table 8: protocol-consistent sweep under r",
     "ablation": f"Ablation (Section 5.8): nominal and r = {ABLATION_R}",
+    "table6_campaign": "Table 6 as campaigns: unreliable ratio r, one orchestrator per seed",
+    "table7_campaign": "Table 7 as campaigns: participation dropout p_drop, one orchestrator per seed",
+    "table8_campaign": "Table 8 as campaigns: protocol-consistent sweep under r, one orchestrator per seed",
 }
+CAMPAIGN_TABLES = ("table6_campaign", "table7_campaign", "table8_campaign")
 EPISODE_UNIT = ("seed", "episode")
 CROWD_ONLY = ("Payment", "Gini")   # not applicable to a centralized row (P = 0 by construction)
 PAIRED_TEST = "paired sign-flip permutation test"
@@ -94,6 +100,7 @@ class Row:
     ref: str | None = None
     note: str = ""
     layout: Layout | None = None
+    cell: object = None
     # per metric: {diff, ci_low, ci_high, p, p_wilcoxon, p_welch, p_holm, n}, n = units compared
     cmp: dict = field(default_factory=dict)
     # per decomposed metric: [{part, diff, row, ref}] (row / ref: totals for counted parts, else means)
@@ -101,8 +108,11 @@ class Row:
 
     @property
     def label(self) -> str:
+        from .campaign_tables import CampaignCell, LABELS
         m = METHODS.get(self.method) or CAMPAIGN_METHODS.get(self.method)
         name = m.label if m is not None else self.method
+        if isinstance(self.cell, CampaignCell):
+            name = LABELS[self.method]
         return f"{name} ({self.note})" if self.note else name
 
 
@@ -116,20 +126,37 @@ def _value(row: dict, metric: str):
     return None if v == NOT_APPLICABLE or v is None else float(v)
 
 
-def _layout(scenario) -> dict:
-    """table -> Layout. Add a row: one more RowSpec (its ref the row it is tested against)."""
+def _setting_rows(cell_of, suffix: str, setting: str, note: str = "") -> list:
+    """One setting's rows: the main methods against the proposed one, and greedy_direction on
+    each dispatch's routes against its learned twin (what learning adds)."""
+    rows = [RowSpec(f"{m}{suffix}", setting, cell_of(m), None if m == "proposed" else f"proposed{suffix}", note)
+            for m in MAIN_METHODS]
+    rows += [RowSpec(f"{rule}{suffix}", setting, cell_of(rule), f"{twin}{suffix}", note)
+             for rule, twin in RULE_TWINS.items()]
+    return rows
+
+
+def table_layouts(scenario, campaigns: bool = False) -> dict:
+    """table -> Layout (campaigns: also Tables 6-8 as campaigns, from CampaignCell runs). Add a
+    row: one more RowSpec (its ref the row it is tested against)."""
+    from .campaign_tables import CampaignCell
+
     r0, p0 = nominal_levels(scenario)
-    out = {"table5": Layout(TITLES["table5"], SHOWN["table5"], tuple(
-        RowSpec(m, "nominal", Cell(m, r0, p0), None if m == "proposed" else "proposed") for m in MAIN_METHODS))}
-    for table, param, levels in (("table6", "r", R_LEVELS), ("table7", "p_drop", P_DROP_LEVELS),
-                                 ("table8", "r", R_LEVELS)):
-        rows = []
-        for lv in levels:
-            cell_of = (lambda m: Cell(m, lv, p0)) if param == "r" else (lambda m: Cell(m, r0, lv))
-            for m in MAIN_METHODS:
-                rows.append(RowSpec(f"{m}@{param}={lv}", f"{param}={lv}", cell_of(m),
-                                    None if m == "proposed" else f"proposed@{param}={lv}"))
-        out[table] = Layout(TITLES[table], SHOWN[table], tuple(rows))
+    t5 = _setting_rows(lambda m: Cell(m, r0, p0), "", "nominal")
+    t5.append(RowSpec(REFERENCE, "nominal", Cell(REFERENCE, r0, p0), "proposed",
+                      "a reference, not a method: it reads the whole-map BFS progress"))
+    out = {"table5": Layout(TITLES["table5"], SHOWN["table5"], tuple(t5))}
+    sweeps = (("table6", "r", R_LEVELS), ("table7", "p_drop", P_DROP_LEVELS), ("table8", "r", R_LEVELS))
+    for kind, cell_type in (("", Cell), ("_campaign", CampaignCell)):
+        if kind and not campaigns:
+            continue
+        for base, param, levels in sweeps:
+            table, rows = base + kind, []
+            for lv in levels:
+                cell_of = ((lambda m, lv=lv: cell_type(m, lv, p0)) if param == "r"
+                           else (lambda m, lv=lv: cell_type(m, r0, lv)))
+                rows += _setting_rows(cell_of, f"@{param}={lv}", f"{param}={lv}")
+            out[table] = Layout(TITLES[table], SHOWN[table], tuple(rows))
     abl = [RowSpec(m, "nominal", Cell(m, r0, p0), None if m == "full" else "full") for m in ABLATION]
     abl += [RowSpec(f"{m}@r={ABLATION_R}", f"r={ABLATION_R}", Cell(m, ABLATION_R, p0),
                     None if m == "full" else f"full@r={ABLATION_R}") for m in ABLATION]
@@ -215,9 +242,9 @@ def _parts(units: list, runs: dict, ref_runs: dict) -> dict:
 
 
 def build_tables(cell_rows: dict, scenario, layouts: Optional[dict] = None) -> dict:
-    """{table: [Row]} from {cell: [per-run row]} (layouts: {table: Layout}, default _layout)."""
+    """{table: [Row]} from {cell: [per-run row]} (layouts: {table: Layout}, default table_layouts)."""
     tables = {}
-    for table, lay in (layouts or _layout(scenario)).items():
+    for table, lay in (layouts or table_layouts(scenario)).items():
         rows, units = {}, {}
         for spec in lay.rows:
             spec = RowSpec(*spec)
@@ -227,7 +254,7 @@ def build_tables(cell_rows: dict, scenario, layouts: Optional[dict] = None) -> d
             stats = {m: summarize([_value(r, m) for r in runs], seed=zlib.crc32(f"{table}|{spec.key}|{m}".encode()))
                      for m in SUMMARY_METRICS}
             method = spec.cell.method if hasattr(spec.cell, "method") else runs[0]["method"]
-            rows[spec.key] = Row(spec.key, spec.setting, method, stats, spec.ref, spec.note, lay)
+            rows[spec.key] = Row(spec.key, spec.setting, method, stats, spec.ref, spec.note, lay, cell=spec.cell)
             units[spec.key] = by_unit(runs, lay.unit, f"{table} row {spec.key!r}")
         for row in rows.values():
             if row.ref is None:
@@ -315,12 +342,16 @@ def markdown(table: str, rows: list) -> str:
         lines.append(f"| {r.setting} | {r.label} | {r.stats['Success']['n']} | "
                      + " | ".join(fmt_stat(r.stats[m], m) for m in shown) + " |")
     units = next((c["n"] for r in rows for c in r.cmp.values() if c), 0)
-    lines += ["", f"Difference row − {lay.reference}: Δ [95% {'paired-' if lay.paired else ''}bootstrap CI] "
+    lines += ["", f"Difference row − the row it is compared with ({lay.reference}; a greedy_direction row: "
+              f"its learned twin on the same routes): Δ [95% {'paired-' if lay.paired else ''}bootstrap CI] "
               f"p (Holm-adjusted p), {units} {lay.unit_name} units; {comparison_label(rows)}.", "",
-              "| Setting | Method | " + " | ".join(f"Δ {m}" for m in shown) + " |", "|" + "---|" * (len(shown) + 2)]
+              "| Setting | Method | vs | " + " | ".join(f"Δ {m}" for m in shown) + " |",
+              "|" + "---|" * (len(shown) + 3)]
+    label = {r.key: r.label for r in rows}
     for r in rows:
         if r.ref is not None:
-            lines.append(f"| {r.setting} | {r.label} | " + " | ".join(fmt_cmp(r.cmp.get(m), m) for m in shown) + " |")
+            lines.append(f"| {r.setting} | {r.label} | {label[r.ref]} | "
+                         + " | ".join(fmt_cmp(r.cmp.get(m), m) for m in shown) + " |")
     return "\n".join(lines) + "\n"
 
 
