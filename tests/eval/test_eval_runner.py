@@ -154,3 +154,15 @@ def test_a_uav_that_arrives_on_its_dropout_tick_reports_nothing():
     kinds = [(e["kind"], e["uav"]) for e in res.events]
     assert ("delivered", holder) not in kinds and ("dropout_detected", holder) in kinds
     assert [e["kind"] for e in res.events].count("redispatch") == 1
+
+
+def test_cells_in_two_processes_equal_cells_in_one():
+    """make paper --jobs: a cell's rows depend on its seeds only, not on the process count."""
+    from uav_crowd_eval.experiments import Cell, map_cells, run_cells
+    cfg = default_scenario().replace(unreliable_ratio=0.4)
+    cells = [Cell("proposed", 0.4, 0.0), Cell("centralized_ppo", 0.4, 0.0), Cell("proposed_greedy", 0.4, 0.0)]
+    one, _ = run_cells(cfg, cells, (1000101,), 3)
+    two, _ = run_cells(cfg, cells, (1000101,), 3, jobs=2)
+    assert list(two)[:3] == cells and two == one   # then the aliases (full: proposed)
+    with pytest.raises(ValueError, match="jobs: must be >= 1, got 0"):
+        map_cells(len, cells, 0)

@@ -14,11 +14,13 @@ routes beside them.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, replace
 
 from .campaign import run_campaigns
 from .campaign_table import POOL
-from .experiments import P_DROP_LEVELS, R_LEVELS, Cell, episode_row, nominal_levels, scenario_config, with_stress
+from .experiments import (P_DROP_LEVELS, R_LEVELS, Cell, episode_row, map_cells, nominal_levels, scenario_config,
+                          with_stress)
 from .methods import CAMPAIGN_METHODS, CAMPAIGN_PROPOSED, METHODS
 
 # row method name -> the MethodConfig its campaigns fly
@@ -53,24 +55,23 @@ def campaign_cells(scenario) -> list:
     return out
 
 
-def run_campaign_cells(scenario, seeds, episodes: int, policies=None, progress=None) -> dict:
-    """{Cell: [per-episode row]} over the second half of each seed's campaign; a row is
-    experiments.episode_row's plus `campaign_episode` (k)."""
+def _campaign_cell(scenario, cell: CampaignCell, seeds, episodes: int, policies: dict) -> list:
+    """One cell's per-episode rows over the second halves (any process)."""
+    method = CAMPAIGN_TABLE_METHODS[cell.method]
+    stressed = with_stress(scenario, cell.r, cell.p_drop)
+    cfg = scenario_config(stressed)
+    return [{**episode_row(c.episodes[k], cell, cfg, method), "campaign_episode": k}
+            for c in run_campaigns(stressed, seeds, episodes, method, policies.get(method.policy), POOL)
+            for k in range(episodes // 2, episodes)]
+
+
+def run_campaign_cells(scenario, seeds, episodes: int, policies=None, progress=None, jobs: int = 1) -> dict:
+    """{CampaignCell: [per-episode row]} over the second half of each seed's campaign (in
+    `jobs` processes); a row is experiments.episode_row's plus `campaign_episode` (k)."""
     if episodes < 2:
         raise ValueError(f"episodes: a campaign table needs K >= 2 (a second half), got {episodes}")
-    half = episodes // 2
-    rows = {}
-    for cell in campaign_cells(scenario):
-        method = CAMPAIGN_TABLE_METHODS[cell.method]
-        policy = (policies or {}).get(method.policy)
-        stressed = with_stress(scenario, cell.r, cell.p_drop)
-        out = []
-        for c in run_campaigns(stressed, seeds, episodes, method, policy, POOL, progress):
-            for k in range(half, episodes):
-                res = c.episodes[k]
-                out.append({**episode_row(res, cell, scenario_config(stressed), method), "campaign_episode": k})
-        rows[cell] = out
-    return rows
+    work = functools.partial(_campaign_cell, scenario, seeds=seeds, episodes=episodes, policies=policies or {})
+    return map_cells(work, campaign_cells(scenario), jobs, progress, lambda cell: len(seeds) * episodes)
 
 
 def campaign_episode_count(scenario, seeds, episodes: int) -> int:

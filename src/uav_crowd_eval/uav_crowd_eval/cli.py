@@ -62,6 +62,8 @@ def parse_args(argv=None):
     p.add_argument("--campaign", type=int, default=None, metavar="K",
                    help="episodes per campaign of the campaign table (default 20; quick 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--jobs", type=int, default=1,
+                   help="processes running the tables' cells (results do not depend on it; default 1)")
     add_debug(p)
     a = p.parse_args(argv)
     a.out = a.out or ("results-quick" if a.quick else "results")
@@ -72,6 +74,8 @@ def parse_args(argv=None):
         p.error(f"--seeds: comma-separated integers > {MAX_TRAIN_SEED}, got {a.seeds!r}")
     if not a.seeds or any(s <= MAX_TRAIN_SEED for s in a.seeds):
         p.error(f"--seeds: need held-out seeds > {MAX_TRAIN_SEED} (lower seeds are training seeds)")
+    if a.jobs < 1:
+        p.error(f"--jobs: must be >= 1, got {a.jobs}")
     a.episodes = preset["episodes"] if a.episodes is None else a.episodes
     if a.episodes < 1:
         p.error(f"--episodes: must be >= 1, got {a.episodes}")
@@ -186,10 +190,11 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     from tqdm import tqdm
     with tqdm(total=total + n_family + n_campaign, desc="episodes", unit="ep", disable=args.no_progress,
               file=sys.stderr) as bar:
-        cell_rows, kept = run_cells(scenario, cells, args.seeds, args.episodes, policies, progress=bar, keep=keep)
+        cell_rows, kept = run_cells(scenario, cells, args.seeds, args.episodes, policies, progress=bar, keep=keep,
+                                    jobs=args.jobs)
         family_rows = (run_family_ablation(args.seeds, args.family_episodes, policies, progress=bar)
                        if args.family_episodes else [])
-        campaign_cell_rows = run_campaign_cells(scenario, ct_seeds, ct_k, policies, progress=bar)
+        campaign_cell_rows = run_campaign_cells(scenario, ct_seeds, ct_k, policies, progress=bar, jobs=args.jobs)
     write_episode_csvs(out, cell_rows, scenario)
     write_campaign_csv(out / "episodes" / "campaigns.csv", campaign_cell_rows)
     tables = build_tables({**cell_rows, **campaign_cell_rows}, scenario, table_layouts(scenario, campaigns=True))

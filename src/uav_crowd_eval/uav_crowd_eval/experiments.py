@@ -77,32 +77,60 @@ def episode_row(res, cell: Cell, scenario_cfg: ScenarioConfig, method=None) -> d
     return row
 
 
+def _run_cell(scenario, cell: Cell, seeds, episodes: int, policies: dict, keep, chunk: int) -> tuple:
+    """One cell's ([row], {key: EpisodeResult}) (run_cells' unit of work, in any process)."""
+    method = get_method(cell.method)
+    policy = resolve_policy(policies.get(method.policy, method.policy))
+    scen = with_stress(scenario, cell.r, cell.p_drop)
+    cfg = scenario_config(scen)
+    out, kept = [], {}
+    for seed in seeds:
+        for start in range(0, episodes, chunk):
+            for res in run_batch(scen, seed, range(start, min(start + chunk, episodes)), method, policy):
+                out.append(episode_row(res, cell, cfg))
+                key = (cell.method, cell.r, cell.p_drop, res.seed, res.episode_index)
+                if keep and key in keep:
+                    kept[key] = res
+    return out, kept
+
+
+def map_cells(work, cells, jobs: int = 1, progress=None, size=lambda cell: 1) -> dict:
+    """{cell: work(cell)} for every cell, in `jobs` processes (1: in this one). A cell's
+    result depends on its seeds only, so any number of jobs gives the same results (tested);
+    progress gets size(cell) as each cell ends."""
+    if jobs < 1:
+        raise ValueError(f"jobs: must be >= 1, got {jobs}")
+    out = {}
+    if jobs == 1 or len(cells) < 2:
+        for cell in cells:
+            out[cell] = work(cell)
+            if progress is not None:
+                progress.update(size(cell))
+        return out
+    import concurrent.futures as cf
+    import multiprocessing as mp
+    with cf.ProcessPoolExecutor(jobs, mp_context=mp.get_context("fork")) as pool:
+        futures = {pool.submit(work, cell): cell for cell in cells}
+        for f in cf.as_completed(futures):
+            out[futures[f]] = f.result()
+            if progress is not None:
+                progress.update(size(futures[f]))
+    return {cell: out[cell] for cell in cells}
+
+
 def run_cells(scenario, cells, seeds, episodes: int, policies=None, chunk: int = 100,
-              progress=None, keep=None) -> tuple:
-    """Run `episodes` episodes per seed for every cell.
+              progress=None, keep=None, jobs: int = 1) -> tuple:
+    """Run `episodes` episodes per seed for every cell (in `jobs` processes).
 
     policies: optional {policy name: Policy} overriding load_policy (tests, custom checkpoints).
     keep: optional set of (method, r, p_drop, seed, episode) whose EpisodeResult to return.
     Returns ({Cell: [row, ...]}, {key: EpisodeResult}); aliases are filled from their twin."""
-    policies = policies or {}
-    rows, kept = {}, {}
-    for cell in cells:
-        method = get_method(cell.method)
-        policy = resolve_policy(policies.get(method.policy, method.policy))
-        scen = with_stress(scenario, cell.r, cell.p_drop)
-        cfg = scenario_config(scen)
-        out = []
-        for seed in seeds:
-            for start in range(0, episodes, chunk):
-                idx = list(range(start, min(start + chunk, episodes)))
-                for res in run_batch(scen, seed, idx, method, policy):
-                    out.append(episode_row(res, cell, cfg))
-                    key = (cell.method, cell.r, cell.p_drop, res.seed, res.episode_index)
-                    if keep and key in keep:
-                        kept[key] = res
-                if progress is not None:
-                    progress.update(len(idx))
-        rows[cell] = out
+    import functools
+    work = functools.partial(_run_cell, scenario, seeds=seeds, episodes=episodes, policies=policies or {},
+                             keep=keep, chunk=chunk)
+    done = map_cells(work, cells, jobs, progress, lambda cell: len(seeds) * episodes)
+    rows = {cell: r for cell, (r, _) in done.items()}
+    kept = {k: v for _, (_, kp) in done.items() for k, v in kp.items()}
     for alias, twin in ALIASES.items():
         for cell in list(rows):
             if cell.method == twin:
