@@ -10,9 +10,13 @@ from sim_world.core.scenario_io import default_scenario
 from uav_crowd_eval.methods import METHODS, get_method
 from uav_crowd_eval.runner import run_batch, run_episode, run_specs
 
-from eval_helpers import DOUBLES, GeodesicGreedy, corridor
+from uav_agent.core.policy import load_policy
 
-POLICY = GeodesicGreedy()
+from eval_helpers import DOUBLES, corridor
+
+# the hand-written rule: on the open corridors below it flies straight at the goal, so the
+# episodes are hand-checkable whatever the shipped checkpoints do
+POLICY = load_policy("greedy_direction")
 
 
 @pytest.mark.parametrize("method", ["centralized_ppo", "proposed", "gating_off"])
@@ -42,7 +46,7 @@ def test_centralized_tiny_episode_by_hand():
     assert m.energy_left == pytest.approx(0.7, abs=1e-6)
     assert m.payment == 0.0 and m.gini is None
     assert m.to_csv_row()["Gini"] == NOT_APPLICABLE
-    assert [e["kind"] for e in res.events] == ["assign", "delivered", "end"]
+    assert [e["kind"] for e in res.events] == ["assign", "plan", "delivered", "end"]   # the same route as proposed
 
 
 def test_proposed_tiny_episode_payment_by_hand():
@@ -83,10 +87,23 @@ def test_failed_delivery_is_redispatched_for_proposed_only():
                      unreliable_action_noise=0.0, unreliable_delivery_failure=1.0)
     prop = run_episode(fixed, 0, 0, "proposed", POLICY)
     cent = run_episode(fixed, 0, 0, "centralized_ppo", POLICY)
-    assert [e["kind"] for e in prop.events].count("delivery_failed") == 2  # once, then re-dispatched
-    assert any(e["kind"] == "redispatch" for e in prop.events)
-    assert [e["kind"] for e in cent.events].count("delivery_failed") == 1
-    assert prop.metrics.success == cent.metrics.success == 0.0
+    once = run_episode(fixed, 0, 0, "no_redispatch", POLICY)
+    for res in (prop, cent):   # every method re-dispatches alike: once, then the task fails
+        assert [e["kind"] for e in res.events].count("delivery_failed") == 2
+        assert any(e["kind"] == "redispatch" for e in res.events)
+    assert [e["kind"] for e in once.events].count("delivery_failed") == 1   # its own ablation row
+    assert prop.metrics.success == cent.metrics.success == once.metrics.success == 0.0
+
+
+def test_a_method_flies_only_the_observation_it_names():
+    """Every method reads the paper's o_t; the oracle checkpoint is refused there, naming both
+    modes, and flies only in the labelled reference method."""
+    cfg = default_scenario()
+    with pytest.raises(ValueError, match=r"obs_mode: 'local' is asked for, but policy ppo8_oracle reads 'bfs_oracle'"):
+        run_episode(cfg, 0, 0, "proposed", "ppo8_oracle")
+    assert run_episode(cfg, 0, 0, "proposed_oracle_obs").metrics.success >= 0
+    for name in ("proposed", "centralized_ppo", "centralized_dqn", "proposed_greedy", "centralized_greedy"):
+        assert METHODS[name].obs_mode == "local" and METHODS[name].planner == "GA_ACO"
 
 
 def test_full_is_proposed_and_bad_names_refused():
@@ -97,13 +114,11 @@ def test_full_is_proposed_and_bad_names_refused():
     with pytest.raises(ValueError, match="method"):
         get_method("nope")
     with pytest.raises(ValueError, match=r"checkpoint \(.*A4\) does not fit the wanted \(.*A8\): action_set differ"):
-        class Four(GeodesicGreedy):
-            action_set = 4
-        run_episode(cfg, 0, 0, "proposed", Four())
+        run_episode(cfg, 0, 0, "proposed", load_policy("greedy_direction", action_set=4))
 
 
 def test_a_local_mode_policy_reads_its_own_window():
-    """proposed_local: the runner feeds ppo8_local the `local` o_t (its recorded mode and R);
+    """proposed (ppo8_local by default): the runner feeds it the `local` o_t (its recorded mode and R);
     a batch equals its single episodes there too."""
     from uav_agent.core.policy import load_policy
     pol, widths = load_policy("ppo8_local"), []
@@ -116,14 +131,14 @@ def test_a_local_mode_policy_reads_its_own_window():
             return pol.act(obs)
 
     cfg = default_scenario()
-    batch = run_batch(cfg, 2, range(3), "proposed_local", Spy())
+    batch = run_batch(cfg, 2, range(3), "proposed", Spy())
     assert widths and set(widths) == {pol.obs_spec.obs_dim} == {156}
-    assert [r.metrics for r in batch] == [run_episode(cfg, 2, k, "proposed_local").metrics for k in range(3)]
+    assert [r.metrics for r in batch] == [run_episode(cfg, 2, k, "proposed").metrics for k in range(3)]
     assert any(e["kind"] == "delivered" for r in batch for e in r.events)
 
 
 def test_doubles_shared():
-    assert set(DOUBLES) == {"ppo8", "dqn8"}
+    assert set(DOUBLES) == {"ppo8_local", "dqn8_local", "ppo8_oracle"}
 
 
 def test_a_uav_that_arrives_on_its_dropout_tick_reports_nothing():
@@ -139,3 +154,15 @@ def test_a_uav_that_arrives_on_its_dropout_tick_reports_nothing():
     kinds = [(e["kind"], e["uav"]) for e in res.events]
     assert ("delivered", holder) not in kinds and ("dropout_detected", holder) in kinds
     assert [e["kind"] for e in res.events].count("redispatch") == 1
+
+
+def test_cells_in_two_processes_equal_cells_in_one():
+    """make paper --jobs: a cell's rows depend on its seeds only, not on the process count."""
+    from uav_crowd_eval.experiments import Cell, map_cells, run_cells
+    cfg = default_scenario().replace(unreliable_ratio=0.4)
+    cells = [Cell("proposed", 0.4, 0.0), Cell("centralized_ppo", 0.4, 0.0), Cell("proposed_greedy", 0.4, 0.0)]
+    one, _ = run_cells(cfg, cells, (1000101,), 3)
+    two, _ = run_cells(cfg, cells, (1000101,), 3, jobs=2)
+    assert list(two)[:3] == cells and two == one   # then the aliases (full: proposed)
+    with pytest.raises(ValueError, match="jobs: must be >= 1, got 0"):
+        map_cells(len, cells, 0)

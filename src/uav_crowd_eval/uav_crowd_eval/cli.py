@@ -27,9 +27,9 @@ from uav_agent.core.evaluation import MAX_TRAIN_SEED
 
 from .experiments import CSV_COLUMNS, P_DROP_LEVELS, R_LEVELS, nominal_levels, plan_cells, run_cells, \
     scenario_config, with_stress
-from .families import FAMILIES, FAMILY_METHODS, MODES, family_markdown, run_family_ablation, write_family_csv
-from .report import results_md
-from .tables import build_tables, markdown, summary, write_csv
+from .families import FAMILIES, FAMILY_METHODS, NAVIGATORS, family_markdown, run_family_ablation, write_family_csv
+from .report import measured_notes, results_md
+from .tables import build_tables, markdown, summary, table_layouts, write_csv
 
 PAPER_SEED = MAX_TRAIN_SEED + 101   # held out: no policy ever trained on these maps
 QUICK = {"seeds": (PAPER_SEED, PAPER_SEED + 1), "episodes": 4, "family_episodes": 2}
@@ -38,6 +38,10 @@ FULL = {"seeds": tuple(PAPER_SEED + i for i in range(5)), "episodes": 60, "famil
 CAMPAIGN_SEED = PAPER_SEED + 200   # held out as well
 CAMPAIGNS = {"quick": ((CAMPAIGN_SEED,), 2),
              "full": (tuple(CAMPAIGN_SEED + i for i in range(4)), 20)}   # (seeds, episodes K)
+# Tables 6-8 as campaigns (campaign_tables.py): more seeds, since their unit is (seed, episode)
+# of the second halves; the first four are the campaign table's
+CAMPAIGN_TABLES = {"quick": ((CAMPAIGN_SEED,), 2),
+                   "full": (tuple(CAMPAIGN_SEED + i for i in range(8)), 20)}
 OPERATIONS_SEED = PAPER_SEED + 300   # held out as well
 OPERATIONS = {"quick": ((OPERATIONS_SEED,), 200, (0.5,)),
               "full": (tuple(OPERATIONS_SEED + i for i in range(4)), 1000, (0.1, 0.5, 1.0))}
@@ -58,6 +62,8 @@ def parse_args(argv=None):
     p.add_argument("--campaign", type=int, default=None, metavar="K",
                    help="episodes per campaign of the campaign table (default 20; quick 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--jobs", type=int, default=1,
+                   help="processes running the tables' cells (results do not depend on it; default 1)")
     add_debug(p)
     a = p.parse_args(argv)
     a.out = a.out or ("results-quick" if a.quick else "results")
@@ -68,6 +74,8 @@ def parse_args(argv=None):
         p.error(f"--seeds: comma-separated integers > {MAX_TRAIN_SEED}, got {a.seeds!r}")
     if not a.seeds or any(s <= MAX_TRAIN_SEED for s in a.seeds):
         p.error(f"--seeds: need held-out seeds > {MAX_TRAIN_SEED} (lower seeds are training seeds)")
+    if a.jobs < 1:
+        p.error(f"--jobs: must be >= 1, got {a.jobs}")
     a.episodes = preset["episodes"] if a.episodes is None else a.episodes
     if a.episodes < 1:
         p.error(f"--episodes: must be >= 1, got {a.episodes}")
@@ -102,7 +110,18 @@ def write_episode_csvs(out: pathlib.Path, cell_rows: dict, scenario) -> list:
     return paths
 
 
-def _notes(scenario, seeds, episodes) -> list:
+def write_campaign_csv(path: pathlib.Path, cell_rows: dict) -> None:
+    """The campaign tables' per-episode rows (second halves), one file."""
+    rows = [r for cell_rows_ in cell_rows.values() for r in cell_rows_]
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(CSV_COLUMNS) + ["campaign_episode"], lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+
+
+def _notes(scenario, seeds, episodes, tables) -> list:
+    """What this run shows beyond its tables: the tasks no UAV can carry, the dropout draw of
+    the scenario, and report.measured_notes (computed from the tables)."""
     cfg = scenario_config(scenario)
     n_tasks = n_bad = 0
     for seed in seeds:
@@ -115,31 +134,9 @@ def _notes(scenario, seeds, episodes) -> list:
     payload = (f"{n_bad} of {n_tasks} tasks ({100.0 * n_bad / max(n_tasks, 1):.1f}%) in these episodes "
                "need more payload than any UAV of the pool carries; no method can deliver them."
                if n_bad else
-               f"Every task of these {n_tasks} can be carried by some UAV of its pool (task payloads "
-               "are drawn up to the pool's largest capacity; Eq. (13) decides which UAVs qualify).")
-    return [payload,
-            f"Dropout: a UAV drops with probability p_drop at a tick uniform in [1, {window}) "
-            "(scenario dropout_window), i.e. during the missions, which last 5-40 ticks here.",
-            "Reliability: each episode starts a fresh orchestrator whose rep_i are the owners' priors, "
-            "drawn independently of which UAVs are unreliable, so within one episode gating can only "
-            "act on what rep learns from that episode's outcomes; hence gating on and off differ little.",
-            "The paper's tables disagree with each other (Table 5 DQN Success 0.970 vs 0.292 at r = 0 in "
-            "Tables 6/8 and 0.487 at p_drop = 0 in Table 7; Table 7's baselines are identical at every p_drop), "
-            "so each of our tables is set beside the matching paper table only.",
-            "Stressors apply to every method (matched settings): the paper's centralized baselines ignore "
-            "dropout, ours fly the same stressed world and use the facade's re-dispatch after dropout.",
-            "Re-dispatch after a failed delivery (proposed and the crowd ablation variants) is the "
-            "orchestrator's redispatch_failed switch (one re-dispatch per task, as after a dropout); "
-            "the centralized baselines keep a failed task failed.",
-            "Reliability gating: rep_i^γ scales UAV i's whole row of A, so it cancels in Eq. (12) "
-            "Pr(T_j | U_i). Our dispatch draws (UAV, task) pairs jointly with probability A_ij / Σ A "
-            "(edge_orchestrator.core.dispatch.sample_pairs): Eq. (12) stays the conditional of the chosen "
-            "UAV, and reliable UAVs are sent more often. With gating off, γ = 0 and no rep threshold.",
-            "RL+GA, RL+ACO and the full system differ little from RL only: the policy's observation already "
-            "holds the geodesic (BFS) progress toward its local goal, so it flies shortest routes with or "
-            "without the planner's waypoints; the planner matters only where noise pushes a UAV off its route. The ablation per map family "
-            "below also flies ppo8_local, which sees only its (2R+1)^2 window: there the route is what "
-            "reaches the goal on mazes, serpentines, rooms and U-traps."]
+               f"Every task of these {n_tasks} can be carried by some UAV of its pool.")
+    return [payload, f"Dropout: a UAV drops with probability p_drop at a tick uniform in [1, {window}) "
+            f"(scenario dropout_window {cfg.dropout_window}, t_max {cfg.t_max})."] + measured_notes(tables)
 
 
 def scenarios_of(arg) -> list:
@@ -184,15 +181,23 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     cells = plan_cells(scenario)
     r0, p0 = nominal_levels(scenario)
     keep = {(m, r0, p0, args.seeds[0], k) for m in FIG12 for k in range(min(args.episodes, 10))}
-    n_family = len(FAMILIES) * len(MODES) * len(FAMILY_METHODS) * len(args.seeds) * args.family_episodes
+    n_family = len(FAMILIES) * len(NAVIGATORS) * len(FAMILY_METHODS) * len(args.seeds) * args.family_episodes
     total = len(cells) * len(args.seeds) * args.episodes
+    from .campaign_tables import campaign_episode_count, run_campaign_cells
+    ct_seeds, ct_k = CAMPAIGN_TABLES["quick" if args.quick else "full"]
+    ct_k = args.campaign or ct_k
+    n_campaign = campaign_episode_count(scenario, ct_seeds, ct_k)
     from tqdm import tqdm
-    with tqdm(total=total + n_family, desc="episodes", unit="ep", disable=args.no_progress, file=sys.stderr) as bar:
-        cell_rows, kept = run_cells(scenario, cells, args.seeds, args.episodes, policies, progress=bar, keep=keep)
+    with tqdm(total=total + n_family + n_campaign, desc="episodes", unit="ep", disable=args.no_progress,
+              file=sys.stderr) as bar:
+        cell_rows, kept = run_cells(scenario, cells, args.seeds, args.episodes, policies, progress=bar, keep=keep,
+                                    jobs=args.jobs)
         family_rows = (run_family_ablation(args.seeds, args.family_episodes, policies, progress=bar)
                        if args.family_episodes else [])
+        campaign_cell_rows = run_campaign_cells(scenario, ct_seeds, ct_k, policies, progress=bar, jobs=args.jobs)
     write_episode_csvs(out, cell_rows, scenario)
-    tables = build_tables(cell_rows, scenario)
+    write_campaign_csv(out / "episodes" / "campaigns.csv", campaign_cell_rows)
+    tables = build_tables({**cell_rows, **campaign_cell_rows}, scenario, table_layouts(scenario, campaigns=True))
     for name, rows in tables.items():
         (out / f"{name}.md").write_text(markdown(name, rows))
         write_csv(out / f"{name}.csv", name, rows)
@@ -221,7 +226,7 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     (out / "summary.json").write_text(json.dumps(summary(tables), indent=1) + "\n")
     wall = time.perf_counter() - t0
     report = results_md(tables, scenario_config(scenario), args.seeds, args.episodes, wall,
-                        _notes(scenario, args.seeds, args.episodes))
+                        _notes(scenario, args.seeds, args.episodes, tables))
     if family_rows:
         family_md = family_markdown(family_rows, args.seeds, args.family_episodes)
         (out / "ablation_families.md").write_text(family_md)
