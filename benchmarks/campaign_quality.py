@@ -1,28 +1,30 @@
 """Campaign quality (issue 13): what the crowd's learned reliability buys in dispatch.
 
-    python benchmarks/campaign_quality.py [--seeds 200 201 ...] [--episodes 50] [--n-uavs 10]
+    python benchmarks/campaign_quality.py [--seeds 1000200 1000201 ...] [--episodes 50] [--n-uavs 10]
         [--n-tasks 5] [--r 0.4] [--failure 0.2 0.6] [--over-declare 0.25]
-        [--figure docs/figures/campaign_rep.png]
+        [--figure docs/figures/campaign_rep.png] [--out docs/results/campaign_quality.txt]
     python benchmarks/campaign_quality.py --sweep gate       # rep_threshold x gamma x eta
     python benchmarks/campaign_quality.py --sweep pheromone  # trail x rho_t x kappa_f x region_cells
     python benchmarks/campaign_quality.py --sweep oracle     # the oracle's own gate and gamma
     python benchmarks/campaign_quality.py --sweep judge      # rep_threshold x gate_after
-    python benchmarks/campaign_quality.py --sweep probation --sweep-seeds 0 1 2 3 4 5 6 7
-        # rule x gate_fallback x probation_wait (seeds 0-3 leave no task unassigned)
-    python benchmarks/campaign_quality.py --sweep eta --sweep-seeds 0 1 ... 15  # Eq. (3)'s rate
+    python benchmarks/campaign_quality.py --sweep probation --sweep-seeds $(seq 1000020 1000027)
+        # rule x gate_fallback x probation_wait
+    python benchmarks/campaign_quality.py --sweep eta --sweep-seeds $(seq 1000020 1000035)  # Eq. (3)'s rate
     python benchmarks/campaign_quality.py --ops-only   # the operations section alone
-    python benchmarks/campaign_quality.py --sweep schedule --sweep-seeds 0 1 ... 15
+    python benchmarks/campaign_quality.py --sweep schedule --sweep-seeds $(seq 1000020 1000035)
         # Eq. (3)'s rate eta x eta_n0: early outcomes averaged (incentives.reliability_rate)
-    python benchmarks/campaign_quality.py --sweep sampling --sweep-seeds 0 1 ... 7
+    python benchmarks/campaign_quality.py --sweep sampling --sweep-seeds $(seq 1000020 1000027)
         # how often a low-rep UAV is tried (gamma, probation_wait) and a heavier prior (eta_n0 4)
-    python benchmarks/campaign_quality.py --sweep trial --sweep-seeds 0 1 ... 15
+    python benchmarks/campaign_quality.py --sweep trial --sweep-seeds $(seq 1000020 1000035)
         # trial_after x probation_pick: every participant tried; probation seeking information
 
 Every dispatch rule of uav_crowd_eval.methods.CAMPAIGN_METHODS flies the same campaigns
 (same pools, maps, tasks and stressor draws per (seed, episode): common random numbers) and
 the same re-dispatch rules. Paired tests pair (seed, episode); the per-seed test pairs
-campaign means. The sweeps run on seeds 0..3, the comparison on held-out seeds 200..215
-(seeds 100..107 showed the first gate choice failing: docs/campaigns.md).
+campaign means. Seeds by role (uav_crowd_common.seeds; another is refused): the sweeps run on
+tuning seeds (default 1000020..1000023), the comparison and the operations section on
+evaluation seeds (1000200..1000215, 1000200..1000203). Before the registry the sweeps ran on
+seeds 0..3 and the comparison on 200..215 (docs/campaigns.md tells how the gate was chosen).
 Metrics over the second half of the campaigns (episodes K/2..K-1):
   first-attempt success: share of tasks delivered by the first UAV sent to them;
   learning_gain_ratio = (proposed - random) / (oracle - random) of it;
@@ -32,7 +34,7 @@ Operations (issue 13 item 5, uav_crowd_eval.operations.ops_benchmark): per rule,
 task stream of --ops-duration ticks per --ops-seeds seed at each --ops-rates lambda (the same
 streams under every rule): `operations.per_rule[rule]` has delivered_per_1000_ticks,
 latency_p95_ticks and deadline_miss_rate at lambda --ops-rate, `operations.sweep` every rate.
-Last line: one JSON object.
+Last line: one JSON object, its "seeds" the seeds flown by role.
 """
 from __future__ import annotations
 
@@ -51,15 +53,18 @@ from sim_world.core.config import ScenarioConfig
 from uav_crowd_eval.campaign import run_campaigns
 from uav_crowd_eval.methods import CAMPAIGN_METHODS, CAMPAIGN_PROPOSED, CAMPAIGN_RULES
 from uav_crowd_common.names import agent_index
+from uav_crowd_common.seeds import CAMPAIGN_EVAL_SEEDS, CAMPAIGN_TUNE_SEEDS, OPS_EVAL_SEEDS, by_role, require_or_exit
 from uav_crowd_eval.stats import paired_permutation_test
 
+from results_out import add_out, run
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-SWEEP_SEEDS = (0, 1, 2, 3)
+SWEEP_SEEDS = CAMPAIGN_TUNE_SEEDS[:4]
 
 
 def args_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--seeds", type=int, nargs="+", default=list(range(200, 216)))
+    p.add_argument("--seeds", type=int, nargs="+", default=list(CAMPAIGN_EVAL_SEEDS), help="evaluation seeds")
     p.add_argument("--episodes", type=int, default=50)
     p.add_argument("--n-uavs", type=int, default=10)
     p.add_argument("--n-tasks", type=int, default=5)
@@ -71,14 +76,15 @@ def args_parser() -> argparse.ArgumentParser:
     p.add_argument("--over-declare", type=float, default=0.25, help="share of over-declaring owners")
     p.add_argument("--sweep", choices=("gate", "pheromone", "oracle", "judge", "probation", "eta",
                                        "schedule", "sampling", "trial"))
-    p.add_argument("--sweep-seeds", type=int, nargs="+", default=list(SWEEP_SEEDS))
+    p.add_argument("--sweep-seeds", type=int, nargs="+", default=list(SWEEP_SEEDS), help="tuning seeds")
     p.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "campaign_rep.png"))
     p.add_argument("--no-progress", action="store_true")
-    p.add_argument("--ops-seeds", type=int, nargs="+", default=[200, 201, 202, 203])
+    p.add_argument("--ops-seeds", type=int, nargs="+", default=list(OPS_EVAL_SEEDS), help="evaluation seeds")
     p.add_argument("--ops-duration", type=int, default=1000, help="ticks per operations run")
     p.add_argument("--ops-rates", type=float, nargs="+", default=[0.1, 0.5, 1.0])
     p.add_argument("--ops-rate", type=float, default=0.5, help="lambda of operations.per_rule")
     p.add_argument("--ops-only", action="store_true", help="the operations section alone")
+    add_out(p)
     return p
 
 
@@ -194,7 +200,7 @@ def sweep(kind, scenario, episodes, options, progress, seeds=SWEEP_SEEDS) -> Non
     for r in rows:
         print(" ".join(f"{r[k]!s:>13}" for k in keys),
               f"{r['first_attempt']:.3f}  {r['success']:.3f}  {r['gini']:.3f}  {r['rep_mae_at_20']:.3f}")
-    print(json.dumps({"sweep": kind, "seeds": list(seeds), "episodes": episodes, "best": rows[0],
+    print(json.dumps({"sweep": kind, "seeds": by_role(tuning=seeds), "episodes": episodes, "best": rows[0],
                       "rows": rows}))
 
 
@@ -209,15 +215,26 @@ def operations(a, scenario) -> dict:
     return ops
 
 
-def main(argv=None) -> None:
+def main(argv=None) -> int:
     a = args_parser().parse_args(argv)
+    prog = "campaign_quality"
+    if a.sweep:
+        require_or_exit(prog, "tuning", a.sweep_seeds, "--sweep-seeds")
+    else:
+        require_or_exit(prog, "evaluation", a.ops_seeds, "--ops-seeds")
+        if not a.ops_only:
+            require_or_exit(prog, "evaluation", a.seeds, "--seeds")
+    return run(a.out, lambda: _main(a), argv)
+
+
+def _main(a) -> None:
     scenario = ScenarioConfig(n_uavs=a.n_uavs, n_tasks=a.n_tasks, unreliable_ratio=a.r,
                               region_radius=a.region_radius)
     options = PoolOptions(failure=tuple(a.failure), over_declare=a.over_declare)
     if a.sweep:
         return sweep(a.sweep, scenario, a.episodes, options, not a.no_progress, a.sweep_seeds)
     if a.ops_only:
-        return print(json.dumps({"operations": operations(a, scenario)}))
+        return print(json.dumps({"operations": operations(a, scenario), "seeds": by_role(evaluation=a.ops_seeds)}))
     runs = {}
     with tqdm(total=len(CAMPAIGN_RULES) * a.episodes * len(a.seeds), desc="campaigns", unit="ep",
               disable=a.no_progress, file=sys.stderr) as bar:
@@ -265,9 +282,11 @@ def main(argv=None) -> None:
         path = pathlib.Path(a.figure)
         path.parent.mkdir(parents=True, exist_ok=True)
         campaign_rep_figure(runs[CAMPAIGN_PROPOSED][0], path)
-        print(f"figure: {path}")
+        shown = path.resolve().relative_to(ROOT) if path.resolve().is_relative_to(ROOT) else path.name
+        print(f"figure: {shown}")   # no path of this machine in the output
+    out["seeds"] = by_role(evaluation=(*a.seeds, *a.ops_seeds))
     print(json.dumps(out))
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

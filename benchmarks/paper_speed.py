@@ -1,12 +1,13 @@
 """`make paper`'s evaluator on this tree beside an earlier commit, interleaved runs, CPU time.
 
-    python benchmarks/paper_speed.py --base b074b21 [--rounds 4] [--seeds 0 --episodes 20]
+    python benchmarks/paper_speed.py --base b074b21 [--rounds 4] [--seeds 1000100 --episodes 20]
 
 The earlier commit is checked out into a temporary git worktree; its packages are put first
 on PYTHONPATH (the evaluator is pure Python, no build needed) and both sides run the same
 reduced `python -m uav_crowd_eval.cli` workload in alternation, so machine noise falls on
 both. Prints each run's user CPU seconds and, last, a JSON line with the medians and
-`ratio_new_over_base` (< 1: this tree is faster).
+`ratio_new_over_base` (< 1: this tree is faster). --seeds: evaluation seeds (uav_crowd_common.seeds),
+as the evaluator takes no other.
 """
 from __future__ import annotations
 
@@ -21,6 +22,9 @@ import sys
 import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "src" / "uav_crowd_common"))
+
+from uav_crowd_common.seeds import PAPER_SEED, by_role, require_or_exit  # noqa: E402
 
 
 def _packages(tree: pathlib.Path) -> str:
@@ -41,9 +45,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", required=True, help="the earlier commit to compare with")
     ap.add_argument("--rounds", type=int, default=4)
-    ap.add_argument("--seeds", default="0")
+    ap.add_argument("--seeds", default=str(PAPER_SEED), help="comma-separated evaluation seeds")
     ap.add_argument("--episodes", type=int, default=20)
     args = ap.parse_args()
+    try:
+        seeds = [int(s) for s in args.seeds.split(",")]
+    except ValueError:
+        ap.error(f"--seeds: comma-separated integers, got {args.seeds!r}")
+    require_or_exit("paper_speed", "evaluation", seeds, "--seeds")
     with tempfile.TemporaryDirectory() as tmp:
         base_tree = pathlib.Path(tmp) / "base"
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(base_tree),
@@ -62,7 +71,7 @@ def main() -> None:
     print(json.dumps({"base": args.base, "cpu_s_median.base": round(med["base"], 3),
                       "cpu_s_median.new": round(med["new"], 3),
                       "ratio_new_over_base": round(med["new"] / med["base"], 3),
-                      "runs": times}))
+                      "runs": times, "seeds": by_role(evaluation=seeds)}))
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@ planning time relative to A*, on seeded random maps (and optional scenario maps)
 
     python benchmarks/planner_quality.py [--n16 200] [--n32 100] [--scenario FOLDER]
                                          [--skip-service] [--clients 20] [--requests 25]
+                                         [--seed EVALUATION] [--out FILE]
 
 Maps: uniform random obstacles (density 0.15), start and goal free, connected and at
 least G/2 apart (octile). Times are plan_route wall times (validation included).
@@ -10,7 +11,8 @@ Service latency (needs the built workspace sourced: `. tools/env.sh`): the insta
 planner executable in its own process, a 16x16 map published on the map topic, then
 --clients client nodes (one thread each) each sending --requests GA_ACO requests one
 after another, all at once; latency is call to answer, in ms (service_p50_ms, _p99_ms).
-Last line: one JSON object.
+--seed: an evaluation seed (uav_crowd_common.seeds; the maps' generator, the service requests
+take seed + 1, also one). Last line: one JSON object, its "seeds" by role.
 """
 from __future__ import annotations
 
@@ -23,13 +25,16 @@ import time
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-for pkg in ("sim_world", "planner_node"):
+for pkg in ("sim_world", "planner_node", "uav_crowd_common"):
     sys.path.insert(0, str(ROOT / "src" / pkg))
 
 from planner_node.core.cost import CostGrid, CostWeights  # noqa: E402
 from planner_node.core.paths import reachable  # noqa: E402
 from planner_node.core.plan import plan_route  # noqa: E402
 from sim_world.core.grid_map import GridMap  # noqa: E402
+from uav_crowd_common.seeds import PLANNER_EVAL_SEED, by_role, require_or_exit  # noqa: E402
+
+from results_out import add_out, run as run_recorded  # noqa: E402
 
 ALGOS = ("GA", "ACO", "GA_ACO")
 
@@ -258,7 +263,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n16", type=int, default=200)
     ap.add_argument("--n32", type=int, default=100)
-    ap.add_argument("--seed", type=int, default=12345)
+    ap.add_argument("--seed", type=int, default=PLANNER_EVAL_SEED, help="evaluation seed")
     ap.add_argument("--budget", type=float, default=5.0, help="time budget per plan, s")
     ap.add_argument("--scenario", default=None, help="folder of scenario files")
     ap.add_argument("--skip-service", action="store_true", help="skip the ROS service latency")
@@ -266,7 +271,13 @@ def main(argv=None):
     ap.add_argument("--requests", type=int, default=25, help="requests per service client")
     ap.add_argument("--service-budget", type=float, default=1.0,
                     help="time budget of each service request, s")
+    add_out(ap)
     args = ap.parse_args(argv)
+    require_or_exit("planner_quality", "evaluation", [args.seed, args.seed + 1], "--seed")
+    return run_recorded(args.out, lambda: _main(args), argv)
+
+
+def _main(args) -> int:
     try:
         from tqdm import tqdm as progress
     except ImportError:
@@ -311,10 +322,11 @@ def main(argv=None):
                    service_failures=n_failed, service_clients=args.clients)
     out |= {
         "wall_s": round(time.perf_counter() - t0, 1),
+        "seeds": by_role(evaluation=[args.seed] + ([] if args.skip_service else [args.seed + 1])),
     }
     print(json.dumps(out))
-    return out
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -1,7 +1,7 @@
 """What learning and what planning each contribute to navigation (issue 12, item 6).
 
 Map family x observation mode x method, N UAVs sharing each map (default 5, from the depot),
-on held-out maps (seed EVAL_SEED > MAX_TRAIN_SEED: never a training map); every method flies
+on evaluation maps (seed EVAL_SEED, uav_crowd_common.seeds: never a training or tuning map); every method flies
 the same maps (the runs share their random numbers, so every test is paired, per map):
   rl_only                   the mode's policy alone, steering to the task goal
   rl_ga, rl_aco, rl_ga_aco, rl_astar
@@ -17,23 +17,27 @@ Every UAV leaves the depot by the take-off rule (uav_agent.core.takeoff: a slot 
 route is flown with UavMission's stall rule (--stall); ReachTicks (arrival tick, ground
 holds included) stands beside ReachSteps (moves flown) so the holds' cost is in view. The
 rules' own effect: rl_ga_aco with and without them (--takeoff-gap 0 --takeoff-clearance 0
---stall 0) on the same maps, paired tests (rules.*).
+--stall 0) on the same tuning maps (--tune-seed), paired tests (rules.*).
 Per cell: Success, ReachSteps, reach ratio (steps / BFS shortest path), Coll (collision
 events per step), UAV-UAV conflicts per UAV-step (two UAVs that acted share a cell), each with
 a 95% bootstrap CI over maps; "why": the shares of failed UAV episodes that ended in a dead
 end (the last 20 moves within 4 cells), ran out of energy still moving, timed out or crashed
 (uav_agent.core.evaluation.failure_kinds). Paired sign-flip permutation tests over maps:
 rl_ga_aco vs rl_only (the planner's gain) and rl_only vs greedy_direction (what is learned).
-Also a lookahead sweep (rl_astar, L = 1, 2, 3) behind the default L, and every shipped
-`local` checkpoint (LOCAL_SHIPPED, A4 ones on A4 maps) alone and with A* beside
+Also a lookahead sweep (rl_astar, L = 1, 2, 3) behind the default L on tuning maps, and every
+shipped `local` checkpoint (LOCAL_SHIPPED, A4 ones on A4 maps) alone and with A* beside
 greedy_direction on the first two families.
 Last line: JSON with success.MODE.FAMILY.METHOD, reach_ratio.…, reach_steps.…, reach_ticks.…, coll.…,
 conflicts_per_step.…, why.…, p_planner_gain.MODE.FAMILY, planner_gain.…, p_rl_vs_greedy.…,
-rl_vs_greedy.…, rules.MODE.FAMILY, lookahead_sweep, checkpoints, targets.
+rl_vs_greedy.…, rules.MODE.FAMILY, lookahead_sweep, checkpoints, targets, seeds (by role).
+--sweep runs only the design constants' sweep on tuning maps (nav_sweep.py: L, stall m,
+take-off gap and clearance, one at a time around the chosen values).
 
   python benchmarks/policy_quality.py [--maps 100] [--families random maze rooms serpentine u_trap]
                                       [--modes local bfs_oracle] [--lookahead 2] [--quick]
                                       [--takeoff-gap 2] [--takeoff-clearance 1] [--stall 10]
+                                      [--seed EVALUATION] [--tune-seed TUNING] [--out FILE]
+  python benchmarks/policy_quality.py --sweep --maps 30 --out docs/results/nav_sweep.txt
 """
 from __future__ import annotations
 
@@ -51,12 +55,15 @@ import numpy as np  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from sim_world.core.scenario_io import family_scenario  # noqa: E402
-from uav_agent.core.evaluation import (DEPARTURE, EVAL_SEED, FAILURES, MAX_TRAIN_SEED, held_out_specs, per_map,  # noqa: E402
+from uav_agent.core.evaluation import (DEPARTURE, FAILURES, held_out_specs, per_map,  # noqa: E402
                                        run_episodes)
 from uav_agent.core.mission import LOOKAHEAD, STALL  # noqa: E402
 from uav_agent.core.policy import LOCAL_SHIPPED, load_policy  # noqa: E402
 from uav_agent.core.takeoff import ALL_AT_ONCE, TakeoffRule  # noqa: E402
+from uav_crowd_common.seeds import EVAL_SEED, NAV_SWEEP_SEED, by_role, require_or_exit  # noqa: E402
 from uav_crowd_eval.stats import bootstrap_ci, paired_permutation_test  # noqa: E402
+
+from results_out import add_out, run  # noqa: E402
 
 FAMILIES = {"random": "uniform", "maze": "maze", "rooms": "rooms", "serpentine": "serpentine",
             "u_trap": "u_trap"}   # benchmark key -> map family file (data/scenarios/families/)
@@ -160,7 +167,12 @@ def main(argv=None) -> int:
     p.add_argument("--modes", nargs="+", default=list(MODE_POLICY), choices=list(MODE_POLICY))
     p.add_argument("--lookahead", type=int, default=LOOKAHEAD["local"], help="waypoint cells ahead (see the sweep)")
     p.add_argument("--budget-s", type=float, default=0.2, help="planner time budget per plan")
-    p.add_argument("--seed", type=int, default=EVAL_SEED)
+    p.add_argument("--seed", type=int, default=EVAL_SEED, help="evaluation seed of the tables")
+    p.add_argument("--tune-seed", type=int, default=NAV_SWEEP_SEED,
+                   help="tuning seed of the lookahead sweep, the rules line and --sweep")
+    p.add_argument("--sweep", action="store_true",
+                   help="only the design constants' sweep (L, stall, take-off gap, clearance) on tuning maps")
+    add_out(p)
     p.add_argument("--quick", action="store_true", help="20 maps, families random and maze")
     p.add_argument("--takeoff-gap", type=int, default=TakeoffRule().gap, help="ticks between take-off slots")
     p.add_argument("--takeoff-clearance", type=int, default=TakeoffRule().clearance,
@@ -174,14 +186,28 @@ def main(argv=None) -> int:
     if a.stall < 0:
         p.error(f"--stall: must be >= 0, got {a.stall}")
     stall = a.stall or None
-    fly = lambda pol, sp, guide, lookahead: run_episodes(pol, sp, guide, lookahead, a.budget_s, rule, stall)  # noqa: E731
-    if a.seed <= MAX_TRAIN_SEED:
-        p.error(f"--seed must be > {MAX_TRAIN_SEED} (training seeds)")
+    require_or_exit("policy_quality", "tuning", [a.tune_seed], "--tune-seed")
     if a.quick:
         a.maps, a.families = 20, ["random", "maze"]
+    if a.sweep:
+        from nav_sweep import sweep
+        chosen = {"lookahead": a.lookahead, "stall": a.stall, "takeoff_gap": rule.gap,
+                  "takeoff_clearance": rule.clearance}
+        fams = [f for f in a.families if f in ("random", "maze")] or a.families[:1]
+        return run(a.out, lambda: sweep({f: tuning_specs(f, a) for f in fams}, chosen, a), argv)
+    require_or_exit("policy_quality", "evaluation", [a.seed], "--seed")
+    return run(a.out, lambda: report(a, rule, stall), argv)
+
+
+def tuning_specs(f: str, a) -> list:
+    return held_out_specs(family_scenario(FAMILIES[f]).replace(n_uavs=a.n_uavs, action_set=8), a.maps, a.tune_seed)
+
+
+def report(a, rule, stall) -> int:
+    fly = lambda pol, sp, guide, lookahead: run_episodes(pol, sp, guide, lookahead, a.budget_s, rule, stall)  # noqa: E731
     specs = {f: held_out_specs(family_scenario(FAMILIES[f]).replace(n_uavs=a.n_uavs, action_set=8), a.maps, a.seed)
              for f in a.families}
-    print(f"{a.maps} held-out maps per family (seed {a.seed}), N = {a.n_uavs} UAVs from the depot, A8, "
+    print(f"{a.maps} evaluation maps per family (seed {a.seed}; tuning seed {a.tune_seed}), N = {a.n_uavs} UAVs from the depot, A8, "
           f"lookahead {a.lookahead}, planner budget {a.budget_s} s, take-off gap {rule.gap} clearance "
           f"{rule.clearance}, stall {stall}")
     out = {k: {} for k in ("success", "reach_ratio", "reach_steps", "reach_ticks", "coll", "conflicts_per_step",
@@ -225,10 +251,12 @@ def main(argv=None) -> int:
                   f"{out['p_planner_gain'][key]:.4f}; learned (rl_only - greedy_direction) "
                   f"{out['rl_vs_greedy'][key]:+.3f}, paired p = {out['p_rl_vs_greedy'][key]:.4f}")
             if mode == "local" and f in ("random", "maze") and (rule != ALL_AT_ONCE or stall):
-                bare = cell(run_episodes(policy_for("rl_ga_aco", mode), specs[f], "GA_ACO", a.lookahead,
+                tune = tuning_specs(f, a)
+                ruled = cell(fly(policy_for("rl_ga_aco", mode), tune, "GA_ACO", a.lookahead), a.n_uavs)
+                bare = cell(run_episodes(policy_for("rl_ga_aco", mode), tune, "GA_ACO", a.lookahead,
                                          a.budget_s, ALL_AT_ONCE, None), a.n_uavs)
-                r = out["rules"][key] = rules_effect(guided, bare)
-                print(f"    rules (take-off + stall) on rl_ga_aco: Success {r['success_without']:.3f} -> "
+                r = out["rules"][key] = rules_effect(ruled, bare)
+                print(f"    rules (take-off + stall) on rl_ga_aco, tuning maps (seed {a.tune_seed}): Success {r['success_without']:.3f} -> "
                       f"{r['success']:.3f} (paired p = {r['p_success']:.4f}), conflicts/UAV-step "
                       f"{r['conflicts_per_step_without']:.4f} -> {r['conflicts_per_step']:.4f} (paired p = "
                       f"{r['p_conflicts']:.4f}), ReachSteps {r['reach_steps_without']:.1f} -> "
@@ -236,11 +264,12 @@ def main(argv=None) -> int:
     sweep_family = "maze" if "maze" in a.families else a.families[0]
     if "local" in a.modes:
         out["lookahead_sweep"] = {}
+        tune = tuning_specs(sweep_family, a)
         for lookahead in (1, 2, 3):
-            res = fly(load_policy(MODE_POLICY["local"]), specs[sweep_family], "ASTAR", lookahead)
+            res = fly(load_policy(MODE_POLICY["local"]), tune, "ASTAR", lookahead)
             c = cell(res, a.n_uavs)
             out["lookahead_sweep"][f"local.{sweep_family}.rl_astar.L{lookahead}"] = round(c["success"], 4)
-            print(f"  lookahead sweep, local {sweep_family} rl_astar L={lookahead}: success "
+            print(f"  lookahead sweep on tuning maps (seed {a.tune_seed}), local {sweep_family} rl_astar L={lookahead}: success "
                   f"{fmt_ci(c['success'], c['success_ci'])}, {why_text(c)}")
     out["checkpoints"] = {}
     for f in a.families[:2]:
@@ -267,6 +296,7 @@ def main(argv=None) -> int:
         out["targets"][key] = {"value": flat[key], "target": f"{cmp} {threshold}", "met": met}
         hint = "" if met else f"  (why, from the data: {why_missed(key, cells)})"
         print(f"  {key} = {flat[key]} (target {cmp} {threshold}): {'MET' if met else 'MISSED'}{hint}")
+    out["seeds"] = by_role(evaluation=[a.seed], tuning=[a.tune_seed])
     print(json.dumps(out, default=float))
     return 0
 

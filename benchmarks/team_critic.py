@@ -30,12 +30,16 @@ from tqdm import tqdm  # noqa: E402
 
 from sim_world.core.config import ScenarioConfig  # noqa: E402
 from uav_agent.core.evaluation import EVAL_SEED, evaluate_policy, per_map  # noqa: E402
+from uav_crowd_common.seeds import by_role  # noqa: E402
 from uav_agent.core.policy import policy_from_network  # noqa: E402
 from uav_agent.core.training import train, training_source  # noqa: E402
 from uav_crowd_eval.stats import paired_permutation_test  # noqa: E402
 
+from results_out import add_out, run  # noqa: E402
+
 CRITICS = ("local", "team")
 N_TEAM = 5
+TRAIN_SEED = 0
 
 
 def score(net, meta, maps: int) -> dict:
@@ -52,15 +56,20 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=3_000_000, help="training transitions per critic")
     p.add_argument("--maps", type=int, default=200, help="held-out maps scored (default 200)")
     p.add_argument("--no-progress", action="store_true")
+    add_out(p)
     a = p.parse_args(argv)
     if a.steps < 1 or a.maps < 1:
         p.error("--steps and --maps must be >= 1")
+    return run(a.out, lambda: _main(a), argv)
+
+
+def _main(a) -> int:
     torch.set_num_threads(1)
     scores, wall = {}, {}
     for critic in CRITICS:
         with tqdm(total=a.steps, desc=f"critic {critic}", unit="step", disable=a.no_progress, leave=False) as bar:
             t0 = time.perf_counter()
-            net, _, meta = train("ppo", training_source(8, n_uavs=N_TEAM), steps=a.steps, seed=0,
+            net, _, meta = train("ppo", training_source(8, n_uavs=N_TEAM), steps=a.steps, seed=TRAIN_SEED,
                                  callback=lambda row, _: bar.update(row["steps"] - bar.n),
                                  n_envs=128, hidden=(128, 128), obs_mode="local", critic=critic)
             wall[critic] = round(time.perf_counter() - t0, 1)
@@ -75,6 +84,7 @@ def main(argv=None) -> int:
     print("|---|---|---|---|")
     for k in scores["local"]:
         print(f"| {k} | {out[k]['local']:.4f} | {out[k]['team']:.4f} | {out[f'p_{k}']:.4f} |")
+    out["seeds"] = by_role(training=[TRAIN_SEED], evaluation=[EVAL_SEED])
     print(json.dumps(out))
     return 0
 

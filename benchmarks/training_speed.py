@@ -60,6 +60,9 @@ from uav_agent.core.envs import TRAIN_WEIGHTS  # noqa: E402
 from uav_agent.core.evaluation import VAL_SEED, evaluate_policy, held_out_specs  # noqa: E402
 from uav_agent.core.policy import CHECKPOINT_DIR, policy_from_network  # noqa: E402
 from uav_agent.core.training import train, training_source  # noqa: E402
+from uav_crowd_common.seeds import by_role  # noqa: E402
+
+from results_out import add_out, run  # noqa: E402
 
 ACTION_SET = 8
 VAL_MAPS = 100
@@ -227,6 +230,7 @@ def main(argv=None) -> int:
                    help="ours' changes to the shipped config, e.g. ppo.epochs=8 (sensitivity runs; recorded "
                         "in the output; default OURS_TUNED: none)")
     p.add_argument("--no-progress", action="store_true")
+    add_out(p)
     a = p.parse_args(argv)
     if not a.budget > 0:
         p.error(f"--budget: must be > 0 seconds, got {a.budget}")
@@ -242,6 +246,10 @@ def main(argv=None) -> int:
             shipped_config(algo, ours[algo])
     except ValueError as err:
         p.error(f"--ours: {err}")
+    return run(a.out, lambda: _main(a, changes, ours), argv)
+
+
+def _main(a, changes, ours) -> int:
     budget, calib_s = (30.0, 3.0) if a.quick else (a.budget, min(10.0, 0.05 * a.budget))
     torch.set_num_threads(1)
     # the first torch optimizer imports torch._dynamo (~1 s, once per process): paid here, off
@@ -288,6 +296,7 @@ def main(argv=None) -> int:
     print("| run       | best success | s to best    | train s  | steps      | steps/s  |")
     print("|-----------|--------------|--------------|----------|------------|----------|")
     print("\n".join(table))
+    out["seeds"] = by_role(training=[0], tuning=[VAL_SEED])   # both trainers' seed 0; the checks' maps
     print(json.dumps(out))
     return 0
 

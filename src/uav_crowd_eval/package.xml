@@ -10,6 +10,7 @@
   <exec_depend>uav_agent</exec_depend>
   <exec_depend>planner_node</exec_depend>
   <exec_depend>edge_orchestrator</exec_depend>
+  <exec_depend>uav_crowd_common</exec_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

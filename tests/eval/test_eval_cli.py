@@ -75,7 +75,7 @@ def test_training_seeds_are_refused(capsys):
     import pytest
     with pytest.raises(SystemExit):
         main(["--quick", "--seeds", "0,1000101"])
-    assert "held-out seeds > 999999" in capsys.readouterr().err
+    assert "--seeds: seed 0 is a training seed; this run takes evaluation seeds" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["--quick", "--campaign", "1"])
     assert "--campaign: a campaign needs K >= 2" in capsys.readouterr().err

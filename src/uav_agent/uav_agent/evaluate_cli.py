@@ -7,8 +7,8 @@
   evaluate --policy greedy_direction --guidance GA_ACO   # the hand-written rule on the same routes
   evaluate --policy ppo8_oracle                          # the BFS oracle's reference checkpoint
   evaluate --policy ppo8_local --obs-mode local --obs-radius 3   # refused unless the checkpoint reads that
-Held-out seeds: EVAL_SEED = 1000003 (default) and VAL_SEED = 1000001; training seeds are
-0..999999, so no evaluated map is ever a training map. A fixed-map scenario file is flown
+--seed: an evaluation seed (default EVAL_SEED) or a tuning one (uav_crowd_common.seeds); a
+training seed is refused, so no evaluated map is ever a training map. A fixed-map scenario file is flown
 --maps times (only its stressor draws change).
 """
 from __future__ import annotations
@@ -22,8 +22,9 @@ import sys
 import zipfile
 
 from uav_crowd_common.cli import USER_ERRORS, add_debug, guarded
+from uav_crowd_common.seeds import EVAL_SEED, require_or_exit
 
-from .core.evaluation import EVAL_SEED, MAX_TRAIN_SEED, evaluate_policy, specs_from_source
+from .core.evaluation import evaluate_policy, specs_from_source
 from .core.mission import LOOKAHEAD
 from .core.policy import DEFAULT_POLICY, fit_spec, load_policy
 from sim_world.core.observation import MODES
@@ -54,7 +55,7 @@ def main(argv=None) -> int:
     p.add_argument("--t-max", type=int, default=200)
     p.add_argument("--n-uavs", type=int, default=1)
     p.add_argument("--scenario", help="scenario FILE or FOLDER (overrides --grid/--density)")
-    p.add_argument("--seed", type=int, default=EVAL_SEED, help=f"held-out seed (> {MAX_TRAIN_SEED})")
+    p.add_argument("--seed", type=int, default=EVAL_SEED, help=f"an evaluation or tuning seed (default {EVAL_SEED})")
     p.add_argument("--guidance", default=None, help="planner algorithm for waypoints (GA_ACO, ASTAR, ...)")
     p.add_argument("--lookahead", type=int, default=None,
                    help="waypoint cells ahead on the route (default: mission.LOOKAHEAD of the policy's mode)")
@@ -64,8 +65,7 @@ def main(argv=None) -> int:
     p.add_argument("--json", action="store_true", help="print only the JSON line")
     add_debug(p)
     a = p.parse_args(argv)
-    if a.seed <= MAX_TRAIN_SEED:
-        p.error(f"--seed must be > {MAX_TRAIN_SEED} (lower seeds are training seeds)")
+    require_or_exit("evaluate", ("evaluation", "tuning"), [a.seed], "--seed")
     # a checkpoint that is not one fails in torch.load (unpickling, zip) or in load_state_dict
     bad_checkpoint = (pickle.UnpicklingError, zipfile.BadZipFile, RuntimeError)
     return guarded("evaluate", lambda: _run(a), a.debug, (*USER_ERRORS, *bad_checkpoint))

@@ -17,6 +17,7 @@ import sys
 from tqdm import tqdm
 
 from uav_crowd_common.cli import add_debug, guarded
+from uav_crowd_common.seeds import MAX_TRAIN_SEED, VALIDATION_SEED, require_or_exit
 
 from .core.evaluation import evaluate_policy
 from .core.policy import policy_from_network, save_checkpoint
@@ -49,8 +50,9 @@ def train_one(algo, action_set, out, name=None, grid=16, density=0.15, n_uavs=1,
     write_csv(hist, out / f"{name}_log.csv")
     if eval_maps:
         pol = policy_from_network(net, meta)
-        res = evaluate_policy(pol, n_maps=eval_maps)  # held-out EVAL_SEED maps, 1 UAV, depot start
-        meta["held_out"] = {k: v for k, v in res.items() if k != "per_episode"}
+        # tuning maps, 1 UAV, depot start: a score read after a run steers the next run's config
+        res = evaluate_policy(pol, n_maps=eval_maps, seed=VALIDATION_SEED)
+        meta["held_out"] = {"seed": VALIDATION_SEED, **{k: v for k, v in res.items() if k != "per_episode"}}
     save_checkpoint(net, meta, out, name)
     meta["name"] = name
     plot_curves({name: hist}, out / f"{name}_curve.png", f"{name} learning curve")
@@ -112,12 +114,12 @@ def main(argv=None) -> int:
     p.add_argument("--density", type=float, default=0.15)
     p.add_argument("--scenario", help="scenario file (config or fixed map) to train on")
     p.add_argument("--steps", type=int, default=None, help="env transitions (default: ppo 400k, dqn 200k)")
-    p.add_argument("--seed", type=int, default=0, help="training seed, 0..999999")
+    p.add_argument("--seed", type=int, default=0, help=f"training seed, 0..{MAX_TRAIN_SEED}")
     p.add_argument("--out", default="runs")
     p.add_argument("--name", default=None, help="checkpoint base name (default ALGO+ACTIONSET)")
     p.add_argument("--n-uavs", type=int, default=1, help="UAVs per env sharing the policy")
     p.add_argument("--cooperative", action="store_true", help=f"same as --n-uavs {COOPERATIVE_UAVS}")
-    p.add_argument("--eval-maps", type=int, default=200, help="held-out maps scored after training")
+    p.add_argument("--eval-maps", type=int, default=200, help="tuning maps (seed VALIDATION_SEED) scored after training")
     p.add_argument("--figures", action="store_true", help="train the Figure 6/7 runs and draw them")
     p.add_argument("--reuse", action="store_true", help="--figures: reuse existing CSV logs")
     p.add_argument("--pool-size", type=int, default=1024, help="training maps drawn up front")
@@ -139,8 +141,7 @@ def main(argv=None) -> int:
     p.add_argument("--force", action="store_true", help="replace a checkpoint of the same name in --out")
     add_debug(p)
     a = p.parse_args(argv)
-    if not 0 <= a.seed <= 999_999:
-        p.error(f"--seed: must be in 0..999999 (training seeds), got {a.seed}")
+    require_or_exit("train", "training", [a.seed], "--seed")
     if a.critic and a.algo != "ppo":
         p.error(f"--critic: a PPO setting (DQN has no critic), got --algo {a.algo}")
     return guarded("train", lambda: _run(a), a.debug)

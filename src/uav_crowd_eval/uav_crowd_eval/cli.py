@@ -5,8 +5,10 @@ episodes/*.csv (one per scenario setting), table5..table8 and ablation as .md an
 ablation_families.md/.csv (the ablation per map family and observation mode, families.py),
 fig8..fig12 PNGs, RESULTS.md and summary.json; the campaign table (campaign_table.py:
 campaign.md/.csv, fig13_campaign.png); the operations table (operations.py: operations.md/.csv and
-fig14_operations.png, a lambda sweep per dispatch rule). Every seed is held out (> MAX_TRAIN_SEED). --quick is
-the CI mode (< 1 minute), into results-quick/ by default. A folder that already holds results is kept unless --force.
+fig14_operations.png, a lambda sweep per dispatch rule). Every seed is an evaluation seed (uav_crowd_common.seeds;
+another is refused). Each file written gets its MANIFEST.json entry (uav_crowd_common.manifest: commit, command,
+seeds, wall time, sha256) in the results folder --out lies in. --quick is the CI mode (< 1 minute), into
+results-quick/ by default. A folder that already holds results is kept unless --force.
 """
 from __future__ import annotations
 
@@ -21,9 +23,9 @@ from edge_orchestrator.core.incentives import IncentiveParams
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import SUFFIXES, default_scenario, load_scenario, load_scenarios
 
+from uav_crowd_common import manifest
 from uav_crowd_common.cli import add_debug, guarded
-
-from uav_agent.core.evaluation import MAX_TRAIN_SEED
+from uav_crowd_common.seeds import PAPER_SEED, by_role, describe, require_or_exit
 
 from .experiments import CSV_COLUMNS, P_DROP_LEVELS, R_LEVELS, nominal_levels, plan_cells, run_cells, \
     scenario_config, with_stress
@@ -31,14 +33,13 @@ from .families import FAMILIES, FAMILY_METHODS, MODES, family_markdown, run_fami
 from .report import results_md
 from .tables import build_tables, markdown, summary, write_csv
 
-PAPER_SEED = MAX_TRAIN_SEED + 101   # held out: no policy ever trained on these maps
 QUICK = {"seeds": (PAPER_SEED, PAPER_SEED + 1), "episodes": 4, "family_episodes": 2}
 FIG12 = ("centralized_ppo", "proposed")
 FULL = {"seeds": tuple(PAPER_SEED + i for i in range(5)), "episodes": 60, "family_episodes": 20}
-CAMPAIGN_SEED = PAPER_SEED + 200   # held out as well
+CAMPAIGN_SEED = PAPER_SEED + 200   # evaluation seeds as well
 CAMPAIGNS = {"quick": ((CAMPAIGN_SEED,), 2),
              "full": (tuple(CAMPAIGN_SEED + i for i in range(4)), 20)}   # (seeds, episodes K)
-OPERATIONS_SEED = PAPER_SEED + 300   # held out as well
+OPERATIONS_SEED = PAPER_SEED + 300   # evaluation seeds as well
 OPERATIONS = {"quick": ((OPERATIONS_SEED,), 200, (0.5,)),
               "full": (tuple(OPERATIONS_SEED + i for i in range(4)), 1000, (0.1, 0.5, 1.0))}
 
@@ -50,7 +51,7 @@ def parse_args(argv=None):
     p.add_argument("--force", action="store_true", help="replace the results already in --out")
     p.add_argument("--scenario", default=None,
                    help="scenario file or folder (first file used; default: the paper's defaults)")
-    p.add_argument("--seeds", default=None, help=f"comma-separated held-out seeds > {MAX_TRAIN_SEED} "
+    p.add_argument("--seeds", default=None, help=f"comma-separated {describe('evaluation')} "
                    f"(default: {PAPER_SEED}..{PAPER_SEED + 4}; quick the first two)")
     p.add_argument("--episodes", type=int, default=None, help="episodes per seed per row (default 60; quick 4)")
     p.add_argument("--family-episodes", type=int, default=None,
@@ -65,9 +66,8 @@ def parse_args(argv=None):
     try:
         a.seeds = tuple(int(s) for s in a.seeds.split(",")) if a.seeds else preset["seeds"]
     except ValueError:
-        p.error(f"--seeds: comma-separated integers > {MAX_TRAIN_SEED}, got {a.seeds!r}")
-    if not a.seeds or any(s <= MAX_TRAIN_SEED for s in a.seeds):
-        p.error(f"--seeds: need held-out seeds > {MAX_TRAIN_SEED} (lower seeds are training seeds)")
+        p.error(f"--seeds: comma-separated integers, got {a.seeds!r}")
+    a.seeds = tuple(require_or_exit("paper", "evaluation", a.seeds, "--seeds"))
     a.episodes = preset["episodes"] if a.episodes is None else a.episodes
     if a.episodes < 1:
         p.error(f"--episodes: must be >= 1, got {a.episodes}")
@@ -158,7 +158,9 @@ def scenarios_of(arg) -> list:
 def main(argv=None, policies=None) -> int:
     """Run the evaluation; policies: optional {name: Policy} replacing the shipped checkpoints.
     A folder of scenarios writes one result folder per file under --out."""
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parse_args(argv)
+    args.command = manifest.command_line("paper", argv)
     return guarded("paper", lambda: _run(args, policies), args.debug)
 
 
@@ -171,8 +173,17 @@ def _run(args, policies) -> int:
             raise FileExistsError(17, "holds results already; kept (--out another folder, or "
                                   "--force replaces them)", str(out))
     for (name, scenario), out in zip(found, outs):
+        t0, wall0 = time.time(), time.perf_counter()
         evaluate(scenario, out, args, policies)
+        manifest.record(manifest.written_since(out, t0), args.command, seeds_used(args),
+                        time.perf_counter() - wall0, manifest.root_for(args.out))
     return 0
+
+
+def seeds_used(args) -> dict:
+    """Every seed a run flies, by role: the tables', the campaigns' and the operations'."""
+    mode = "quick" if args.quick else "full"
+    return by_role(evaluation=(*args.seeds, *CAMPAIGNS[mode][0], *OPERATIONS[mode][0]))
 
 
 def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:

@@ -21,6 +21,7 @@ from edge_orchestrator.core.ops_metrics import mean_ops
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import default_scenario, load_scenario
+from uav_crowd_common.seeds import OPS_EVAL_SEEDS, require
 
 from .methods import CAMPAIGN_METHODS, CAMPAIGN_PROPOSED, campaign_method
 from .runner import run_specs
@@ -120,9 +121,11 @@ def main(argv=None) -> int:
     p.add_argument("--recharge-rate", type=float, default=None, help="battery share per tick at the depot")
     p.add_argument("--uavs", type=int, default=None, help="UAVs (default: the scenario's)")
     p.add_argument("--rule", action="append", choices=sorted(CAMPAIGN_METHODS), help="dispatch rule (repeat)")
-    p.add_argument("--seeds", type=int, nargs="+", default=[901], help="seeds (default 901)")
+    p.add_argument("--seeds", type=int, nargs="+", default=list(OPS_EVAL_SEEDS[:1]),
+                   help=f"evaluation seeds (default {OPS_EVAL_SEEDS[0]})")
     a = p.parse_args(argv)
     try:
+        require("evaluation", a.seeds, "--seeds")
         sc = load_scenario(a.scenario) if a.scenario else default_scenario().replace(**OPS_DEFAULTS)
         if a.uavs is not None:
             sc = sc.replace(n_uavs=a.uavs)

@@ -1,9 +1,9 @@
 """Held-out evaluation of a greedy policy: Success, ReachSteps, Coll (event/step), EnergyLeft.
 
-Seed ranges (disjoint by construction: rng_for keys every draw by the scenario seed):
-  training   the run's --seed (0 .. 999_999), episode indices 0 .. pool_size-1 (drawn lazily)
-  validation VAL_SEED  (early stopping / training-speed checks), episodes 0 .. n-1
-  test       EVAL_SEED (evaluate CLI, policy_quality benchmark), episodes 0 .. n-1
+Seeds by role (uav_crowd_common.seeds, disjoint: rng_for keys every draw by the scenario seed):
+  training   the run's --seed (0 .. MAX_TRAIN_SEED), episode indices 0 .. pool_size-1 (drawn lazily)
+  tuning     VAL_SEED (early stopping / training-speed checks), episodes 0 .. n-1
+  evaluation EVAL_SEED (evaluate CLI, policy_quality benchmark), episodes 0 .. n-1
 Per UAV episode (the policy alone, goal = the disaster region, or the planner's waypoint
 a few cells ahead when guidance is on):
   success      reached the region before T_max (and before its energy ran out)
@@ -30,10 +30,8 @@ from uav_agent.core.mission import STALL, UavMission
 from uav_agent.core.policy import fit_spec
 from uav_agent.core.takeoff import TakeoffRule
 from uav_crowd_common.seeding import rng_for
+from uav_crowd_common.seeds import EVAL_SEED, MAX_TRAIN_SEED, VALIDATION_SEED as VAL_SEED, require
 
-VAL_SEED = 1_000_001
-EVAL_SEED = 1_000_003
-MAX_TRAIN_SEED = 999_999
 METRICS = ("success", "reach_steps", "reach_ratio", "coll", "energy_left")
 
 
@@ -215,8 +213,7 @@ def evaluate_policy(policy, config: ScenarioConfig | None = None, n_maps: int = 
     """
     if specs is None:
         cfg = (config or ScenarioConfig(n_uavs=1)).replace(action_set=policy.action_set)
-        if seed <= MAX_TRAIN_SEED:
-            raise ValueError(f"seed: held-out seeds must be > {MAX_TRAIN_SEED} (training range)")
+        require(("tuning", "evaluation"), [seed], "seed")
         specs = held_out_specs(cfg, n_maps, seed)
     groups = {}
     for s in specs:  # one BatchWorld per (G, N, action set, t_max)

@@ -12,9 +12,9 @@ import torch
 from sim_world.core.config import ScenarioConfig
 from sim_world.core.observation import ObservationSpec
 from sim_world.core.scenario import FixedMap
+from uav_crowd_common.seeds import require
 
 from .dqn import DQNConfig, train_dqn
-from .evaluation import MAX_TRAIN_SEED
 from .ppo import PPOConfig, train_ppo
 
 # steps that reach the quality targets with margin in well under a minute on 2 cores
@@ -39,8 +39,7 @@ def training_source(action_set: int, grid: int = 16, density: float = 0.15, n_ua
 def train(algo: str, source, steps: int | None = None, seed: int = 0, callback=None, stop=None,
           **overrides):
     """Train PPO or DQN on source; returns (network, history, meta for the checkpoint JSON)."""
-    if not 0 <= seed <= MAX_TRAIN_SEED:
-        raise ValueError(f"seed: must be in [0, {MAX_TRAIN_SEED}] (higher seeds are held out)")
+    require("training", [seed], "seed")
     steps = steps or DEFAULT_STEPS.get(algo, 0)
     if algo == "ppo":
         cfg = PPOConfig(total_steps=steps, seed=seed, **overrides)
