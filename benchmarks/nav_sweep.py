@@ -6,8 +6,8 @@ Here each is varied alone around the chosen values, the others held, with ppo8_l
 the GA_ACO planner's routes (the proposed stack), N UAVs from the depot, on tuning maps only
 (--tune-seed; the evaluation maps stay unseen). Per value: Success, conflicts per UAV-step and
 ReachTicks pooled over the families. The best value of each constant: the highest Success
-among the values that keep conflicts within policy_quality's target (<= 0.01 per UAV-step,
-what the take-off rule is for), then the fewest conflicts, then the fewest ticks; the chosen
+among the values that meet policy_quality's conflict target (<= 0.01 per UAV-step on random
+maps, what the take-off rule is for), then the fewest conflicts, then the fewest ticks; the chosen
 value is set beside it with a paired permutation test of Success over maps (same maps, same
 random numbers): chosen_wins (the chosen value is the best) and chosen_within_noise (the
 best is not better at p < 0.05).
@@ -31,7 +31,7 @@ from uav_crowd_eval.stats import paired_permutation_test
 GRID = {"lookahead": (1, 2, 3, 4), "stall": (0, 5, 10, 20), "takeoff_gap": (0, 1, 2, 3),
         "takeoff_clearance": (0, 1, 2)}
 GUIDE = "GA_ACO"
-CONFLICT_CAP = TARGETS["conflicts_per_step.local.random.rl_ga_aco"][1]
+CAPPED_FAMILY, CONFLICT_CAP = "random", TARGETS["conflicts_per_step.local.random.rl_ga_aco"][1]
 
 
 def _fly(cfg: dict, specs: dict, a) -> dict:
@@ -44,12 +44,13 @@ def _fly(cfg: dict, specs: dict, a) -> dict:
             "conflicts_per_step": float(np.mean([c["conflicts_per_step"] for c in cells])),
             "reach_ticks": float(np.mean(ticks)) if ticks else None,
             "per_map_success": np.concatenate([c["per_map_success"] for c in cells]),
-            **{f"success.{f}": round(c["success"], 4) for f, c in zip(specs, cells)}}
+            **{f"success.{f}": round(c["success"], 4) for f, c in zip(specs, cells)},
+            **{f"conflicts.{f}": round(c["conflicts_per_step"], 5) for f, c in zip(specs, cells)}}
 
 
 def _rank(r: dict) -> tuple:
-    return (r["conflicts_per_step"] > CONFLICT_CAP, -round(r["success"], 6), round(r["conflicts_per_step"], 6),
-            r["reach_ticks"] or np.inf)
+    capped = r.get(f"conflicts.{CAPPED_FAMILY}", r["conflicts_per_step"])
+    return (capped > CONFLICT_CAP, -round(r["success"], 6), round(r["conflicts_per_step"], 6), r["reach_ticks"] or np.inf)
 
 
 def sweep(specs: dict, chosen: dict, a) -> int:
@@ -60,12 +61,12 @@ def sweep(specs: dict, chosen: dict, a) -> int:
         seen[key] = _fly(dict(key), specs, a)
     n_maps = len(next(iter(specs.values())))
     print(f"navigation sweep on tuning maps (seed {a.tune_seed}): {n_maps} maps per family "
-          f"({', '.join(specs)}), N = {a.n_uavs}, ppo8_local + {GUIDE}, conflicts cap {CONFLICT_CAP}; chosen: "
+          f"({', '.join(specs)}), N = {a.n_uavs}, ppo8_local + {GUIDE}, conflicts cap {CONFLICT_CAP} on {CAPPED_FAMILY} maps; chosen: "
           + ", ".join(f"{k} {v}" for k, v in chosen.items()))
     rows, best, wins, close = [], {}, {}, {}
     for k, values in GRID.items():
         print(f"\n{k}:\n  {'value':>6s}  Success  conflicts/UAV-step  ReachTicks  "
-              + "  ".join(f"Success.{f}" for f in specs))
+              + "  ".join(f"Success.{f}" for f in specs) + "  " + "  ".join(f"conflicts.{f}" for f in specs))
         here = []
         for v in values:
             r = seen[tuple(sorted({**chosen, k: v}.items()))]
@@ -73,8 +74,9 @@ def sweep(specs: dict, chosen: dict, a) -> int:
             here.append((row, r["per_map_success"]))
             ticks = "-" if r["reach_ticks"] is None else f"{r['reach_ticks']:.1f}"
             mark = "  (chosen)" if v == chosen[k] else ""
-            print(f"  {v!s:>6}  {r['success']:.4f}   {r['conflicts_per_step']:.5f}            {ticks:>6}      "
-                  + "  ".join(f"{r[f'success.{f}']:.4f}" for f in specs) + mark)
+            print(f"  {v!s:>6}  {r['success']:.4f}   {r['conflicts_per_step']:.5f}            {ticks:>6}  "
+                  + "  ".join(f"{r[f'success.{f}']:>{8 + len(f)}.4f}" for f in specs) + "  "
+                  + "  ".join(f"{r[f'conflicts.{f}']:>{10 + len(f)}.5f}" for f in specs) + mark)
         rows += [row for row, _ in here]
         top, top_maps = min(here, key=lambda x: _rank(x[0]))
         own, own_maps = next(x for x in here if x[0]["value"] == chosen[k])
@@ -86,7 +88,7 @@ def sweep(specs: dict, chosen: dict, a) -> int:
         print(f"  best {top['value']} (Success {top['success']:.4f}, conflicts {top['conflicts_per_step']:.5f}); "
               f"chosen {chosen[k]} {own['success']:.4f}; paired p = {p:.4f}: chosen {verdict}")
     print(json.dumps({"sweep": "navigation", "guide": GUIDE, "maps": n_maps, "families": list(specs),
-                      "chosen": chosen, "conflict_cap": CONFLICT_CAP, "rows": rows, "best": best,
+                      "chosen": chosen, "conflict_cap": {CAPPED_FAMILY: CONFLICT_CAP}, "rows": rows, "best": best,
                       "chosen_wins": wins, "chosen_within_noise": close,
                       "seeds": by_role(tuning=[a.tune_seed])}))
     return 0

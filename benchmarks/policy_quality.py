@@ -37,7 +37,7 @@ take-off gap and clearance, one at a time around the chosen values).
                                       [--modes local bfs_oracle] [--lookahead 2] [--quick]
                                       [--takeoff-gap 2] [--takeoff-clearance 1] [--stall 10]
                                       [--seed EVALUATION] [--tune-seed TUNING] [--out FILE]
-  python benchmarks/policy_quality.py --sweep --maps 30 --out docs/results/nav_sweep.txt
+  python benchmarks/policy_quality.py --sweep --maps 100 --out docs/results/nav_sweep.txt
 """
 from __future__ import annotations
 

@@ -58,6 +58,7 @@ def run(out, body, argv=None) -> int:
     path = pathlib.Path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.part")
+    head = manifest.commit(manifest.root_for(path.parent))   # the code that runs, not what is there after
     t0 = time.perf_counter()
     try:
         with open(tmp, "w") as fh, contextlib.redirect_stdout(_Tee(sys.stdout, fh)):
@@ -70,6 +71,6 @@ def run(out, body, argv=None) -> int:
         tmp.unlink(missing_ok=True)
     argv = sys.argv[1:] if argv is None else argv
     where = manifest.record([path], manifest.command_line("python", [sys.argv[0], *argv]), seeds,
-                            time.perf_counter() - t0)
+                            time.perf_counter() - t0, head=head)
     print(f"{path.name}: recorded in {where.parent.name}/{where.name}", file=sys.stderr)
     return 0

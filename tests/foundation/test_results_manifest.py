@@ -92,9 +92,9 @@ def test_commit_marks_a_dirty_tree_but_not_its_own_results(tmp_path):
     subprocess.run(git + ["commit", "-qm", "c"], check=True)
     head = subprocess.run(git + ["rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
     (tmp_path / "results" / "r.txt").write_text("2.0\n")
-    assert manifest.commit(tmp_path / "results") == head
+    assert manifest.commit(tmp_path / "results", tmp_path) == head
     (tmp_path / "code.py").write_text("x = 2\n")
-    assert manifest.commit(tmp_path / "results") == head + "+dirty"
+    assert manifest.commit(tmp_path / "results", tmp_path) == head + "+dirty"
 
 
 def test_check_cli_refuses_a_mismatch_with_one_line(folder):

@@ -50,15 +50,17 @@ def root_for(folder) -> pathlib.Path:
     return own
 
 
-def commit(root: pathlib.Path) -> str:
-    """HEAD of the repository holding root, "+dirty" when a tracked file outside root differs."""
+def commit(root, repo=None) -> str:
+    """HEAD of the code's repository (default: the one this module runs from), "+dirty" when
+    a tracked file there differs from it; the results folder root does not count."""
     root = pathlib.Path(root).resolve()
-    repo = _repo_root(root)
+    repo = pathlib.Path(repo).resolve() if repo else _repo_root(pathlib.Path(__file__).resolve().parent)
     if repo is None:
         return "<not a git checkout>"
     git = ["git", "-C", str(repo)]
     head = subprocess.run(git + ["rev-parse", "HEAD"], capture_output=True, text=True, check=True).stdout.strip()
-    spec = ["--", "."] + ([f":(exclude){root.relative_to(repo).as_posix()}"] if root != repo else [])
+    inside = root != repo and root.is_relative_to(repo)
+    spec = ["--", "."] + ([f":(exclude){root.relative_to(repo).as_posix()}"] if inside else [])
     dirty = subprocess.run(git + ["status", "--porcelain", "--untracked-files=no", *spec],
                            capture_output=True, text=True, check=True).stdout.strip()
     return head + ("+dirty" if dirty else "")
@@ -91,8 +93,9 @@ def load(root) -> dict:
     return data["files"]
 
 
-def record(files, command: str, seeds: dict, wall_s: float, root=None) -> pathlib.Path:
-    """Add or replace the entries of `files` in root's MANIFEST.json (root: root_for(files[0]))."""
+def record(files, command: str, seeds: dict, wall_s: float, root=None, head: str | None = None) -> pathlib.Path:
+    """Add or replace the entries of `files` in root's MANIFEST.json (root: root_for(files[0])).
+    head: the commit the run started from (commit(root) taken before it; default: now)."""
     files = [pathlib.Path(f).resolve() for f in files]
     if not files:
         raise ValueError("files: nothing to record")
@@ -105,7 +108,7 @@ def record(files, command: str, seeds: dict, wall_s: float, root=None) -> pathli
             raise ValueError(f"{f.relative_to(root)}: holds a machine path ({leaked[0]}...); "
                              "results name paths relative to the repository")
     entries = load(root)
-    head = commit(root)
+    head = head or commit(root)
     for f in files:
         entries[f.relative_to(root).as_posix()] = {"commit": head, "command": command, "seeds": seeds,
                                                    "wall_s": round(float(wall_s), 1), "sha256": sha256(f)}

@@ -172,11 +172,13 @@ def _run(args, policies) -> int:
         if (out / "RESULTS.md").exists() and not args.force:
             raise FileExistsError(17, "holds results already; kept (--out another folder, or "
                                   "--force replaces them)", str(out))
+    root = manifest.root_for(args.out)
+    head = manifest.commit(root)   # the code that runs, not what is there after
     for (name, scenario), out in zip(found, outs):
         t0, wall0 = time.time(), time.perf_counter()
         evaluate(scenario, out, args, policies)
         manifest.record(manifest.written_since(out, t0), args.command, seeds_used(args),
-                        time.perf_counter() - wall0, manifest.root_for(args.out))
+                        time.perf_counter() - wall0, root, head)
     return 0
 
 
