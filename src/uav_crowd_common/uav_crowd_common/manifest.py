@@ -152,7 +152,9 @@ def check(root) -> dict:
     found = problems(root)
     if found:
         more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
-        raise ValueError(f"{pathlib.Path(root).name}/{found[0]}{more}")
+        here = pathlib.Path(root).resolve()
+        shown = here.relative_to(pathlib.Path.cwd()) if here.is_relative_to(pathlib.Path.cwd()) else here.name
+        raise ValueError(f"{shown.as_posix() if isinstance(shown, pathlib.Path) else shown}/{found[0]}{more}")
     return load(root)
 
 
