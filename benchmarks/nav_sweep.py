@@ -5,12 +5,12 @@ and clearance (takeoff.TakeoffRule) were first chosen on the maps they were then
 Here each is varied alone around the chosen values, the others held, with ppo8_local flying
 the GA_ACO planner's routes (the proposed stack), N UAVs from the depot, on tuning maps only
 (--tune-seed; the evaluation maps stay unseen). Per value: Success, conflicts per UAV-step and
-ReachTicks pooled over the families. The best value of each constant: the highest Success
-among the values that meet policy_quality's conflict target (<= 0.01 per UAV-step on random
-maps, what the take-off rule is for), then the fewest conflicts, then the fewest ticks; the chosen
-value is set beside it with a paired permutation test of Success over maps (same maps, same
-random numbers): chosen_wins (the chosen value is the best) and chosen_within_noise (the
-best is not better at p < 0.05).
+ReachTicks pooled over the families, and the paired permutation test over maps (same maps,
+same random numbers) of its Success against the value with the highest Success. The best
+value of each constant, by a rule fixed before the run: among the values whose Success is
+not below the highest at p < 0.05, the fewest conflicts, then the fewest ReachTicks.
+chosen_wins: the chosen value is the best; chosen_within_noise: its Success is not below the
+best's at p < 0.05 (where it loses, it loses on conflicts or ticks).
 Last line: JSON {"sweep": "navigation", "chosen", "rows", "best", "chosen_wins",
 "chosen_within_noise", "seeds"}.
 """
@@ -22,7 +22,7 @@ import sys
 import numpy as np
 from tqdm import tqdm
 
-from policy_quality import TARGETS, cell, policy_for
+from policy_quality import cell, policy_for
 from uav_agent.core.evaluation import run_episodes
 from uav_agent.core.takeoff import TakeoffRule
 from uav_crowd_common.seeds import by_role
@@ -31,7 +31,6 @@ from uav_crowd_eval.stats import paired_permutation_test
 GRID = {"lookahead": (1, 2, 3, 4), "stall": (0, 5, 10, 20), "takeoff_gap": (0, 1, 2, 3),
         "takeoff_clearance": (0, 1, 2)}
 GUIDE = "GA_ACO"
-CAPPED_FAMILY, CONFLICT_CAP = "random", TARGETS["conflicts_per_step.local.random.rl_ga_aco"][1]
 
 
 def _fly(cfg: dict, specs: dict, a) -> dict:
@@ -48,9 +47,17 @@ def _fly(cfg: dict, specs: dict, a) -> dict:
             **{f"conflicts.{f}": round(c["conflicts_per_step"], 5) for f, c in zip(specs, cells)}}
 
 
-def _rank(r: dict) -> tuple:
-    capped = r.get(f"conflicts.{CAPPED_FAMILY}", r["conflicts_per_step"])
-    return (capped > CONFLICT_CAP, -round(r["success"], 6), round(r["conflicts_per_step"], 6), r["reach_ticks"] or np.inf)
+P_NOISE = 0.05
+
+
+def _pick(here: list) -> tuple:
+    """(best row, per-value p vs the top Success): the fewest conflicts, then ticks, among the
+    values whose Success is not below the top's at p < P_NOISE."""
+    top_row, top_maps = max(here, key=lambda x: (round(x[0]["success"], 6), -x[0]["conflicts_per_step"]))
+    p_top = [1.0 if row is top_row else paired_permutation_test(maps, top_maps) for row, maps in here]
+    tied = [row for (row, _), p in zip(here, p_top) if p >= P_NOISE]
+    best = min(tied, key=lambda r: (round(r["conflicts_per_step"], 6), r["reach_ticks"] or np.inf))
+    return best, p_top
 
 
 def sweep(specs: dict, chosen: dict, a) -> int:
@@ -61,34 +68,42 @@ def sweep(specs: dict, chosen: dict, a) -> int:
         seen[key] = _fly(dict(key), specs, a)
     n_maps = len(next(iter(specs.values())))
     print(f"navigation sweep on tuning maps (seed {a.tune_seed}): {n_maps} maps per family "
-          f"({', '.join(specs)}), N = {a.n_uavs}, ppo8_local + {GUIDE}, conflicts cap {CONFLICT_CAP} on {CAPPED_FAMILY} maps; chosen: "
+          f"({', '.join(specs)}), N = {a.n_uavs}, ppo8_local + {GUIDE}; chosen: "
           + ", ".join(f"{k} {v}" for k, v in chosen.items()))
     rows, best, wins, close = [], {}, {}, {}
     for k, values in GRID.items():
-        print(f"\n{k}:\n  {'value':>6s}  Success  conflicts/UAV-step  ReachTicks  "
-              + "  ".join(f"Success.{f}" for f in specs) + "  " + "  ".join(f"conflicts.{f}" for f in specs))
         here = []
         for v in values:
             r = seen[tuple(sorted({**chosen, k: v}.items()))]
-            row = {"constant": k, "value": v, **{x: y for x, y in r.items() if x != "per_map_success"}}
-            here.append((row, r["per_map_success"]))
-            ticks = "-" if r["reach_ticks"] is None else f"{r['reach_ticks']:.1f}"
-            mark = "  (chosen)" if v == chosen[k] else ""
-            print(f"  {v!s:>6}  {r['success']:.4f}   {r['conflicts_per_step']:.5f}            {ticks:>6}  "
-                  + "  ".join(f"{r[f'success.{f}']:>{8 + len(f)}.4f}" for f in specs) + "  "
-                  + "  ".join(f"{r[f'conflicts.{f}']:>{10 + len(f)}.5f}" for f in specs) + mark)
+            here.append(({"constant": k, "value": v, **{x: y for x, y in r.items() if x != "per_map_success"}},
+                         r["per_map_success"]))
+        pick, p_top = _pick(here)
+        print(f"\n{k}:\n  {'value':>6s}  Success  p vs top  conflicts/UAV-step  ReachTicks  "
+              + "  ".join(f"Success.{f}" for f in specs) + "  " + "  ".join(f"conflicts.{f}" for f in specs))
+        for (row, _), p in zip(here, p_top):
+            row["p_success_vs_top"] = round(p, 4)
+            ticks = "-" if row["reach_ticks"] is None else f"{row['reach_ticks']:.1f}"
+            mark = ("  (chosen)" if row["value"] == chosen[k] else "") + ("  (best)" if row is pick else "")
+            print(f"  {row['value']!s:>6}  {row['success']:.4f}  {p:8.4f}  {row['conflicts_per_step']:.5f}"
+                  f"            {ticks:>6}  "
+                  + "  ".join(f"{row[f'success.{f}']:>{8 + len(f)}.4f}" for f in specs) + "  "
+                  + "  ".join(f"{row[f'conflicts.{f}']:>{10 + len(f)}.5f}" for f in specs) + mark)
         rows += [row for row, _ in here]
-        top, top_maps = min(here, key=lambda x: _rank(x[0]))
-        own, own_maps = next(x for x in here if x[0]["value"] == chosen[k])
-        p = paired_permutation_test(top_maps, own_maps) if top is not own else 1.0
-        best[k] = {"value": top["value"], "success": round(top["success"], 4),
-                   "chosen_success": round(own["success"], 4), "p_best_vs_chosen": round(p, 4)}
-        wins[k], close[k] = top["value"] == chosen[k], top["value"] == chosen[k] or p >= 0.05
-        verdict = "wins" if wins[k] else ("within noise (p >= 0.05)" if close[k] else "loses (p < 0.05)")
-        print(f"  best {top['value']} (Success {top['success']:.4f}, conflicts {top['conflicts_per_step']:.5f}); "
-              f"chosen {chosen[k]} {own['success']:.4f}; paired p = {p:.4f}: chosen {verdict}")
+        (own, own_maps), = [x for x in here if x[0]["value"] == chosen[k]]
+        best_maps = next(maps for row, maps in here if row is pick)
+        p = 1.0 if pick is own else paired_permutation_test(best_maps, own_maps)
+        best[k] = {"value": pick["value"], "success": round(pick["success"], 4),
+                   "conflicts_per_step": round(pick["conflicts_per_step"], 5),
+                   "chosen_success": round(own["success"], 4),
+                   "chosen_conflicts_per_step": round(own["conflicts_per_step"], 5), "p_best_vs_chosen": round(p, 4)}
+        wins[k], close[k] = pick is own, pick is own or own["p_success_vs_top"] >= P_NOISE
+        verdict = "wins" if wins[k] else ("ties on Success, loses on conflicts or ticks" if close[k]
+                                          else f"loses on Success (p vs top {own['p_success_vs_top']:.4f})")
+        print(f"  best {pick['value']} (Success {pick['success']:.4f}, conflicts {pick['conflicts_per_step']:.5f}); "
+              f"chosen {chosen[k]} (Success {own['success']:.4f}, conflicts {own['conflicts_per_step']:.5f}; "
+              f"Success paired p = {p:.4f}): chosen {verdict}")
     print(json.dumps({"sweep": "navigation", "guide": GUIDE, "maps": n_maps, "families": list(specs),
-                      "chosen": chosen, "conflict_cap": {CAPPED_FAMILY: CONFLICT_CAP}, "rows": rows, "best": best,
+                      "chosen": chosen, "p_noise": P_NOISE, "rows": rows, "best": best,
                       "chosen_wins": wins, "chosen_within_noise": close,
                       "seeds": by_role(tuning=[a.tune_seed])}))
     return 0

@@ -39,6 +39,9 @@ class _Tee:
         for s in self.streams:
             s.flush()
 
+    def __getattr__(self, name):   # isatty, encoding, ...: the terminal's
+        return getattr(self.streams[0], name)
+
 
 def last_seeds(text: str) -> dict:
     """The "seeds" field of the last JSON line of text; ValueError when there is none."""

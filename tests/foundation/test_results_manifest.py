@@ -77,9 +77,14 @@ def test_a_file_with_a_machine_path_is_refused(tmp_path):
     assert manifest.machine_paths(tmp_path / "fine.txt") == []
 
 
-def test_root_for_finds_the_folder_holding_the_manifest(folder):
+def test_root_for_finds_the_folder_holding_the_manifest_within_its_repository(folder):
+    subprocess.run(["git", "-C", str(folder), "init", "-q"], check=True)
     (folder / "sub" / "deeper").mkdir()
     assert manifest.root_for(folder / "sub" / "deeper") == folder.resolve()
+    outside = folder.parent / "elsewhere"   # no repository above it: the folder itself
+    outside.mkdir()
+    (folder.parent / manifest.NAME).write_text('{"files": {}}')
+    assert manifest.root_for(outside) == outside.resolve()
 
 
 def test_commit_marks_a_dirty_tree_but_not_its_own_results(tmp_path):

@@ -56,7 +56,7 @@ def test_require_names_the_seed_its_role_and_the_role_asked():
 
 
 def _run(args, cwd) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=120)
+    return subprocess.run([sys.executable, *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=60)
 
 
 def _refused(result, prog: str, *words) -> None:
@@ -65,24 +65,29 @@ def _refused(result, prog: str, *words) -> None:
     assert lines[0].startswith(f"{prog}: error: ") and all(w in lines[0] for w in words), lines[0]
 
 
+# Each command is also kept small, so that a broken check fails fast instead of running a benchmark.
+CAMPAIGN_SMALL = ["--episodes", "2", "--n-uavs", "2", "--ops-duration", "10", "--ops-rates", "0.5", "--figure", ""]
+
+
 @pytest.mark.parametrize("args,prog,words", [
     (["-m", "uav_agent.evaluate_cli", "--seed", "7", "--maps", "1"], "evaluate", ("seed 7 is a training seed",)),
     (["-m", "uav_agent.train_cli", "--seed", "1000500", "--steps", "8"], "train",
      ("seed 1000500 is an evaluation seed", "training seeds (0..999999)")),
-    (["-m", "uav_crowd_eval.cli", "--quick", "--seeds", "1000101,5"], "paper", ("seed 5 is a training seed",)),
-    ([ROOT / "benchmarks" / "campaign_quality.py", "--seeds", "200"], "campaign_quality",
+    (["-m", "uav_crowd_eval.cli", "--quick", "--seeds", "1000101,5", "--episodes", "1", "--family-episodes", "0"],
+     "paper", ("seed 5 is a training seed",)),
+    ([ROOT / "benchmarks" / "campaign_quality.py", "--seeds", "200", *CAMPAIGN_SMALL], "campaign_quality",
      ("--seeds: seed 200 is a training seed", "evaluation seeds")),
-    ([ROOT / "benchmarks" / "campaign_quality.py", "--ops-only", "--ops-seeds", "1000001"], "campaign_quality",
-     ("--ops-seeds: seed 1000001 is a tuning seed",)),
-    ([ROOT / "benchmarks" / "campaign_quality.py", "--sweep", "gate", "--sweep-seeds", "1000200"],
+    ([ROOT / "benchmarks" / "campaign_quality.py", "--ops-only", "--ops-seeds", "1000001", *CAMPAIGN_SMALL],
+     "campaign_quality", ("--ops-seeds: seed 1000001 is a tuning seed",)),
+    ([ROOT / "benchmarks" / "campaign_quality.py", "--sweep", "oracle", "--sweep-seeds", "1000200", *CAMPAIGN_SMALL],
      "campaign_quality", ("--sweep-seeds: seed 1000200 is an evaluation seed", "tuning seeds")),
-    ([ROOT / "benchmarks" / "policy_quality.py", "--seed", "1000003"], "policy_quality",
-     ("--seed: seed 1000003 is a tuning seed",)),
-    ([ROOT / "benchmarks" / "policy_quality.py", "--sweep", "--tune-seed", "1000500"], "policy_quality",
+    ([ROOT / "benchmarks" / "policy_quality.py", "--seed", "1000003", "--maps", "1", "--families", "random",
+      "--modes", "local"], "policy_quality", ("--seed: seed 1000003 is a tuning seed",)),
+    ([ROOT / "benchmarks" / "policy_quality.py", "--sweep", "--tune-seed", "1000500", "--maps", "1"], "policy_quality",
      ("--tune-seed: seed 1000500 is an evaluation seed",)),
-    ([ROOT / "benchmarks" / "planner_quality.py", "--seed", "12345"], "planner_quality",
-     ("seed 12345 is a training seed",)),
-    ([ROOT / "benchmarks" / "paper_speed.py", "--base", "HEAD", "--seeds", "0"], "paper_speed",
+    ([ROOT / "benchmarks" / "planner_quality.py", "--seed", "12345", "--n16", "1", "--n32", "1", "--skip-service"],
+     "planner_quality", ("seed 12345 is a training seed",)),
+    ([ROOT / "benchmarks" / "paper_speed.py", "--base", "no-such-commit", "--seeds", "0"], "paper_speed",
      ("seed 0 is a training seed",)),
 ])
 def test_entry_points_refuse_a_seed_of_another_role(args, prog, words, tmp_path):
@@ -104,4 +109,4 @@ def test_a_benchmark_out_file_records_its_seeds_by_role(tmp_path):
     assert last["seeds"] == {"evaluation": [1000200]} and out.read_text() == r.stdout
     entry = manifest.check(out.parent)["ops.txt"]
     assert entry["seeds"] == last["seeds"] and entry["sha256"] == manifest.sha256(out)
-    assert entry["command"].startswith("python ") and "--ops-only" in entry["command"]
+    assert entry["command"].startswith("python benchmarks/campaign_quality.py --ops-only")

@@ -39,9 +39,11 @@ def _repo_root(start: pathlib.Path) -> pathlib.Path | None:
 
 def root_for(folder) -> pathlib.Path:
     """The results folder that `folder` lies in: the nearest folder from it upward, within
-    its repository, that holds a MANIFEST.json; else `folder` itself."""
+    its repository, that holds a MANIFEST.json; else (or outside a repository) `folder`."""
     own = pathlib.Path(folder).resolve()
     stop = _repo_root(own)
+    if stop is None:   # no walking up into /tmp or a home: a stray manifest there is no one's
+        return own
     for d in (own, *own.parents):
         if (d / NAME).is_file():
             return d
@@ -67,8 +69,9 @@ def commit(root, repo=None) -> str:
 
 
 def command_line(prog: str, argv) -> str:
-    """prog and its arguments, shell-quoted, any path inside the repository made relative to it."""
-    repo = _repo_root(pathlib.Path.cwd().resolve())
+    """prog and its arguments, shell-quoted, any path inside the code's repository made
+    relative to it (a command names no path of the machine it ran on)."""
+    repo = _repo_root(pathlib.Path(__file__).resolve().parent)
 
     def rel(a: str) -> str:
         p = pathlib.Path(a)
