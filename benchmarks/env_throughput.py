@@ -18,8 +18,9 @@ benchmarks/requirements-peers.txt` (--peers-python names another interpreter; PO
 left out, with ratio_vs_pogema null, when none is there). ratio_vs_pogema = ours at
 B = 4096, N = 1 over POGEMA's best N.
 
-Usage: python benchmarks/env_throughput.py [--seconds S] [--radius R] [--peers-python PY]
-(last line: one JSON object)
+Usage: python benchmarks/env_throughput.py [--seconds S] [--radius R] [--peers-python PY] [--out FILE]
+Maps: evaluation seed EVAL_SEED (uav_crowd_common.seeds; MiniGrid and POGEMA their own seed 0).
+(last line: one JSON object, its "seeds" by role)
 """
 from __future__ import annotations
 
@@ -34,12 +35,16 @@ import tracemalloc
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "src" / "sim_world"))
+for _pkg in ("sim_world", "uav_crowd_common"):
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "src" / _pkg))
 from sim_world.core.batch import BatchWorld  # noqa: E402
 from sim_world.core.config import ScenarioConfig  # noqa: E402
 from sim_world.core.observation import LocalObserver  # noqa: E402
 from sim_world.core.reward import step_reward  # noqa: E402
 from sim_world.core.scenario import sample_episodes  # noqa: E402
+from uav_crowd_common.seeds import EVAL_SEED as SEED, by_role  # noqa: E402
+
+from results_out import add_out, run  # noqa: E402
 
 BATCHES = (1, 64, 1024, 4096)
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -48,7 +53,7 @@ POGEMA_AGENTS = (1, 5, 64)
 
 def bench_world(B: int, N: int, seconds: float, n_specs: int = 64, **stress) -> dict:
     cfg = ScenarioConfig(n_uavs=N, energy_budget=1e6, **stress)
-    pool = sample_episodes(cfg, 0, min(n_specs, B))
+    pool = sample_episodes(cfg, SEED, min(n_specs, B))
     specs = [pool[i % len(pool)] for i in range(B)]
     world = BatchWorld(specs)
     rng = np.random.default_rng(0)
@@ -76,7 +81,7 @@ def bench_world(B: int, N: int, seconds: float, n_specs: int = 64, **stress) -> 
 def bench_local(B: int, N: int, seconds: float, radius: int) -> float:
     """Agent-steps/s of step() + LocalObserver + step_reward (resets outside the timing)."""
     cfg = ScenarioConfig(n_uavs=N, energy_budget=1e6)
-    pool = sample_episodes(cfg, 0, min(64, B))
+    pool = sample_episodes(cfg, SEED, min(64, B))
     specs = [pool[i % len(pool)] for i in range(B)]
     world, observe = BatchWorld(specs), LocalObserver(radius)
     rng = np.random.default_rng(0)
@@ -120,13 +125,18 @@ def bench_minigrid(seconds: float) -> tuple[float, str]:
     return n / (time.perf_counter() - t0), minigrid.__version__
 
 
-def main() -> None:
+def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=2.0, help="timed seconds per measurement")
     ap.add_argument("--radius", type=int, default=3, help="local window radius R (both sides)")
     ap.add_argument("--peers-python", type=pathlib.Path, default=ROOT / ".venv-peers" / "bin" / "python",
                     help="interpreter with pogema==1.4.0 (benchmarks/requirements-peers.txt)")
+    add_out(ap)
     args = ap.parse_args()
+    return run(args.out, lambda: _main(args))
+
+
+def _main(args) -> None:
     results = {}
     for N in (1, 5):
         for B in BATCHES:
@@ -151,7 +161,8 @@ def main() -> None:
             pogema[n], pg_version = r["agent_steps_per_s"], r["version"]
             print(f"POGEMA {pg_version} N={n:3d} R={args.radius}: {pogema[n]:14,.0f} agent-steps/s")
     else:
-        print(f"POGEMA left out: no {args.peers_python} (see benchmarks/requirements-peers.txt)")
+        shown = args.peers_python.relative_to(ROOT) if args.peers_python.is_relative_to(ROOT) else args.peers_python.name
+        print(f"POGEMA left out: no {shown} (see benchmarks/requirements-peers.txt)")   # no machine path
     lo1 = {B: round(local[(1, B)]) for B in BATCHES}
     lo5 = {B: round(local[(5, B)]) for B in BATCHES}
     best_pg = max(pogema.values()) if pogema else None
@@ -177,8 +188,9 @@ def main() -> None:
                       "local_target_met": bool(best_pg and lo1[4096] >= 5e6 and ratio_pg >= 40),
                       "peak_rss_bytes": rss,
                       "tracemalloc_peak_step_bytes": {f"N{N}_B{B}": r["tracemalloc_peak_step_bytes"]
-                                                      for (N, B), r in results.items()}}))
+                                                      for (N, B), r in results.items()},
+                      "seeds": by_role(evaluation=[SEED])}))
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

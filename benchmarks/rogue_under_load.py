@@ -5,11 +5,13 @@ CI's did), and prints, per run, whether it passed and how many of the planner's 
 attacked recording refused a route (an episode's map lost to the rogue's forged ones shows here
 even when the metrics table happens to come out equal). Run it on two checkouts in turn to
 compare them.
-Usage: python benchmarks/rogue_under_load.py [--runs 12] [--hogs 2]
+Usage: python benchmarks/rogue_under_load.py [--runs 12] [--hogs 2] [--out FILE]
+Last line: one JSON object (runs, failed, refusing, the test's seed by role).
 """
 from __future__ import annotations
 
 import argparse
+import json
 import multiprocessing
 import os
 import pathlib
@@ -18,7 +20,12 @@ import sys
 import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "src" / "uav_crowd_common"))
 TEST = "tests/system/test_rogue.py"
+TEST_SEED = 5   # the launch seed of TEST's ARGS (a system test's, not a reported map)
+
+from results_out import add_out, run as run_recorded  # noqa: E402
+from uav_crowd_common.seeds import by_role  # noqa: E402
 
 
 def _busy() -> None:
@@ -41,11 +48,16 @@ def refused_routes(recording: pathlib.Path) -> list:
     return out
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=12)
     parser.add_argument("--hogs", type=int, default=2)
+    add_out(parser)
     a = parser.parse_args()
+    return run_recorded(a.out, lambda: _main(a))
+
+
+def _main(a) -> None:
     hogs = [multiprocessing.Process(target=_busy, daemon=True) for _ in range(a.hogs)]
     for h in hogs:
         h.start()
@@ -66,7 +78,9 @@ def main() -> None:
         for h in hogs:
             h.terminate()
     print(f"{a.runs} runs under {a.hogs} busy loops: {failed} failed, {refusing} with a refused route")
+    print(json.dumps({"runs": a.runs, "hogs": a.hogs, "failed": failed, "refusing": refusing,
+                      "seeds": by_role(training=[TEST_SEED])}))
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

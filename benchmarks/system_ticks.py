@@ -35,6 +35,8 @@ Usage: python benchmarks/system_ticks.py [--quick] [--uavs 3,10,50] [--modes pro
        python benchmarks/system_ticks.py --uavs '' --fleets 100,200     # the fleets only
        python benchmarks/system_ticks.py --viz-overhead [--viz-repeats 2]
        python benchmarks/system_ticks.py --security-overhead [--viz-repeats 2]
+       ... --out docs/results/system_ticks.txt   # also into FILE, with its MANIFEST.json entry
+The launches fly evaluation seed EVAL_SEED (uav_crowd_common.seeds); each JSON line names it.
 Last line: one JSON object.
 """
 from __future__ import annotations
@@ -54,6 +56,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 for _pkg in ("sim_world", "uav_crowd_common", "uav_crowd_bringup", "edge_orchestrator"):
     sys.path.insert(0, str(ROOT / "src" / _pkg))
 sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from results_out import add_out, run  # noqa: E402
+from uav_crowd_common.seeds import EVAL_SEED as SEED, by_role  # noqa: E402
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(101 + os.getpid() % 100))
@@ -228,7 +233,7 @@ def run_system(mode: str, n: int, idle_ticks: int, tmp: pathlib.Path, timeout_s:
     scen = scenarios or write_scenarios(tmp / f"scen_{n}", n, idle_ticks)
     bag = tmp / f"{mode}_{n}{tag}.mcap"
     cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", str(n), "--episodes", "2" if busy else "1",
-           "--seed", "0", "--scenario", str(scen), "--record", str(bag),
+           "--seed", str(SEED), "--scenario", str(scen), "--record", str(bag),
            "--domain-id", os.environ["ROS_DOMAIN_ID"], "--stop-timeout", "20",
            # start-up on a loaded 2-core machine: 50 agents importing torch take a while
            "--param", "world:discovery_timeout_s=150.0"]
@@ -321,20 +326,28 @@ def main() -> None:
     parser.add_argument("--viz-repeats", type=int, default=2, help="off/on launch pairs for --viz-overhead")
     parser.add_argument("--security-overhead", action="store_true",
                         help="only the cost of signing and checking (N = 10), --viz-repeats pairs")
+    add_out(parser)
     args = parser.parse_args()
     if args.pong:
         return pong_main()
+    return run(args.out, lambda: _main(args))
+
+
+def _main(args) -> None:
+    seeds = by_role(evaluation=[SEED])
     if args.viz_overhead:
         with tempfile.TemporaryDirectory(prefix="system_ticks_") as tmpdir:
             v = viz_overhead(10, 60, pathlib.Path(tmpdir), args.viz_repeats)
         print_viz(v, 10)
         print(json.dumps({"viz_overhead_ratio_n10": None if v["ratio"] is None else round(v["ratio"], 3),
-                          "viz_busy_tick_median_ms": {k: round(v[k], 2) for k in ("on_ms", "off_ms") if k in v}}))
+                          "viz_busy_tick_median_ms": {k: round(v[k], 2) for k in ("on_ms", "off_ms") if k in v},
+                          "seeds": seeds}))
         return
     if args.security_overhead:
         with tempfile.TemporaryDirectory(prefix="system_ticks_") as tmpdir:
             s = security_overhead(10, 60, pathlib.Path(tmpdir), args.viz_repeats)
-        print(json.dumps({"security_overhead_ratio_n10": None if s["ratio"] is None else round(s["ratio"], 3)}))
+        print(json.dumps({"security_overhead_ratio_n10": None if s["ratio"] is None else round(s["ratio"], 3),
+                          "seeds": seeds}))
         return
     uavs = args.uavs if args.uavs is not None else ("3,10" if args.quick else "3,10,50")
     ns = [int(x) for x in uavs.split(",") if x]   # --uavs '': the fleets only
@@ -429,8 +442,9 @@ def main() -> None:
         "viz_overhead_ratio_n10": None if viz["ratio"] is None else round(viz["ratio"], 3),
         "security_overhead_ratio_n10": None if sec["ratio"] is None else round(sec["ratio"], 3),
         **fleet_figures(fleets, fig("busy", "median_ms").get("processes", {}).get("10"), fan10),
+        "seeds": seeds,
     }))
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

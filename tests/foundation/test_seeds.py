@@ -110,3 +110,11 @@ def test_a_benchmark_out_file_records_its_seeds_by_role(tmp_path):
     entry = manifest.check(out.parent)["ops.txt"]
     assert entry["seeds"] == last["seeds"] and entry["sha256"] == manifest.sha256(out)
     assert entry["command"].startswith("python benchmarks/campaign_quality.py --ops-only")
+
+
+def test_a_benchmark_whose_last_json_line_names_no_seeds_is_not_recorded():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from results_out import last_seeds
+    assert last_seeds('x\n{"seeds": {"tuning": [1000010]}}\n') == {"tuning": [1000010]}
+    with pytest.raises(ValueError, match="records no 'seeds' by role"):
+        last_seeds('{"seeds": {"tuning": [1]}}\n{"figure": 0.9}\n')
