@@ -35,7 +35,7 @@ def test_the_paper_flies_evaluation_seeds_only():
     from uav_crowd_eval import cli
     for preset in (cli.QUICK, cli.FULL):
         require("evaluation", preset["seeds"], "paper")
-    for table in (cli.CAMPAIGNS, cli.OPERATIONS):
+    for table in (cli.CAMPAIGNS, cli.CAMPAIGN_TABLES, cli.OPERATIONS):
         for preset in table.values():
             require("evaluation", preset[0], "paper")
 
