@@ -1,7 +1,7 @@
 """Held-out evaluation of a greedy policy: Success, ReachSteps, Coll (event/step), EnergyLeft.
 
 Seeds by role (uav_crowd_common.seeds, disjoint: rng_for keys every draw by the scenario seed):
-  training   the run's --seed (0 .. MAX_TRAIN_SEED), episode indices 0 .. pool_size-1 (drawn lazily)
+  training   the run's --seed (0 .. seeds.MAX_TRAIN_SEED), episode indices 0 .. pool_size-1 (drawn lazily)
   tuning     VAL_SEED (early stopping / training-speed checks), episodes 0 .. n-1
   evaluation EVAL_SEED (evaluate CLI, policy_quality benchmark), episodes 0 .. n-1
 Per UAV episode (the policy alone, goal = the disaster region, or the planner's waypoint
@@ -30,7 +30,7 @@ from uav_agent.core.mission import STALL, UavMission
 from uav_agent.core.policy import fit_spec
 from uav_agent.core.takeoff import TakeoffRule
 from uav_crowd_common.seeding import rng_for
-from uav_crowd_common.seeds import EVAL_SEED, MAX_TRAIN_SEED, VALIDATION_SEED as VAL_SEED, require
+from uav_crowd_common.seeds import EVAL_SEED, VALIDATION_SEED as VAL_SEED, require
 
 METRICS = ("success", "reach_steps", "reach_ratio", "coll", "energy_left")
 
