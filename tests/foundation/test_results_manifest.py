@@ -114,3 +114,13 @@ def test_check_cli_refuses_a_mismatch_with_one_line(folder):
     assert "sub/b.csv: sha256" in lines[0] and lines[0].count(" sha256 ") == 1 and "on disk" in lines[0]
     entries = json.loads((folder / manifest.NAME).read_text())["files"]
     assert entries["sub/b.csv"]["sha256"] in lines[0]
+
+
+def test_copy_takes_the_entries_along_and_refuses_a_stale_source(folder, tmp_path_factory):
+    dst = tmp_path_factory.mktemp("dst")
+    manifest.copy(folder, dst, ["sub/b.csv"])
+    assert manifest.check(dst) == {"sub/b.csv": manifest.load(folder)["sub/b.csv"]}
+    (folder / "a.txt").write_text("changed\n")
+    with pytest.raises(ValueError, match="a.txt: sha256"):
+        manifest.copy(folder, dst, ["a.txt"])
+    assert manifest.results_files(dst) == ["sub/b.csv"]

@@ -8,6 +8,8 @@ atomically. problems() lists every file without an entry, every hash that differ
 entry whose file is gone, so a result can never outlive the code and command behind it.
 
     python -m uav_crowd_common.manifest check [FOLDER]   # exit 2 with one line on a mismatch
+    python -m uav_crowd_common.manifest copy results docs/results table5.md RESULTS.md ...
+        # files of one results folder into another, with their entries (the source checked first)
 """
 from __future__ import annotations
 
@@ -17,6 +19,7 @@ import os
 import pathlib
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -115,12 +118,36 @@ def record(files, command: str, seeds: dict, wall_s: float, root=None, head: str
     for f in files:
         entries[f.relative_to(root).as_posix()] = {"commit": head, "command": command, "seeds": seeds,
                                                    "wall_s": round(float(wall_s), 1), "sha256": sha256(f)}
+    return _write(root, entries)
+
+
+def _write(root: pathlib.Path, entries: dict) -> pathlib.Path:
+    """root's MANIFEST.json holding entries, replaced atomically (a reader sees old or new)."""
     text = json.dumps({"files": dict(sorted(entries.items()))}, indent=1) + "\n"
     fd, tmp = tempfile.mkstemp(dir=root, prefix=f".{NAME}.")
     with os.fdopen(fd, "w") as fh:
         fh.write(text)
     os.replace(tmp, root / NAME)
     return root / NAME
+
+
+def copy(src, dst, rels) -> pathlib.Path:
+    """Files `rels` (relative paths) of results folder src into dst, each with its entry
+    unchanged (commit, command, seeds, hash); src must match its manifest first."""
+    src, dst = pathlib.Path(src), pathlib.Path(dst)
+    entries = check(src)
+    if not rels:
+        raise ValueError("files: name the files to copy")
+    for rel in rels:
+        if rel not in entries:
+            raise ValueError(f"{rel}: not in {src.name}/{NAME}")
+    dst.mkdir(parents=True, exist_ok=True)
+    mine = load(dst)
+    for rel in rels:
+        (dst / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src / rel, dst / rel)
+        mine[rel] = entries[rel]
+    return _write(dst.resolve(), mine)
 
 
 def results_files(root) -> list:
@@ -165,12 +192,21 @@ def main(argv=None) -> int:
     import argparse
     from .cli import add_debug, guarded
     p = argparse.ArgumentParser(prog="manifest", description=__doc__.split("\n")[0])
-    p.add_argument("action", choices=("check",))
-    p.add_argument("folder", nargs="?", default="docs/results")
     add_debug(p)
+    sub = p.add_subparsers(dest="action", required=True)
+    sub.add_parser("check", help="exit 2 when FOLDER's files and manifest differ").add_argument(
+        "folder", nargs="?", default="docs/results")
+    cp = sub.add_parser("copy", help="copy results files with their entries")
+    cp.add_argument("src")
+    cp.add_argument("dst")
+    cp.add_argument("files", nargs="+")
     a = p.parse_args(argv)
 
     def body() -> int:
+        if a.action == "copy":
+            copy(a.src, a.dst, a.files)
+            print(f"{a.dst}: {len(a.files)} files copied from {a.src} with their entries")
+            return 0
         n = len(check(a.folder))
         print(f"{a.folder}: {n} files match {NAME}")
         return 0
