@@ -10,13 +10,15 @@ from typing import Optional
 
 Cell = tuple[int, int]
 # lookahead L per observation mode: 3 cells ahead is often across a wall for a policy that
-# sees only its window (benchmarks/policy_quality.py's sweep on mazes: L = 1 0.807, 2 0.967,
-# 3 0.897); bfs_oracle policies read the BFS progress to any waypoint and keep 3
+# sees only its window. Chosen on tuning maps (`python benchmarks/policy_quality.py --sweep`,
+# docs/results/nav_sweep.txt, seed 1000010, random + maze): L = 1 0.891, 2 0.981, 3 0.941,
+# 4 0.903 (2 beats each, paired p = 0.0005); bfs_oracle policies read the BFS progress to any
+# waypoint and keep 3
 LOOKAHEAD = {"bfs_oracle": 3, "local": 2}
 # after this many ticks without reaching a further route cell the local goal is the route's
 # next cell (L = 1) until the UAV gains ground: a UAV stuck in a dead end beside its route
-# that it cannot see out of (its own trace, no map oracle; policy_quality on mazes, local
-# rl_astar with the take-off rule: 0.923 without it, 0.967 with it)
+# that it cannot see out of (its own trace, no map oracle). The same sweep: m = 0 0.945
+# (p = 0.0005 against m = 10's 0.981), m = 5 0.975, m = 20 0.978 (both within noise of 10)
 STALL = 10
 
 

@@ -9,6 +9,10 @@ the air: it neither acts nor counts in a conflict) until
                what its local window shows (the other-UAVs-in-the-air channel).
 Once in the air it stays in the air. One rule for every driver: AgentEpisode (the runner and
 the agent node) and the evaluator (uav_agent.core.evaluation.run_episodes).
+Defaults gap 2, clearance 1, checked on tuning maps (docs/results/nav_sweep.txt): Success 0.981
+there, and every other value within noise of the best (gap 0 below it, paired p = 0.013); the
+sweep's tie-break on conflicts would take gap 3 / clearance 2 (0.019 / 0.024 conflicts per
+UAV-step against 0.042), kept for issue 25, where conflicts become holds or losses.
 """
 from __future__ import annotations
 
