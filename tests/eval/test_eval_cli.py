@@ -5,6 +5,7 @@ import json
 from edge_orchestrator.core.metrics import CSV_FIELDS
 from uav_crowd_eval.causes import CAUSE_FIELDS
 from uav_crowd_eval.campaign_table import CAMPAIGN_R
+from uav_crowd_common import manifest
 from uav_crowd_eval.cli import main
 from uav_crowd_eval.methods import CAMPAIGN_RULES
 from uav_crowd_eval.operations import OPS_RULES
@@ -21,7 +22,12 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(ARGS + ["--out", str(a)], policies=DOUBLES) == 0
     summary = json.loads((a / "summary.json").read_text())
-    assert set(summary) == set(TABLES) | {"tests", "differences"}
+    assert set(summary) == set(TABLES) | {"tests", "differences", "seeds"}
+    assert summary["seeds"] == {"evaluation": [1000101, 1000300, 1000400]}   # tables, campaigns, operations
+    entries = manifest.check(a)   # every file it wrote, recorded with its seeds and hash
+    assert set(entries) == set(manifest.results_files(a)) >= {"summary.json", "RESULTS.md", "episodes/nominal.csv"}
+    assert {e["seeds"]["evaluation"][0] for e in entries.values()} == {1000101}
+    assert entries["RESULTS.md"]["command"].startswith("paper --quick --seeds 1000101")
     for t in TABLES:   # every table says how its rows were compared
         assert summary["tests"][t] == {"kind": "paired", "unit": "(seed, episode)", "correction": "holm",
                                        "test": "paired sign-flip permutation test",
@@ -111,7 +117,7 @@ def test_training_seeds_are_refused(capsys):
     import pytest
     with pytest.raises(SystemExit):
         main(["--quick", "--seeds", "0,1000101"])
-    assert "held-out seeds > 999999" in capsys.readouterr().err
+    assert "--seeds: seed 0 is a training seed; this run takes evaluation seeds" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["--quick", "--campaign", "1"])
     assert "--campaign: a campaign needs K >= 2" in capsys.readouterr().err
