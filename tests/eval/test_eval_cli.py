@@ -22,7 +22,11 @@ def test_quick_cli_writes_every_artefact_and_repeats(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(ARGS + ["--out", str(a)], policies=DOUBLES) == 0
     summary = json.loads((a / "summary.json").read_text())
-    assert set(summary) == set(TABLES) | {"tests", "differences", "seeds"}
+    assert set(summary) == set(TABLES) | {"tests", "differences", "seeds", "default_obs_mode", "p"}
+    assert summary["default_obs_mode"] == "local"
+    assert set(summary["p"]) == {f"{t}.proposed_vs_{b}" for t in ("table6_campaign", "table8_campaign")
+                                 for b in ("centralized_ppo", "centralized_dqn")}
+    assert "FirstAttempt" in summary["p"]["table6_campaign.proposed_vs_centralized_ppo"]
     assert summary["seeds"] == {"evaluation": [1000101, 1000300, 1000400]}   # tables, campaigns, operations
     entries = manifest.check(a)   # every file it wrote, recorded with its seeds and hash
     assert set(entries) == set(manifest.results_files(a)) >= {"summary.json", "RESULTS.md", "episodes/nominal.csv"}

@@ -20,6 +20,7 @@ import sys
 import time
 
 from edge_orchestrator.core.incentives import IncentiveParams
+from sim_world.core.observation import DEFAULT_MODE
 from sim_world.core.scenario import sample_episode
 from sim_world.core.scenario_io import SUFFIXES, default_scenario, load_scenario, load_scenarios
 
@@ -31,6 +32,7 @@ from .experiments import CSV_COLUMNS, P_DROP_LEVELS, R_LEVELS, nominal_levels, p
     scenario_config, with_stress
 from .families import FAMILIES, FAMILY_METHODS, NAVIGATORS, family_markdown, run_family_ablation, write_family_csv
 from .report import measured_notes, results_md
+from .methods import BASELINES
 from .tables import build_tables, markdown, summary, table_layouts, write_csv
 
 QUICK = {"seeds": (PAPER_SEED, PAPER_SEED + 1), "episodes": 4, "family_episodes": 2}
@@ -179,6 +181,20 @@ def _run(args, policies) -> int:
     return 0
 
 
+def campaign_p(tables: dict, r: float = 0.4) -> dict:
+    """summary.json's `p`: per campaign table (Tables 6 and 8 as campaigns) and metric, the
+    Holm-adjusted paired p of proposed against each centralized baseline at r."""
+    out = {}
+    for table in ("table6_campaign", "table8_campaign"):
+        rows = {row.key: row for row in tables.get(table, ())}
+        for base in BASELINES:
+            row = rows.get(f"{base}@r={r}")
+            if row is not None:
+                out[f"{table}.proposed_vs_{base}"] = {m: c["p_holm"] for m, c in row.cmp.items()
+                                                      if c and "p_holm" in c}
+    return out
+
+
 def seeds_used(args) -> dict:
     """Every seed a run flies, by role: the tables', the campaigns' and the operations'."""
     mode = "quick" if args.quick else "full"
@@ -237,7 +253,9 @@ def evaluate(scenario, out: pathlib.Path, args, policies=None) -> None:
     o_base = scenario_config(scenario).replace(**OPS_DEFAULTS)
     write_operations(out, operations_rows(o_base, o_seeds, o_ticks, o_rates, policies=policies),
                      o_seeds, o_ticks, o_base)
-    (out / "summary.json").write_text(json.dumps({**summary(tables), "seeds": seeds_used(args)}, indent=1) + "\n")
+    (out / "summary.json").write_text(json.dumps({**summary(tables), "seeds": seeds_used(args),
+                                                  "default_obs_mode": DEFAULT_MODE,
+                                                  "p": campaign_p(tables)}, indent=1) + "\n")
     wall = time.perf_counter() - t0
     report = results_md(tables, scenario_config(scenario), args.seeds, args.episodes, wall,
                         _notes(scenario, args.seeds, args.episodes, tables))
