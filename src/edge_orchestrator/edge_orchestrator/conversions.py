@@ -5,7 +5,8 @@ Signing (both sides import this module, so there is one definition):
                 spaces) of every field the orchestrator reads or logs: uav_id, episode, tick,
                 cell, energy, payload (kg), available (state == STATE_IDLE), state, task_id
                 (omitted when empty) for a status; uav_id, episode, tick, task_id, success,
-                collision, dropout, steps, energy_used, distance for an outcome.
+                collision, dropout, steps, energy_used, distance (and handback when set) for an
+                outcome.
                 Not signed: stamp (transport time), a status's rep (an echo of the
                 orchestrator's own value), seq and signature themselves.
     signature = edge_orchestrator.core.credentials.sign_message(key, uav_id, seq, payload)
@@ -19,11 +20,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from uav_crowd_msgs.msg import (AssignmentArray, Cell, EpisodeMetrics as EpisodeMetricsMsg,
-                                PaymentArray, PaymentRecord, Task as TaskMsg, TaskArray,
+                                GridMap as GridMapMsg, PaymentArray, PaymentRecord, Task as TaskMsg, TaskArray,
                                 TaskAssignment, TaskOutcome, UavStatus)
 
 from edge_orchestrator.core import messages
+from edge_orchestrator.core.energy import EnergyRule
 from edge_orchestrator.core.messages import Participant, SignedEnvelope, encode_payload
 from edge_orchestrator.core.metrics import EpisodeMetrics
 from edge_orchestrator.core.registry import OwnerKind, UavProfile
@@ -52,7 +55,7 @@ def outcome_body(msg: TaskOutcome) -> dict:
     return messages.outcome_body(uav_id=msg.uav_id, episode=msg.episode, tick=msg.tick,
                                  task_id=msg.task_id, success=msg.success, collision=msg.collision,
                                  dropout=msg.dropout, steps=msg.steps, energy_used=msg.energy_used,
-                                 distance=msg.distance)
+                                 distance=msg.distance, handback=msg.handback)
 
 
 def status_msg(env: SignedEnvelope, body: dict, rep: float, stamp) -> UavStatus:
@@ -68,7 +71,7 @@ def outcome_msg(env: SignedEnvelope, body: dict, stamp) -> TaskOutcome:
     return TaskOutcome(stamp=stamp, seq=env.seq, signature=env.signature,
                        **{k: body[k] for k in ("uav_id", "episode", "tick", "task_id", "success",
                                                "collision", "dropout", "steps", "energy_used",
-                                               "distance")})
+                                               "distance")}, handback=bool(body.get("handback", False)))
 
 
 def status_payload(msg: UavStatus) -> bytes:
@@ -181,3 +184,25 @@ def metrics_from_msg(msg: EpisodeMetricsMsg) -> EpisodeMetrics:
                           coll_per_step=msg.coll_per_step, reach_steps=msg.reach_steps,
                           energy_left=msg.energy_left, v_task=msg.v_task, c_col=msg.c_col,
                           rejections=int(msg.rejected_inputs))
+
+
+def energy_rule_from_map(msg: GridMapMsg):
+    """The Eq. (13) energy rule a /world/map carries in operations mode (its blocked cells,
+    recharge points and reserve; edge_orchestrator.core.energy), else None. ValueError names
+    a field off the grid or out of range."""
+    if not msg.recharge_points:
+        return None
+    g = int(msg.size)
+    blocked = np.zeros((g, g), dtype=bool)
+    hard = msg.restricted_mode == GridMapMsg.ZONE_HARD
+    for name in ("obstacles", "restricted", "recharge_points"):
+        for c in getattr(msg, name):
+            if not (0 <= c.x < g and 0 <= c.y < g):
+                raise ValueError(f"GridMap.{name}: cell ({c.x}, {c.y}) is off the {g}x{g} grid")
+            if name == "obstacles" or (name == "restricted" and hard):
+                blocked[c.x, c.y] = True
+    try:
+        return EnergyRule(blocked, [(c.x, c.y) for c in msg.recharge_points], float(msg.energy_reserve),
+                          int(msg.action_set))
+    except ValueError as err:
+        raise ValueError(f"GridMap.energy_{err}") from None

@@ -80,6 +80,7 @@ class LockstepMixin:
             self.episode = k
             self.ep.operations = bool(p["operations"])
             self.orch = self.ep.orch
+            self.orch.use_energy(conv.energy_rule_from_map(msg))   # operations: Eq. (13) whole trips
             self._tick_seen = {}
             self.get_logger().info(f"episode {k}: G {msg.size}, t_max {msg.t_max}, "
                                    f"A{msg.action_set}")

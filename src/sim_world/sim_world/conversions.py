@@ -24,8 +24,10 @@ def _cells(mask: np.ndarray) -> list[Cell]:
 
 
 def grid_map_to_msg(grid_map: GridMap, *, episode: int = 0, t_max: int = 200,
-                    action_set: int = 8) -> GridMapMsg:
+                    action_set: int = 8, recharge_points=(), energy_reserve: float = 0.0) -> GridMapMsg:
+    """recharge_points, energy_reserve: operations mode's (sim_world.core.operations.energy_rule)."""
     return GridMapMsg(
+        recharge_points=[cell_msg(c) for c in recharge_points], energy_reserve=float(energy_reserve),
         episode=episode, version=int(grid_map.version), size=int(grid_map.size),
         obstacles=_cells(grid_map.obstacles), restricted=_cells(grid_map.restricted),
         restricted_mode=_MODES[grid_map.restricted_mode],

@@ -22,7 +22,7 @@ from edge_orchestrator.core.metrics import format_table
 from sim_world.conversions import grid_map_to_msg, task_msg, tick_msg
 from sim_world.core.lockstep import Intent, WorldStepper
 from sim_world.core.campaign import EpisodeSource
-from sim_world.core.operations import arriving
+from sim_world.core.operations import arriving, energy_rule
 from sim_world.core.scenario_io import resolve_scenarios
 from sim_world.params import WORLD
 from uav_crowd_common import names, qos
@@ -186,8 +186,10 @@ class WorldNode(Node):
         self.stepper = WorldStepper(spec)
         self.secure.limits.learn(self.episode, spec.grid.size)   # the UAVs' targets lie in this map
         cfg = spec.config
+        energy = energy_rule(spec)   # operations mode: where to recharge, and the reserve
         self.pub_map.publish(self.secure.seal(names.WORLD_MAP, grid_map_to_msg(
-            spec.grid, episode=self.episode, t_max=cfg.t_max, action_set=cfg.action_set)))
+            spec.grid, episode=self.episode, t_max=cfg.t_max, action_set=cfg.action_set,
+            **({} if energy is None else {"recharge_points": energy.points, "energy_reserve": energy.reserve}))))
         self._to_submit, self._submitting = arriving(spec, 0), None   # (operations: a stream)
         self._enter("submitting")
 

@@ -28,7 +28,7 @@ from sim_world.core.batch import BatchWorld
 from sim_world.core.distance import distance_fields
 from sim_world.core.lockstep import WorldStepper, submission
 from sim_world.core.observation import observe, observer_for
-from sim_world.core.operations import arriving
+from sim_world.core.operations import arriving, energy_rule
 from sim_world.core.scenario import sample_episode
 
 from uav_agent.core.agent_core import AgentEpisode, dispatch_indices, in_air
@@ -85,6 +85,7 @@ class _Episode:
             self.lockstep = next_episode(campaign, spec.seed, spec.episode_index)
         orch = self.orch = self.lockstep.orch
         self.lockstep.operations = spec.config.operations is not None
+        orch.use_energy(energy_rule(spec))   # operations: Eq. (13) counts whole trips (issue 29)
         self.agents = [AgentEpisode(spec, i, Participant(authority.issue(agent_name(i), 0.0)),
                                     method.lookahead, method.planner, takeoff=method.takeoff)
                        for i in range(self.n)]

@@ -13,4 +13,6 @@ Cell region_center          # disaster region: cells within region_radius of reg
 float64 region_radius       # cells, >= 0 (0: a single goal cell)
 uint32 t_max                # episode horizon in steps
 uint8 action_set            # 4 or 8
+Cell[] recharge_points      # operations mode: where UAVs recharge, the depot first; else empty
+float64 energy_reserve      # operations mode: the battery reserve b_min (Eq. 13, issue 29)
 Seal seal                   # signer, sequence, signature (Seal.msg)

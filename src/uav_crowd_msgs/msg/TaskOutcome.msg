@@ -7,6 +7,7 @@ string task_id
 bool success
 bool collision
 bool dropout
+bool handback               # handed back unfinished: the rest of the trip would eat the reserve
 uint32 steps                # steps flown on this task
 float64 energy_used         # normalized energy spent on this task, 0..1
 float64 distance            # cells flown (d_i of eq. 2)

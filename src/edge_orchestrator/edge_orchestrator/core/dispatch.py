@@ -133,21 +133,24 @@ def travel_distance(uav_cells: np.ndarray, task_cells: np.ndarray, action_set: i
 
 
 def feasibility_mask(battery: np.ndarray, payload_capacity: np.ndarray, payload_req: np.ndarray,
-                     zone_safe: np.ndarray, b_min: float) -> np.ndarray:
-    """Eq. (13): 1[b_i >= b_min] * 1[payload_i >= req_j] * 1[zone-safe], shape (N, m).
+                     zone_safe: np.ndarray, b_min: float, need: np.ndarray | None = None) -> np.ndarray:
+    """Eq. (13): 1[b_i - need_ij >= b_min] * 1[payload_i >= req_j] * 1[zone-safe], shape (N, m).
 
-    zone_safe may be (m,) (per task goal) or (N, m) (per pair)."""
-    ok_b = (battery >= b_min)[:, None]
+    zone_safe may be (m,) (per task goal) or (N, m) (per pair). need: (N, m) normalised energy
+    of the whole trip (energy.EnergyRule.dispatch_need: to the goal, then to recharge; issue
+    29), None: 0 (the energy term as the paper writes it, b_i >= b_min)."""
+    ok_b = (battery >= b_min)[:, None] if need is None else battery[:, None] - need >= b_min
     ok_p = payload_capacity[:, None] >= payload_req[None, :]
     zs = np.asarray(zone_safe, dtype=bool)
     return ok_b & ok_p & (zs[None, :] if zs.ndim == 1 else zs)
 
 
 def heuristic_eta(dist: np.ndarray, battery: np.ndarray, energy_capacity: np.ndarray,
-                  b_min: float) -> np.ndarray:
-    """Heuristic eta_ij of Eq. (11): inverse distance times energy feasibility (see module doc)."""
+                  b_min: float, need: np.ndarray | None = None) -> np.ndarray:
+    """Heuristic eta_ij of Eq. (11): inverse distance times energy feasibility (see module doc;
+    need: as feasibility_mask's, in place of e_need = d_ij / E_i)."""
     usable = (battery - b_min)[:, None]
-    e_need = dist / energy_capacity[:, None]
+    e_need = dist / energy_capacity[:, None] if need is None else need
     with np.errstate(divide="ignore", invalid="ignore"):
         energy_ok = np.where(usable > 0, 1.0 - e_need / usable, 0.0)
     return np.clip(energy_ok, 0.0, 1.0) / (1.0 + dist)
@@ -263,19 +266,20 @@ def dispatch_decision(uav_cells: np.ndarray, battery: np.ndarray, payload_capaci
                       zone_safe: np.ndarray, params: DispatchParams, rng: np.random.Generator,
                       mode: str = "crowd", allowed: np.ndarray | None = None,
                       judged: np.ndarray | None = None, waited: np.ndarray | None = None,
-                      outcomes: np.ndarray | None = None) -> np.ndarray:
+                      outcomes: np.ndarray | None = None, need: np.ndarray | None = None) -> np.ndarray:
     """One round of Algorithm 3 (mode "crowd") or the baseline (mode "centralized").
 
     `allowed` is an optional (N, m) mask of pairs permitted (e.g. a UAV that dropped a task);
     `judged` an optional (N,) mask of the UAVs the gate applies to (gate_after); `waited`
     (m,) the ticks each task has been open (probation_wait); `outcomes` (N,) each UAV's
-    settled outcomes (trial_after, probation_pick "fewest"; None: both off).
+    settled outcomes (trial_after, probation_pick "fewest"; None: both off); `need` (N, m)
+    the whole trip's energy (feasibility_mask; None: the goal's distance alone).
     Returns (N,) task column per UAV, NO_TASK for none."""
     dist = travel_distance(uav_cells, task_cells, params.action_set)
-    feasible = feasibility_mask(battery, payload_capacity, payload_req, zone_safe, params.b_min)
+    feasible = feasibility_mask(battery, payload_capacity, payload_req, zone_safe, params.b_min, need)
     if allowed is not None:
         feasible &= allowed
-    eta = heuristic_eta(dist, battery, energy_capacity, params.b_min)
+    eta = heuristic_eta(dist, battery, energy_capacity, params.b_min, need)
     if mode not in ("crowd", "centralized"):
         raise ValueError(f"mode must be 'crowd' or 'centralized', got {mode!r}")
     if mode == "centralized" or params.rule == "nearest":

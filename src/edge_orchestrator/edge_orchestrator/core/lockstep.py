@@ -87,11 +87,16 @@ class TickUav(NamedTuple):
     uav_id: str
     in_contact: bool
     ended: bool   # the step that ended at this tick reached the target, crashed or emptied it
+    cell: tuple = (0, 0)   # where the world has it, and its energy: a UAV whose task the energy
+    energy: float = 1.0    # rule says it cannot finish owes a handback (Orchestrator.owes_handback)
 
 
 def tick_uav(uav_id: str, view) -> TickUav:
     """A UAV's entry of WorldTick (the message's or the world core's UavView; same fields)."""
-    return TickUav(uav_id, bool(view.in_contact), bool(view.reached or view.crashed or view.out_of_energy))
+    c = view.cell
+    cell = (int(c.x), int(c.y)) if hasattr(c, "x") else (int(c[0]), int(c[1]))
+    return TickUav(uav_id, bool(view.in_contact), bool(view.reached or view.crashed or view.out_of_energy),
+                   cell, float(view.energy))
 
 
 @dataclass
@@ -164,6 +169,8 @@ class LockstepEpisode:
         uavs = self._world[self.tick][0]
         owe_outcome = set(self.orch.expected_outcomes([u.uav_id for u in uavs
                                                        if u.in_contact and u.ended]))
+        owe_outcome.update(u.uav_id for u in uavs if u.in_contact and not u.ended
+                           and self.orch.owes_handback(u.uav_id, u.cell, u.energy))
         got = self._msgs.get(self.tick, {})
         out = {}
         for u in uavs:

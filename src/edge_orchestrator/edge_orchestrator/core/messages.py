@@ -45,12 +45,16 @@ def status_body(*, uav_id: str, episode: int, tick: int, cell, energy: float, pa
 
 def outcome_body(*, uav_id: str, episode: int, tick: int, task_id: str, success: bool,
                  collision: bool, dropout: bool, steps: int, energy_used: float,
-                 distance: float) -> dict:
-    """The signed body of an outcome (what /uav/outcome carries)."""
-    return {"kind": "outcome", "uav_id": uav_id, "episode": int(episode), "tick": int(tick),
+                 distance: float, handback: bool = False) -> dict:
+    """The signed body of an outcome (what /uav/outcome carries); "handback" only when set
+    (a task handed back unfinished, issue 29)."""
+    body = {"kind": "outcome", "uav_id": uav_id, "episode": int(episode), "tick": int(tick),
             "task_id": task_id, "success": bool(success), "collision": bool(collision),
             "dropout": bool(dropout), "steps": int(steps), "energy_used": float(energy_used),
             "distance": float(distance)}
+    if handback:
+        body["handback"] = True
+    return body
 
 
 def decode_payload(payload: bytes) -> dict:

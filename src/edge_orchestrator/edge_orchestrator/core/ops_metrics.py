@@ -11,6 +11,7 @@ pool and settlements (each task settled by Eqs. (2)-(4) when its outcome came) g
                             from the tasks' histories) / (UAVs x ticks run)
   payments_over_time, gini_over_time  sum of R_i and Eq. (6) Gini of the per-UAV cumulative
                             payments at the end of each of WINDOWS equal windows of the run
+  handbacks                 tasks handed back unfinished for energy (issue 29), re-dispatched
 Both drivers (the runner and the orchestrator node) call `ops_metrics` on the same facade state.
 """
 from __future__ import annotations
@@ -42,6 +43,7 @@ class OpsMetrics:
     window_ends: tuple
     payments_over_time: tuple
     gini_over_time: tuple
+    handbacks: int = 0
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -64,7 +66,8 @@ def _busy_ticks(tasks, t_end: float) -> float:
     return busy
 
 
-def ops_metrics(tasks, settlements, uav_ids, t_end: float, eps: float = 1e-9) -> OpsMetrics:
+def ops_metrics(tasks, settlements, uav_ids, t_end: float, eps: float = 1e-9,
+                handbacks: int = 0) -> OpsMetrics:
     """The metrics of an operations run that ended at tick t_end (module docstring).
     tasks: the pool's Tasks; settlements: the facade's, in order; uav_ids: the registered UAVs."""
     ticks = max(int(t_end), 1)
@@ -91,13 +94,13 @@ def ops_metrics(tasks, settlements, uav_ids, t_end: float, eps: float = 1e-9) ->
         gini=gini(cum[:, -1], eps) if ids else 0.0,
         window_ends=ends,
         payments_over_time=tuple(float(v) for v in cum.sum(axis=0)),
-        gini_over_time=tuple(gini(cum[:, w], eps) for w in range(WINDOWS)))
+        gini_over_time=tuple(gini(cum[:, w], eps) for w in range(WINDOWS)), handbacks=int(handbacks))
 
 
 def facade_ops_metrics(orch, t_end: float) -> OpsMetrics:
     """ops_metrics of a facade whose episode ended at t_end (after end_episode)."""
     return ops_metrics(list(orch.pool.tasks.values()), orch.settlements, list(orch.registry.uavs),
-                       t_end, orch.config.incentives.eps)
+                       t_end, orch.config.incentives.eps, orch.handbacks)
 
 
 def mean_ops(runs) -> dict:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import collections
 import copy
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 from typing import Optional, Union
@@ -37,7 +38,7 @@ MODES = ("crowd", "centralized")
 # Informational fields a signed report may carry besides the ones the orchestrator acts on
 # (the ROS messages sign every field they carry, see edge_orchestrator.conversions).
 STATUS_INFO_KEYS = ("episode", "tick", "state")
-OUTCOME_INFO_KEYS = ("dropout", "steps", "energy_used", "distance", "episode", "tick")
+OUTCOME_INFO_KEYS = ("dropout", "steps", "energy_used", "distance", "episode", "tick", "handback")
 
 
 def _check_info(body: dict) -> None:
@@ -132,7 +133,17 @@ class Orchestrator:
                     self.trail.update(e["goal"], e["uav"], e["delivered"])
         self.rejections: collections.Counter = collections.Counter()
         self.rejection_log: collections.deque = collections.deque(maxlen=config.rejection_log_size)
+        self.energy = None   # operations mode's energy rule (use_energy)
         self.new_episode(0.0)
+
+    def use_energy(self, rule) -> None:
+        """Operations mode (issue 29): Eq. (13) counts the whole trip by `rule`
+        (energy.EnergyRule: to the goal, then to the nearest recharge point) and keeps its
+        reserve as b_min; None: the energy term as the paper writes it."""
+        self.energy = rule
+        if rule is not None:
+            self.config = dataclasses.replace(
+                self.config, dispatch=dataclasses.replace(self.config.dispatch, b_min=rule.reserve))
 
     # ---- episode -------------------------------------------------------------
     def new_episode(self, now: float) -> None:
@@ -144,6 +155,7 @@ class Orchestrator:
         self.participants: set[str] = set()
         self.settlements: list[Settlement] = []
         self.collisions = 0
+        self.handbacks = 0   # tasks handed back unfinished (report_outcome's handback)
         self.uav_steps_reported = 0
         self._assign_info: dict[str, tuple[str, float, float]] = {}  # task -> (uav, d_i, b_i at start)
         self._episode_rejections: collections.Counter = collections.Counter()
@@ -209,8 +221,11 @@ class Orchestrator:
         self._heard(rec, seq, now)
 
     @_counted
-    def report_outcome(self, env: SignedEnvelope, now: float) -> Settlement:
-        """A signed outcome for the task this UAV holds: settle it (Eqs. (2)-(4), (14))."""
+    def report_outcome(self, env: SignedEnvelope, now: float) -> Optional[Settlement]:
+        """A signed outcome for the task this UAV holds: settle it (Eqs. (2)-(4), (14)). A
+        handback (the UAV could not finish the trip and keep its reserve, issue 29) is no
+        outcome of the task: it is open again for every other UAV, not settled, counted in
+        `handbacks` (returns None)."""
         now = check_time("now", now)
         rec, seq, body = self._authenticated(env, "outcome")
         check_keys("payload", body, ("kind", "uav_id", "task_id", "success", "collision"),
@@ -219,18 +234,23 @@ class Orchestrator:
         success = check_bool("success", body["success"])
         collision = check_bool("collision", body["collision"])
         dropout = check_bool("dropout", body.get("dropout", False))
+        handback = check_bool("handback", body.get("handback", False))
         steps = check_int("steps", body.get("steps", 0), 0, 10**7)
         check_real("energy_used", body.get("energy_used", 0.0), 0.0, 1.0)
         check_real("distance", body.get("distance", 0.0), 0.0, 1e7)
         _check_info(body)
         if success and dropout:
             raise Rejected(BAD_TYPE, "dropout", "an outcome cannot be both a success and a dropout")
+        if handback and (success or dropout or collision):
+            raise Rejected(BAD_TYPE, "handback", "a task handed back is not delivered, dropped or crashed")
         if task.uav != rec.uav_id or task.state not in ACTIVE_STATES:
             raise Rejected(NOT_ASSIGNED, "task_id",
                            f"{task.task_id} is not held by {rec.uav_id} (state {task.state.value})")
         self._heard(rec, seq, now)
         self.collisions += int(collision)
         self.uav_steps_reported += steps
+        if handback:
+            return self._hand_back(rec, task, now)
         if dropout:   # the UAV gives the task up: same as a detected dropout, but it stays registered
             return self._release(rec, task, now)
         if success:
@@ -250,6 +270,16 @@ class Orchestrator:
         crashed or emptied the battery), those that hold a task here and so owe an outcome."""
         return sorted(u for u in ended
                       if u in self.registry.uavs and self.registry.uavs[u].task_id is not None)
+
+    def owes_handback(self, uav_id: str, cell, energy: float) -> bool:
+        """The UAV holds a task that the energy rule says it cannot finish from `cell` with
+        `energy` and keep its reserve: its agent hands it back this tick (the same rule,
+        uav_agent.core.agent_core), so the tick waits for that outcome."""
+        rec = self.registry.uavs.get(uav_id)
+        if self.energy is None or rec is None or rec.task_id is None:
+            return False
+        return self.energy.must_turn_back(cell, self.pool.tasks[rec.task_id].goal, energy,
+                                          rec.profile.energy_capacity)
 
     @_counted
     def on_liveliness_lost(self, uav_id: str, now: float) -> bool:
@@ -293,6 +323,8 @@ class Orchestrator:
         judged = None if self.oracle is not None or after == 0 else np.array([r.outcomes >= after for r in uavs])
         tau = (np.array([t.pheromone for t in tasks]) if self.trail is None
                else self.trail.matrix([r.uav_id for r in uavs], [t.goal for t in tasks]))
+        need = None if self.energy is None else self.energy.dispatch_need(
+            [s.cell for s in st], [t.goal for t in tasks], [r.profile.energy_capacity for r in uavs])
         choice = dispatch_decision(
             np.array([s.cell for s in st]), np.array([s.energy for s in st]),
             np.array([r.profile.payload_capacity for r in uavs]),
@@ -301,7 +333,7 @@ class Orchestrator:
             np.array([t.urgency for t in tasks]), tau,
             np.array([t.zone_safe for t in tasks]), self.config.dispatch, self.rng,
             self.config.mode, allowed, judged, np.array([now - t.history[-1].time for t in tasks]),
-            None if self.oracle is not None else np.array([r.outcomes for r in uavs]))
+            None if self.oracle is not None else np.array([r.outcomes for r in uavs]), need)
         out = []
         for i in np.flatnonzero(choice != NO_TASK):
             rec, task = uavs[i], tasks[choice[i]]
@@ -379,6 +411,16 @@ class Orchestrator:
             self.pool.transition(task, TaskState.FAILED, now, rec.uav_id, "dropout; re-dispatch used")
         return self._settle(rec, task, now, False, False, True)
 
+    def _hand_back(self, rec, task, now) -> None:
+        """The task is open again (the re-dispatch budget untouched), never for this UAV."""
+        self.pool.transition(task, TaskState.REASSIGNED, now, rec.uav_id, "handed back: energy",
+                             counted=False)
+        self._assign_info.pop(task.task_id, None)
+        rec.task_id = None
+        if rec.status.availability is Availability.BUSY:
+            rec.status.availability = Availability.IDLE
+        self.handbacks += 1
+
     def _settle(self, rec, task, now, success, collision, dropout) -> Settlement:
         _, d, b0 = self._assign_info.pop(task.task_id)
         s = settle(rec, task, now, d, max(b0 - rec.status.energy, 0.0), success, collision, dropout,
@@ -403,6 +445,7 @@ class Orchestrator:
                           len(x.history)) for t, x in self.pool.tasks.items()},
             "payments": self.payments, "participants": sorted(self.participants),
             "settlements": len(self.settlements), "collisions": self.collisions,
+            "handbacks": self.handbacks,
             "ledger": None if self.ledger is None else (self.ledger.count, self.ledger.last_hash),
             "heard": dict(self.monitor.last_heard), "dropped": sorted(self.monitor.dropped),
             "assign": dict(self._assign_info),

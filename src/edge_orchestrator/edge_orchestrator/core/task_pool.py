@@ -119,15 +119,16 @@ class TaskPool:
                            f"{task.task_id}: {task.state.value} -> {new.value} not allowed")
 
     def transition(self, task: Task, new: TaskState, now: float, uav: Optional[str],
-                   reason: str) -> None:
-        """Move a task to a new state (legal transitions only) and record it."""
+                   reason: str, counted: bool = True) -> None:
+        """Move a task to a new state (legal transitions only) and record it. counted: a move
+        to reassigned uses one of the task's re-dispatches (False: a handback, issue 29)."""
         self.check_transition(task, new)
         task.state = new
         if new is S.ASSIGNED:
             task.uav = uav
         if new is S.REASSIGNED:
             task.excluded.add(uav)
-            task.reassign_count += 1
+            task.reassign_count += int(counted)
             task.uav = None
         if new is S.COMPLETED:
             task.delivered_at = now

@@ -6,9 +6,11 @@ per tick from rng_for(seed, k, "arrivals"); the tasks themselves as an episode's
 (scenario._draw_tasks) from rng_for(seed, k, "stream"), each deadline counted from its arrival
 (Task.deadline is the absolute tick, as the world submits it). The world submits the tasks of
 tick t just before it publishes WorldTick t (the runner the same, `arriving`).
-The depot: a UAV within depot_radius of the depot cell that did not fly in a step regains
-recharge_rate of its battery (capped at full) - the energy model of Section 5.1 drains a move's
-cost / capacity per step; the depot gives it back at a fixed rate.
+The depot: a UAV within depot_radius of a recharge point (the depot cell, and the scenario's
+recharge_points) that did not fly in a step regains recharge_rate of its battery (capped at
+full) - the energy model of Section 5.1 drains a move's cost / capacity per step; the depot
+gives it back at a fixed rate. `energy_rule` is the spec's Eq. (13) energy rule (issue 29);
+`loss_cause` says why a UAV was lost (the one place; the runner's and the soak's counts).
 """
 from __future__ import annotations
 
@@ -19,7 +21,10 @@ import numpy as np
 
 from uav_crowd_common.seeding import rng_for
 
+from .config import ConfigError
 from .scenario import EpisodeSpec, _draw_tasks
+
+LOSS_CAUSES = ("energy", "energy_unreliable", "crash", "dropout")
 
 
 def with_stream(spec: EpisodeSpec, goal_cells: np.ndarray) -> EpisodeSpec:
@@ -31,7 +36,40 @@ def with_stream(spec: EpisodeSpec, goal_cells: np.ndarray) -> EpisodeSpec:
     drawn = _draw_tasks(cfg, rng_for(seed, k, "stream"), goal_cells,
                         max(u.payload_capacity for u in spec.uavs), n=len(arrivals))
     tasks = tuple(dataclasses.replace(t, deadline=a + t.deadline) for t, a in zip(drawn, arrivals))
-    return dataclasses.replace(spec, tasks=tasks, extra={**spec.extra, "arrivals": tuple(arrivals)})
+    spec = dataclasses.replace(spec, tasks=tasks, extra={**spec.extra, "arrivals": tuple(arrivals)})
+    away = energy_rule(spec).unreachable_points(spec.depot)
+    if away:
+        raise ConfigError("operations.recharge_points", f"{[list(p) for p in away]} cannot be "
+                                                        f"reached from the depot {list(spec.depot)}")
+    return spec
+
+
+def recharge_points(spec: EpisodeSpec) -> tuple:
+    """The cells where the spec's UAVs recharge: the depot first, then the scenario's points."""
+    ops = spec.config.operations
+    return ((int(spec.depot[0]), int(spec.depot[1])),) + tuple((int(x), int(y)) for x, y in ops.recharge_points)
+
+
+def energy_rule(spec: EpisodeSpec):
+    """The spec's Eq. (13) energy rule in operations mode (edge_orchestrator.core.energy), else
+    None: the map's blocked cells, its recharge points and the scenario's reserve."""
+    if spec.config.operations is None:
+        return None
+    from edge_orchestrator.core.energy import EnergyRule
+
+    return EnergyRule(spec.grid.blocked(), recharge_points(spec), spec.config.operations.reserve,
+                      spec.config.action_set)
+
+
+def loss_cause(view, unreliable: bool) -> Optional[str]:
+    """Why the step that ended at a UAV's WorldTick entry `view` lost it (None: not lost):
+    its battery ran dry ("energy_unreliable" for an unreliable UAV, whose noise may have
+    flown it off its way), a terminal collision, or its dropout tick."""
+    if view.out_of_energy:
+        return "energy_unreliable" if unreliable else "energy"
+    if view.crashed:
+        return "crash"
+    return "dropout" if view.dropped else None
 
 
 def arrival_of(spec: EpisodeSpec) -> list[int]:
@@ -46,9 +84,10 @@ def arriving(spec: EpisodeSpec, tick: int) -> list:
 
 @dataclasses.dataclass(frozen=True)
 class Depot:
-    """Where the UAVs of an operations run recharge: cell, radius (cells), rate per tick."""
+    """Where the UAVs of an operations run recharge: the recharge points (the depot cell
+    first), radius (cells), rate per tick."""
 
-    cell: tuple
+    points: tuple
     radius: float
     rate: float
 
@@ -58,18 +97,20 @@ class Depot:
         ops = spec.config.operations
         if ops is None:
             return None
-        return cls((int(spec.depot[0]), int(spec.depot[1])), float(ops.depot_radius),
-                   float(ops.recharge_rate))
+        return cls(recharge_points(spec), float(ops.depot_radius), float(ops.recharge_rate))
+
+    @property
+    def cell(self) -> tuple:
+        return self.points[0]
 
     def home(self, cell) -> bool:
-        """Is a UAV at `cell` at the depot (within radius, Euclidean)?"""
-        dx, dy = cell[0] - self.cell[0], cell[1] - self.cell[1]
-        return dx * dx + dy * dy <= self.radius**2 + 1e-9
+        """Is a UAV at `cell` at a recharge point (within radius, Euclidean)?"""
+        return any((cell[0] - x) ** 2 + (cell[1] - y) ** 2 <= self.radius**2 + 1e-9 for x, y in self.points)
 
     def recharge(self, world, b: int, n: int, acted: np.ndarray) -> None:
-        """After a step of row b: each alive UAV at the depot that did not fly regains `rate`."""
-        cells = np.array(world.cells_of(b)[:n]).reshape(-1, 2)
-        d2 = ((cells - np.array(self.cell)) ** 2).sum(axis=1)
+        """After a step of row b: each alive UAV at a recharge point that did not fly regains `rate`."""
+        cells = np.array(world.cells_of(b)[:n]).reshape(-1, 1, 2)
+        d2 = ((cells - np.array(self.points)[None]) ** 2).sum(axis=2).min(axis=1)
         at = (d2 <= self.radius**2 + 1e-9) & world.alive[b, :n] & ~acted[b, :n]
         world.energy[b, :n] = np.where(at, np.minimum(world.energy[b, :n] + self.rate, 1.0),
                                        world.energy[b, :n])

@@ -26,7 +26,7 @@ from typing import Iterable, NamedTuple, Optional, Sequence
 
 from edge_orchestrator.core.messages import Participant, SignedEnvelope, outcome_body, status_body
 from sim_world.core.lockstep import Intent, UavView
-from sim_world.core.operations import Depot
+from sim_world.core.operations import Depot, energy_rule
 from uav_agent.core.homing import Homing
 from uav_agent.core.mission import Outcome, StepFlags, UavMission
 from uav_agent.core.takeoff import ALL_AT_ONCE, TakeoffRule
@@ -36,7 +36,7 @@ from uav_crowd_common.seeding import rng_for
 Cell = tuple[int, int]
 STATS = ("registrations", "registration_failures", "ticks_answered", "outcomes", "plans",
          "planner_fallbacks", "assignment_timeouts", "late_assignments", "abandoned_ticks",
-         "map_mismatches", "replans", "stale_routes", "takeoff_holds")
+         "map_mismatches", "replans", "stale_routes", "takeoff_holds", "handbacks")
 
 
 class Report(NamedTuple):
@@ -136,7 +136,9 @@ class AgentEpisode:
         self._new_target = False        # a task taken whose target the world has not been told
         self._used_planner = False      # the current task follows a planner route
         depot = Depot.of(spec)
-        self.home = Homing(depot) if depot is not None else None   # operations: fly home idle
+        # operations: fly home idle; turn back with the task when the trip would eat the reserve
+        self.energy = energy_rule(spec)
+        self.home = Homing(depot, self.energy) if depot is not None else None
 
     # ---- registration -----------------------------------------------------------------
     def registered_with(self, rep: Optional[float], why: str = "") -> None:
@@ -174,9 +176,28 @@ class AgentEpisode:
                                 distance=max(d, 0.0))
             out.append(Report("outcome", body, self.participant.sign(body), outcome))
             self._task_start = None
+        elif held is not None and self.energy is not None and self.energy.must_turn_back(
+                cell, self.mission.goal, energy, self.profile.energy_capacity):
+            out.extend(self._hand_back(t, cell, energy, held))
         out.append(self._status(t, cell, energy, self.mission.task_id))
         self.tick = _Tick(t, me)
         return out
+
+    def _hand_back(self, t: int, cell: Cell, energy: float, task_id: str) -> list[Report]:
+        """The task cannot be finished with the reserve kept (EnergyRule.must_turn_back): its
+        status, then the handback; the UAV flies to recharge (issue 29)."""
+        self.stats["handbacks"] += 1
+        self.warnings.append(f"{self.uav_id} {task_id}: energy {energy:.3f} cannot finish the trip "
+                             f"and keep the reserve {self.energy.reserve:g}; handed back, flying to recharge")
+        status = self._status(t, cell, energy, task_id)
+        e0, n, d = self._task_start or (energy, 0, 0.0)
+        body = outcome_body(uav_id=self.uav_id, episode=self.k, tick=t, task_id=task_id, success=False,
+                            collision=False, dropout=False, steps=n,
+                            energy_used=min(max(e0 - energy, 0.0), 1.0), distance=max(d, 0.0), handback=True)
+        self.mission.withdraw()
+        self._task_start, self._used_planner, self._new_target, self.pending = None, False, False, None
+        return [status, Report("outcome", body, self.participant.sign(body),
+                               Outcome(task_id, "handed_back", False, False))]
 
     def _status(self, t: int, cell: Cell, energy: float, task_id: Optional[str]) -> Report:
         task = self.tasks.get(task_id) if task_id else None
