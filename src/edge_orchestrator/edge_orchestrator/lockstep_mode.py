@@ -246,7 +246,7 @@ class LockstepMixin:
                                               self.params["seed"], self.params["method"]))
         # the pool (views, recording) after the answer the tick waits for, as dispatch_round
         self.pub_tasks.publish(self.secure.seal(names.ORCH_TASKS, conv.tasks_to_msg(
-            orch.pool.tasks.values(), ep.episode, res.tick, stamp)))
+            orch.pool.view(), ep.episode, res.tick, stamp)))
         for a in res.assignments:
             self.get_logger().info(f"t {res.tick}: {a.task_id} -> {a.uav_id}"
                                    + (" (re-dispatch)" if a.reassignment else ""))

@@ -251,7 +251,7 @@ class OrchestratorNode(LockstepMixin, Node):
             self.pub_assign.publish(self.secure.seal(names.ORCH_ASSIGNMENTS, conv.assignments_to_msg(
                 out, self.orch.pool, self.episode, tick, stamp)))
             self.pub_tasks.publish(self.secure.seal(names.ORCH_TASKS, conv.tasks_to_msg(
-                self.orch.pool.tasks.values(), self.episode, tick, stamp)))
+                self.orch.pool.view(), self.episode, tick, stamp)))
         for a in out:
             self.get_logger().info(f"assigned {a.task_id} -> {a.uav_id}"
                                    + (" (re-dispatch)" if a.reassignment else ""))

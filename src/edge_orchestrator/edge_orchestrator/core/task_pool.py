@@ -8,9 +8,13 @@ States and legal transitions (anything else is refused as an illegal transition)
     completed, failed, expired: terminal
 A task is re-dispatched at most `max_reassignments` times (default once); the UAVs that
 dropped it are remembered in `excluded` and never get it again.
+The pool keeps its unfinished tasks apart (`live`) and the last RECENT tasks to finish
+(`recent`), so a tick's work and the task pool message (`view`) do not grow with the run
+(issue 29); every task stays in `tasks` for the ledger of the episode's end.
 """
 from __future__ import annotations
 
+import collections
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Optional
@@ -40,6 +44,7 @@ TRANSITIONS: dict[TaskState, frozenset] = {
 OPEN_STATES = frozenset({S.QUEUED, S.REASSIGNED})          # waiting for a UAV
 ACTIVE_STATES = frozenset({S.ASSIGNED, S.IN_PROGRESS})     # a UAV holds it
 TERMINAL_STATES = frozenset({S.COMPLETED, S.FAILED, S.EXPIRED})
+RECENT = 64   # finished tasks the task pool message carries besides the unfinished ones
 
 
 @dataclass(frozen=True)
@@ -82,6 +87,8 @@ class TaskPool:
         self.tau0 = tau0
         self.max_tasks = max_tasks
         self.tasks: dict[str, Task] = {}
+        self.live: dict[str, Task] = {}   # not terminal, by id
+        self.recent: collections.deque = collections.deque(maxlen=RECENT)   # finished, oldest first
 
     def submit(self, task_id: str, goal, urgency: float, payload_req: float, deadline_steps: int,
                value: float, now: float, zone_safe: bool = True,
@@ -103,7 +110,7 @@ class TaskPool:
         task = Task(task_id, goal, urgency, payload_req, deadline_steps, value, now, zone_safe,
                     pheromone=self.tau0, region_radius=region_radius)
         task.history.append(HistoryEntry(now, S.QUEUED, None, "submitted"))
-        self.tasks[task_id] = task
+        self.tasks[task_id] = self.live[task_id] = task
         return task
 
     def get(self, task_id: object) -> Task:
@@ -132,18 +139,26 @@ class TaskPool:
             task.uav = None
         if new is S.COMPLETED:
             task.delivered_at = now
+        if new in TERMINAL_STATES:
+            self.live.pop(task.task_id, None)
+            self.recent.append(task)
         task.history.append(HistoryEntry(now, new, uav, reason))
 
     def open_tasks(self) -> list[Task]:
         """Tasks waiting for a UAV, sorted by id so arrival order cannot change a result."""
-        return sorted((t for t in self.tasks.values() if t.state in OPEN_STATES),
+        return sorted((t for t in self.live.values() if t.state in OPEN_STATES),
                       key=lambda t: t.task_id)
+
+    def view(self) -> list[Task]:
+        """What the task pool message carries: every unfinished task and the last RECENT to
+        finish, by id."""
+        return sorted({**{t.task_id: t for t in self.recent}, **self.live}.values(), key=lambda t: t.task_id)
 
     def expire_overdue(self, now: float) -> list[Task]:
         """Expire every non-terminal task whose deadline has passed."""
         out = []
-        for task in sorted(self.tasks.values(), key=lambda t: t.task_id):
-            if task.state not in TERMINAL_STATES and now >= task.due_at:
+        for task in sorted(self.live.values(), key=lambda t: t.task_id):
+            if now >= task.due_at:
                 self.transition(task, S.EXPIRED, now, task.uav, "deadline passed")
                 out.append(task)
         return out
