@@ -165,3 +165,32 @@ def test_who_is_in_the_air_when_the_agents_act():
     # 0 withdrawn, 1 flying on, 2 newly assigned, 3 assigned but dead
     assert in_air([True, True, False, False], [True, True, True, False], {0}, {2, 3}) == \
         [False, True, True, False]
+
+
+def test_a_uav_whose_trip_would_eat_its_reserve_hands_the_task_back_and_flies_to_recharge():
+    """Operations mode (issue 29): the agent's rule is the orchestrator's (EnergyRule)."""
+    from sim_world.core.scenario_io import default_scenario
+    from uav_crowd_eval.operations import OPS_DEFAULTS, operations_scenario
+
+    sc = operations_scenario(default_scenario().replace(n_uavs=2, **OPS_DEFAULTS), 0.5, 50)
+    spec = sample_episode(sc, 1_000_000, 0)
+    a = agent(spec, planner=None)
+    task = spec.tasks[0]
+    home = tuple(int(v) for v in spec.depot)
+    a.on_tick(0, view(home))
+    a.on_assignments([("uav_0", f"task{task.task_id}", task.goal)], [], False)
+    cap, rule, near = spec.uavs[0].energy_capacity, a.energy, tuple(task.goal)
+    assert not a.home.depot.home(near)
+    enough = rule.reserve + rule.trip(near, task.goal) / cap   # the way home from the goal, and the reserve
+    assert [r.kind for r in a.on_tick(1, view(near, energy=enough + 0.01))] == ["status"]
+    a.on_assignments([], [], False)
+    a.act(0)
+    reports = a.on_tick(2, view(near, energy=enough - 0.01))
+    assert [r.kind for r in reports] == ["status", "outcome", "status"]
+    out = reports[1].body
+    assert out["handback"] and not out["success"] and out["task_id"] == f"task{task.task_id}"
+    assert decode_payload(reports[1].envelope.payload) == out
+    assert reports[1].outcome.kind == "handed_back" and a.stats["handbacks"] == 1
+    assert "task_id" not in reports[2].body and not a.mission.flying
+    a.on_assignments([], [], False)
+    assert a.steer() == rule.nearest_point(near)   # on its way to recharge

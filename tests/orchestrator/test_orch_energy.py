@@ -126,3 +126,24 @@ def test_the_task_pool_view_is_the_unfinished_tasks_and_the_recent_finished_ones
 def test_a_reserve_outside_0_1_is_refused_naming_it(reserve):
     with pytest.raises(ValueError, match="reserve"):
         EnergyRule(np.zeros((4, 4), bool), [(0, 0)], reserve)
+
+
+def test_an_operations_pool_lets_finished_tasks_go_and_its_metrics_stay_the_same():
+    from edge_orchestrator.core.ops_metrics import facade_ops_metrics
+
+    def run(keep):
+        orch, parts = build(2, max_tasks=10_000)
+        orch.pool.keep_finished = keep
+        for k in range(400):
+            orch.submit_task(f"t{k:03d}", (1 + k % 5, 1), 0.5, 0.0, 6, 1.0, float(k))
+            for a in orch.dispatch_round(float(k)):
+                if k % 3:   # some delivered, the rest expire
+                    orch.report_outcome(parts[a.uav_id].outcome(a.task_id, success=True), k + 0.5)
+        held = len(orch.pool.tasks)
+        report = orch.end_episode(400.0)
+        return held, report.metrics, facade_ops_metrics(orch, 400.0)
+
+    (kept, m_all, ops_all), (held, m_let, ops_let) = run(True), run(False)
+    assert kept == 400 and held <= RECENT + 8
+    assert ops_let == ops_all and m_let == m_all
+    assert ops_all.delivered > 0 and ops_all.missed > 0

@@ -15,22 +15,32 @@ from uav_crowd_eval.operations import OPS_DEFAULTS, operations_scenario
 from uav_crowd_eval.runner import run_batch
 
 N_UAVS, RATE, DURATION, SEED = 3, 0.08, 60, 31
+# noisy UAVs on small batteries: they stray from their way, turn back and hand tasks back
+# (issue 29); seed 33 hands back 3 tasks in its first run
+TURNING_BACK = {"unreliable_ratio": 1.0, "unreliable_action_noise": 0.6, "energy_budget": 40.0}
+CASES = [("proposed", SEED, {}), ("centralized_ppo", SEED, {}), ("proposed", 33, TURNING_BACK)]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", ["proposed", "centralized_ppo"])
-def test_operations_through_the_nodes_equal_the_runner(tmp_path, method):
+@pytest.mark.parametrize("method, seed, over", CASES, ids=["proposed", "centralized_ppo", "turning_back"])
+def test_operations_through_the_nodes_equal_the_runner(tmp_path, method, seed, over):
     from conftest import TEST_DOMAIN_ID
+    from sim_world.core.scenario_io import save_scenario
 
     extra = ["--operations", "--rate", str(RATE), "--duration", str(DURATION)]
-    nodes = launch_system(tmp_path, TEST_DOMAIN_ID, method, SEED, n_uavs=N_UAVS, extra=extra)
-    lines = [json.loads(x) for x in (tmp_path / f"{method}-{SEED}.operations.jsonl").read_text().splitlines()]
-    sc = operations_scenario(default_scenario().replace(n_uavs=N_UAVS, **OPS_DEFAULTS), RATE, DURATION)
-    runner = run_batch(sc, SEED, range(EPISODES), method)
+    base = default_scenario().replace(n_uavs=N_UAVS, **{**OPS_DEFAULTS, **over})
+    scenario = save_scenario(base, tmp_path / "ops.yaml") if over else None
+    nodes = launch_system(tmp_path, TEST_DOMAIN_ID, method, seed, scenario, n_uavs=N_UAVS, extra=extra)
+    lines = [json.loads(x) for x in (tmp_path / f"{method}-{seed}.operations.jsonl").read_text().splitlines()]
+    sc = operations_scenario(base, RATE, DURATION)
+    runner = run_batch(sc, seed, range(EPISODES), method)
     assert len(nodes) == len(lines) == EPISODES
     assert sum(r.ops.arrived for r in runner) > EPISODES and sum(r.ops.delivered for r in runner) > 0
+    if over:   # the case is what it says: tasks handed back, none lost to energy with a task
+        assert sum(r.ops.handbacks for r in runner) > 0
+        assert not any(e["kind"] == "out_of_energy" for r in runner for e in r.events)
     for k, (ours, line, ref) in enumerate(zip(nodes, lines, runner)):
-        assert (line.pop("episode"), line.pop("seed"), line.pop("method")) == (k, SEED, method)
+        assert (line.pop("episode"), line.pop("seed"), line.pop("method")) == (k, seed, method)
         assert line == json.loads(json.dumps(ref.ops.to_dict())), f"run {k}: nodes {line} != runner {ref.ops}"
         assert ours == ref.metrics, f"run {k}: nodes {ours} != runner {ref.metrics}"
         assert ref.t_end == DURATION

@@ -123,7 +123,18 @@ class LockstepEpisode:
         self._in_contact: dict[int, int] = {}   # tick -> UAVs in contact in its world tick
         self._msgs: dict[int, dict] = collections.defaultdict(lambda: collections.defaultdict(list))
         self.stale = 0           # messages for a tick already applied (never applied late)
-        self.operations = False  # operations mode: tasks keep arriving, the run lasts to t_max
+        self._operations = False
+
+    @property
+    def operations(self) -> bool:
+        """Operations mode: tasks keep arriving, the run lasts to t_max, and the task pool lets
+        finished tasks go (TaskPool.keep_finished), so its state does not grow with the run."""
+        return self._operations
+
+    @operations.setter
+    def operations(self, on: bool) -> None:
+        self._operations = bool(on)
+        self.orch.pool.keep_finished = not on
 
     @property
     def t_max(self) -> int:

@@ -50,11 +50,14 @@ class OpsMetrics:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
 
-def _busy_ticks(tasks, t_end: float) -> float:
+def busy_ticks(tasks, t_end: float) -> float:
     """UAV-ticks spent holding a task: from each ASSIGNED entry of its history to the next
-    entry that takes it from the UAV (in_progress keeps it held)."""
+    entry that takes it from the UAV (in_progress keeps it held); a task_pool.Done knows its own."""
     busy = 0.0
     for task in tasks:
+        if not hasattr(task, "history"):
+            busy += task.busy
+            continue
         since = None
         for e in task.history:
             if e.state is TaskState.ASSIGNED:
@@ -69,7 +72,7 @@ def _busy_ticks(tasks, t_end: float) -> float:
 def ops_metrics(tasks, settlements, uav_ids, t_end: float, eps: float = 1e-9,
                 handbacks: int = 0) -> OpsMetrics:
     """The metrics of an operations run that ended at tick t_end (module docstring).
-    tasks: the pool's Tasks; settlements: the facade's, in order; uav_ids: the registered UAVs."""
+    tasks: the pool's (TaskPool.all: Tasks and Done records); settlements: the facade's, in order; uav_ids: the registered UAVs."""
     ticks = max(int(t_end), 1)
     delivered = [t for t in tasks if t.state is TaskState.COMPLETED]
     missed = [t for t in tasks if t.state is not TaskState.COMPLETED
@@ -89,7 +92,7 @@ def ops_metrics(tasks, settlements, uav_ids, t_end: float, eps: float = 1e-9,
         deadline_miss_rate=(len(missed) / known) if known else None,
         latency_p50_ticks=float(np.percentile(lat, 50)) if lat.size else None,
         latency_p95_ticks=float(np.percentile(lat, 95)) if lat.size else None,
-        utilisation=_busy_ticks(tasks, float(t_end)) / (max(len(ids), 1) * ticks),
+        utilisation=busy_ticks(tasks, float(t_end)) / (max(len(ids), 1) * ticks),
         payments_total=float(cum[:, -1].sum()) if ids else 0.0,
         gini=gini(cum[:, -1], eps) if ids else 0.0,
         window_ends=ends,
@@ -99,7 +102,7 @@ def ops_metrics(tasks, settlements, uav_ids, t_end: float, eps: float = 1e-9,
 
 def facade_ops_metrics(orch, t_end: float) -> OpsMetrics:
     """ops_metrics of a facade whose episode ended at t_end (after end_episode)."""
-    return ops_metrics(list(orch.pool.tasks.values()), orch.settlements, list(orch.registry.uavs),
+    return ops_metrics(orch.pool.all(), orch.settlements, list(orch.registry.uavs),
                        t_end, orch.config.incentives.eps, orch.handbacks)
 
 

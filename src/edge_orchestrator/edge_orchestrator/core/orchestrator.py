@@ -363,7 +363,7 @@ class Orchestrator:
                 self.pool.transition(task, TaskState.EXPIRED, now, task.uav, "episode ended")
                 if task.task_id in self._assign_info:
                     self._settle(self.registry.uavs[task.uav], task, now, False, False, False)
-        tasks = sorted(self.pool.tasks.values(), key=lambda t: t.task_id)
+        tasks = self.pool.all()
         crowd = self.config.mode == "crowd"
         ip = self.config.incentives
         metrics = compute_episode_metrics(

@@ -10,14 +10,15 @@ A task is re-dispatched at most `max_reassignments` times (default once); the UA
 dropped it are remembered in `excluded` and never get it again.
 The pool keeps its unfinished tasks apart (`live`) and the last RECENT tasks to finish
 (`recent`), so a tick's work and the task pool message (`view`) do not grow with the run
-(issue 29); every task stays in `tasks` for the ledger of the episode's end.
+(issue 29). With keep_finished off (operations mode) a task that leaves `recent` leaves
+`tasks` too, as a `Done` record of what the run's metrics need (`all`).
 """
 from __future__ import annotations
 
 import collections
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Optional
+from typing import NamedTuple, Optional
 
 from .validation import (DUPLICATE_ID, ILLEGAL_TRANSITION, UNKNOWN_TASK, CAPACITY, Rejected,
                          check_bool, check_cell, check_id, check_int, check_real, check_time)
@@ -81,14 +82,30 @@ class Task:
         return self.created_at + self.deadline_steps
 
 
+class Done(NamedTuple):
+    """A finished task the pool let go: what the metrics of the run read of it."""
+
+    task_id: str
+    state: TaskState
+    created_at: float
+    due_at: float
+    delivered_at: Optional[float]
+    value: float
+    busy: float   # UAV-ticks it was held (ops_metrics.busy_ticks)
+
+
 class TaskPool:
     def __init__(self, grid_size: int, tau0: float = 1.0, max_tasks: int = 10000):
+        """max_tasks: the unfinished tasks it holds at most (and every task, keep_finished on)."""
         self.grid_size = grid_size
         self.tau0 = tau0
         self.max_tasks = max_tasks
+        self.keep_finished = True
         self.tasks: dict[str, Task] = {}
+        self.done: list[Done] = []   # keep_finished off: the finished tasks let go, in order
         self.live: dict[str, Task] = {}   # not terminal, by id
-        self.recent: collections.deque = collections.deque(maxlen=RECENT)   # finished, oldest first
+        self.recent: collections.deque = collections.deque()   # the last RECENT finished, oldest first
+        self._gone: set = set()   # ids of the Done tasks
 
     def submit(self, task_id: str, goal, urgency: float, payload_req: float, deadline_steps: int,
                value: float, now: float, zone_safe: bool = True,
@@ -103,9 +120,9 @@ class TaskPool:
         now = check_time("now", now)
         zone_safe = check_bool("zone_safe", zone_safe)
         region_radius = check_real("region_radius", region_radius, 0.0, 2.0 * self.grid_size)
-        if task_id in self.tasks:
+        if task_id in self.tasks or task_id in self._gone:
             raise Rejected(DUPLICATE_ID, "task_id", f"{task_id!r} already submitted")
-        if len(self.tasks) >= self.max_tasks:
+        if len(self.live if not self.keep_finished else self.tasks) >= self.max_tasks:
             raise Rejected(CAPACITY, "task_id", f"task pool full ({self.max_tasks})")
         task = Task(task_id, goal, urgency, payload_req, deadline_steps, value, now, zone_safe,
                     pheromone=self.tau0, region_radius=region_radius)
@@ -139,10 +156,25 @@ class TaskPool:
             task.uav = None
         if new is S.COMPLETED:
             task.delivered_at = now
+        task.history.append(HistoryEntry(now, new, uav, reason))
         if new in TERMINAL_STATES:
             self.live.pop(task.task_id, None)
             self.recent.append(task)
-        task.history.append(HistoryEntry(now, new, uav, reason))
+            if len(self.recent) > RECENT:
+                self._let_go(self.recent.popleft())
+
+    def _let_go(self, task: Task) -> None:
+        if self.keep_finished:
+            return
+        from .ops_metrics import busy_ticks   # it reads TaskState
+        del self.tasks[task.task_id]
+        self._gone.add(task.task_id)
+        self.done.append(Done(task.task_id, task.state, task.created_at, task.due_at, task.delivered_at,
+                              task.value, busy_ticks([task], task.history[-1].time)))
+
+    def all(self) -> list:
+        """Every task of the episode: the Done ones, then the held ones (Task), by id."""
+        return sorted(self.done + list(self.tasks.values()), key=lambda t: t.task_id)
 
     def open_tasks(self) -> list[Task]:
         """Tasks waiting for a UAV, sorted by id so arrival order cannot change a result."""

@@ -14,8 +14,9 @@ from dataclasses import dataclass
 
 from .config import ConfigError, _range
 
-# a stream this dense would need more tasks than a task pool holds (TaskPool.max_tasks)
-MAX_STREAM_TASKS = 10000
+# every process draws the whole stream up front (with_stream): at most half this many tasks
+# (the task pool holds only the unfinished ones, TaskPool.keep_finished)
+MAX_STREAM_TASKS = 200_000
 # the reserve: the least with no UAV run dry on the tuning seeds (docs/operations.md)
 RESERVE = 0.15
 
