@@ -123,3 +123,15 @@ def test_shipped_layout_is_the_built_one_and_shows_the_views():
     for needle in ("/viz/map", "/viz/uavs", "/viz/tasks", "/viz/route/uav_0", "/orchestrator/metrics.success",
                    "/orchestrator/metrics.utility", "/orchestrator/metrics.gini", "/orchestrator/payments.records"):
         assert needle in text
+
+
+def test_the_scene_keeps_the_task_view_it_draws_and_counts_the_rest():
+    """Operations mode (issue 29): the view slides; the scene holds it, not every task seen."""
+    s = scene_with_two_uavs()
+    view = []
+    for k in range(500):
+        view = [t for t in view if int(t.task_id[1:]) > k - 50]   # the pool's recent window
+        view = [TaskView(t.task_id, t.goal, t.radius, t.urgency, Task.TASK_COMPLETED) for t in view]
+        view.append(TaskView(f"t{k}", (4, 4), 1.0, 0.5, Task.TASK_QUEUED))
+        s.on_tasks(3, view)
+    assert len(s.tasks) == 50 and s.delivered() == (499, 500)

@@ -35,6 +35,7 @@ def operations_launch(args) -> dict:
     if not getattr(args, "operations", False):
         return {}
     from sim_world.core.config import ConfigError
+    from sim_world.core.scenario import sample_episode
     from sim_world.core.scenario_io import resolve_scenarios, save_scenario
     from uav_crowd_eval.operations import OPS_DEFAULTS, operations_scenario
 
@@ -45,6 +46,8 @@ def operations_launch(args) -> dict:
         base = base[0] if args.scenario else base[0].replace(**OPS_DEFAULTS)
         ops = {} if args.recharge_rate is None else {"recharge_rate": args.recharge_rate}
         sc = operations_scenario(base, args.rate, args.duration, **ops)
+        for k in range(max(int(args.episodes), 1)):   # each run's map: its recharge points reachable
+            sample_episode(sc, args.seed, k)
     except (ConfigError, ValueError) as err:
         raise SystemExit(f"--operations: {err}") from err
     stem = _stem(args)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import json
 import pathlib
 import sys
@@ -35,10 +36,12 @@ COLUMNS = ("rule", "rate", "delivered_per_1000_ticks", "deadline_miss_rate", "la
 
 def operations_scenario(scenario, rate: float, duration: int, **ops) -> ScenarioConfig:
     """scenario (a ScenarioConfig) in operations mode; ops: further OperationsConfig fields
-    (recharge_rate, depot_radius). Bad values raise ConfigError naming the field."""
+    (recharge_rate, depot_radius, reserve, recharge_points), over the scenario's own when it
+    has them. Bad values raise ConfigError naming the field."""
     if not isinstance(scenario, ScenarioConfig):
         raise ValueError(f"scenario: operations mode needs a ScenarioConfig, got {type(scenario).__name__}")
-    return scenario.replace(operations={"rate": rate, "duration": duration, **ops})
+    own = {} if scenario.operations is None else dataclasses.asdict(scenario.operations)
+    return scenario.replace(operations={**own, "rate": rate, "duration": duration, **ops})
 
 
 def run_operations(scenario: ScenarioConfig, seeds, rule, policy=None) -> list:

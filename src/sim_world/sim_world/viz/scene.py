@@ -81,6 +81,7 @@ class Scene:
         self.results: Dict[int, EpisodeResult] = {}
         self._pending: Dict[str, Tuple[Cell, Cell]] = {}   # uav_id -> (start, goal) awaiting a route
         self._unclaimed: List[List[Cell]] = []   # responses that came before their assignment
+        self._seen = self._completed = 0   # tasks of the episode seen, and seen delivered
 
     # ------------------------------------------------------------ inputs
     def set_map(self, episode: int, grid: GridView) -> None:
@@ -88,6 +89,7 @@ class Scene:
         self.episode, self.tick, self.grid = int(episode), None, grid
         self.uavs, self.tasks, self.routes, self._pending = {}, [], {}, {}
         self._unclaimed = []
+        self._seen = self._completed = 0
 
     def set_owner_kinds(self, kinds: Dict[str, str]) -> None:
         self.owner_kinds = dict(kinds)
@@ -117,10 +119,16 @@ class Scene:
         return True
 
     def on_tasks(self, episode: int, tasks: Sequence[TaskView]) -> bool:
-        """The task pool (every tick); False when it is stale or has not changed."""
+        """The task pool view (every tick: the unfinished tasks and the recently finished ones,
+        TaskPool.view); False when it is stale or has not changed. Only what it draws is kept:
+        a task that left the view is counted (delivered), not remembered."""
         tasks = list(tasks)
         if episode != self.episode or tasks == self.tasks:
             return False
+        before = {t.task_id: t.state for t in self.tasks}
+        for t in tasks:   # a task leaves the view for good, so one not in the last is new
+            self._seen += t.task_id not in before
+            self._completed += t.state == TASK_COMPLETED and before.get(t.task_id) != TASK_COMPLETED
         self.tasks = tasks
         return True
 
@@ -188,7 +196,7 @@ class Scene:
     # ------------------------------------------------------------ derived
     def delivered(self) -> Tuple[int, int]:
         """(completed tasks, tasks) of the episode so far."""
-        return sum(t.state == TASK_COMPLETED for t in self.tasks), len(self.tasks)
+        return self._completed, self._seen
 
     def result(self) -> Optional[EpisodeResult]:
         return None if self.episode is None else self.results.get(self.episode)
