@@ -82,10 +82,10 @@ def read(bag: str, unreliable) -> dict:
 
     W = collections.defaultdict(lambda: collections.defaultdict(float))
     per_uav = collections.defaultdict(collections.Counter)
-    seen, rep, tick_log, tick_no = {}, {}, [], []
+    seen, tick_log, tick_no = {}, [], []
     live, losses = {}, collections.defaultdict(collections.Counter)
     classes = {}
-    wanted = {names.WORLD_TICK, names.ORCH_ASSIGNMENTS, names.ORCH_TASKS, names.UAV_STATUS}
+    wanted = {names.WORLD_TICK, names.ORCH_ASSIGNMENTS, names.ORCH_TASKS}
     for m in iter_raw_messages(bag):
         w = windows_of(tick_no, tick_log, m.log_time)
         W[w]["bytes:" + m.topic] += len(m.data)
@@ -113,9 +113,6 @@ def read(bag: str, unreliable) -> dict:
             W[w]["dispatches"] += len(msg.assignments)
             for a in msg.assignments:
                 per_uav[w][a.uav_id] += 1
-        elif m.topic == names.UAV_STATUS:
-            rep[msg.uav_id] = float(msg.rep)
-            W[int(msg.tick) // WINDOW]["rep:" + msg.uav_id] = float(msg.rep)
         else:   # the task pool view: a task's first finished state is its fate
             w = int(msg.tick) // WINDOW
             for t in msg.tasks:
@@ -136,10 +133,11 @@ def main(argv=None) -> int:
     p.add_argument("--rate", type=float, default=0.5, help="lambda, tasks per tick")
     p.add_argument("--ticks", type=int, default=6000)
     p.add_argument("--hours", type=float, default=None, help="run about H hours instead of --ticks")
-    p.add_argument("--seed", type=int, default=21)
+    p.add_argument("--seed", type=int, default=1_000_100, help="an evaluation seed (default 1,000,100)")
     p.add_argument("--out", default=None, help="folder for the recording (default: a temporary one)")
     p.add_argument("--sample-s", type=float, default=10.0, help="RSS sample period, s")
     p.add_argument("--domain-id", type=int, default=None)
+    p.add_argument("--read", action="store_true", help="read the run already in --out again (no launch)")
     a = p.parse_args(argv)
     ticks = int(a.hours * TICKS_PER_HOUR) if a.hours is not None else a.ticks
     if ticks < 2 * WINDOW:
@@ -154,24 +152,53 @@ def main(argv=None) -> int:
            "--param", "all:planner_timeout_s=30"]
     if a.domain_id is not None:
         cmd += ["--domain-id", str(a.domain_id)]
-    t0 = time.time()
-    with open(out / "launch.log", "w") as log:
-        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, text=True)
-        sampler = Sampler(proc.pid, a.sample_s)
-        sampler.start()
-        rc = proc.wait()
-        sampler.stop.set()
-    if rc != 0:
-        print((out / "launch.log").read_text()[-3000:], file=sys.stderr)
-        return rc
-    wall = time.time() - t0
+    samples = []
+    if a.read:
+        samples = [tuple(x) for x in json.loads((out / "rss.json").read_text())]
+        wall = json.loads((out / "rss.json").with_name("wall.json").read_text())
+    else:
+        rc, wall = launch(cmd, out, a.sample_s, samples)
+        if rc != 0:
+            return rc
     from sim_world.core.scenario import sample_episode
     from sim_world.core.scenario_io import load_scenario
 
     spec = sample_episode(load_scenario(str(out / "soak.operations.yaml")), a.seed, 0)
     data = read(str(bag), spec.unreliable)
     ops = json.loads((out / "soak.operations.jsonl").read_text().splitlines()[-1])
-    return report(data, sampler.samples, ops, a, ticks, wall, spec)
+    data["rep"] = reps(out / "soak.ledger.jsonl", spec, ticks)
+    return report(data, samples, ops, a, ticks, wall, spec)
+
+
+def launch(cmd, out: Path, period: float, samples: list):
+    """Run the launch, sampling RSS into `samples` (and out/rss.json): (exit status, wall s)."""
+    t0 = time.time()
+    with open(out / "launch.log", "w") as log:
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, text=True)
+        sampler = Sampler(proc.pid, period)
+        sampler.start()
+        rc = proc.wait()
+        sampler.stop.set()
+    samples += sampler.samples
+    (out / "rss.json").write_text(json.dumps(samples))
+    (out / "wall.json").write_text(json.dumps(time.time() - t0))
+    if rc != 0:   # the launcher's own words (a bad option: one line naming it, exit 2)
+        print((out / "launch.log").read_text()[-3000:], file=sys.stderr)
+    return rc, time.time() - t0
+
+
+def reps(ledger: Path, spec, ticks: int) -> list:
+    """Per window {uav: rep at its end}: the prior, then each settlement's (the ledger L)."""
+    rep = {f"uav_{i}": float(u.rep_prior) for i, u in enumerate(spec.uavs)}
+    entries = [json.loads(x) for x in ledger.read_text().splitlines() if x.strip()] if ledger.exists() else []
+    out, k = [], 0
+    entries = [e for e in entries if "uav" in e and "rep" in e]
+    for w in range(ticks // WINDOW):
+        while k < len(entries) and entries[k]["time"] < (w + 1) * WINDOW:
+            rep[entries[k]["uav"]] = float(entries[k]["rep"])
+            k += 1
+        out.append(dict(rep))
+    return out
 
 
 def _rss_at(samples, when_ns):
@@ -190,7 +217,7 @@ def report(data, samples, ops, a, ticks, wall, spec) -> int:
     for w in range(n_win):
         x = W[w]
         alive = x["alive"] or {}
-        idle = [u for u in ids if alive.get(u) and not per_uav[w][u] and x.get("rep:" + u, 1.0) >= REP_THRESHOLD]
+        idle = [u for u in ids if alive.get(u) and not per_uav[w][u] and data["rep"][w][u] >= REP_THRESHOLD]
         end = log_at.get(min((w + 1) * WINDOW, max(tick_no)), tick_log[-1])
         rss = _rss_at(samples, end)
         ticks_w = max(x["ticks"], 1)
@@ -206,7 +233,7 @@ def report(data, samples, ops, a, ticks, wall, spec) -> int:
         print(json.dumps(row))
     first, second, last = rows[0], rows[1], rows[-1]
     rss1000 = _rss_at(samples, log_at.get(WINDOW, tick_log[0]))
-    rss_end = samples[-1][1] if samples else {}
+    rss_end = _rss_at(samples, tick_log[-1])
     total_losses = collections.Counter()
     for c in losses.values():
         total_losses.update(c)
