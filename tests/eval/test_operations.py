@@ -46,7 +46,9 @@ def test_no_stream_at_rate_zero_and_plain_episodes_unchanged():
 @pytest.mark.parametrize("change, field", [
     (dict(rate=-0.1), "operations.rate"), (dict(duration=0), "operations.duration"),
     (dict(duration=-5), "operations.duration"), (dict(recharge_rate=0.0), "operations.recharge_rate"),
-    (dict(rate=float("nan")), "operations.rate")])
+    (dict(rate=float("nan")), "operations.rate"), (dict(reserve=1.0), "operations.reserve"),
+    (dict(reserve=-0.01), "operations.reserve"), (dict(recharge_points=[[3, 99]]), "operations.recharge_points[0]"),
+    (dict(recharge_points=[[3]]), "operations.recharge_points[0]")])
 def test_bad_operations_values_name_their_field(change, field):
     kw = dict(rate=0.05, duration=100) | change
     with pytest.raises(ConfigError) as err:
@@ -70,6 +72,17 @@ def test_cli_bad_input_is_one_line_naming_the_field(capsys):
     assert capsys.readouterr().err.startswith("error: operations.duration:")
     assert main(["--uavs", "0", "--duration", "50", "--rule", "nearest"]) == 2
     assert capsys.readouterr().err.startswith("error: n_uavs:")
+
+
+def test_recharge_points_the_depot_cannot_reach_are_refused_by_name():
+    spec = sample_episode(ops(), 2, 0)
+    wall = next(tuple(int(v) for v in c) for c in np.argwhere(spec.grid.blocked()))
+    with pytest.raises(ConfigError) as err:
+        sample_episode(ops(recharge_points=[list(wall)]), 2, 0)
+    assert err.value.field == "operations.recharge_points" and str(list(wall)) in str(err.value)
+    free = next(tuple(int(v) for v in c) for c in np.argwhere(~spec.grid.blocked()) if tuple(c) != spec.depot)
+    more = sample_episode(ops(recharge_points=[list(free)]), 2, 0)
+    assert Depot.of(more).points == (tuple(spec.depot), free) and Depot.of(more).home(free)
 
 
 def test_depot_recharges_only_idle_uavs_at_home():

@@ -46,9 +46,29 @@ def test_operations_through_the_nodes_equal_the_runner(tmp_path, method, seed, o
         assert ref.t_end == DURATION
 
 
+def _walled_in(tmp_path) -> list:
+    """--scenario with a recharge point on a blocked cell of run 0's map (seed 0)."""
+    import numpy as np
+    import yaml
+    from sim_world.core.scenario import sample_episode
+    from sim_world.core.scenario_io import save_scenario
+
+    sc = operations_scenario(default_scenario().replace(n_uavs=2, **OPS_DEFAULTS), RATE, DURATION)
+    wall = np.argwhere(sample_episode(sc, 0, 0).grid.blocked())[0]
+    path = save_scenario(sc, tmp_path / "walled.yaml")
+    d = yaml.safe_load(path.read_text())
+    d["operations"]["recharge_points"] = [[int(wall[0]), int(wall[1])]]
+    path.write_text(yaml.safe_dump(d))
+    return ["--scenario", str(path), "--seed", "0"]
+
+
 @pytest.mark.parametrize("option, field", [(["--rate", "-0.5"], "operations.rate"),
-                                           (["--duration", "0"], "operations.duration")])
+                                           (["--duration", "0"], "operations.duration"),
+                                           (["--reserve", "1.0"], "operations.reserve"),
+                                           (["--reserve", "-0.1"], "operations.reserve"),
+                                           (_walled_in, "operations.recharge_points")])
 def test_bad_operations_options_are_refused_in_one_line(tmp_path, option, field):
+    option = option(tmp_path) if callable(option) else option
     run = subprocess.run([sys.executable, "-m", "uav_crowd_bringup.launcher", "--operations", *option,
                           "--uavs", "2", "--record", str(tmp_path / "r.mcap")],
                          capture_output=True, text=True, timeout=60)

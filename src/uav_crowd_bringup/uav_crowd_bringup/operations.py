@@ -21,6 +21,8 @@ def add_operations_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=int, default=1000, help="operations: ticks of the run")
     parser.add_argument("--recharge-rate", type=float, default=None,
                         help="operations: battery share regained per tick at the depot")
+    parser.add_argument("--reserve", type=float, default=None,
+                        help="operations: battery share kept for the way to recharge (b_min of Eq. 13)")
 
 
 def _stem(args) -> Path:
@@ -44,7 +46,8 @@ def operations_launch(args) -> dict:
         if len(base) != 1:
             raise SystemExit(f"--scenario: operations mode takes one scenario, got {len(base)}")
         base = base[0] if args.scenario else base[0].replace(**OPS_DEFAULTS)
-        ops = {} if args.recharge_rate is None else {"recharge_rate": args.recharge_rate}
+        ops = {k: v for k, v in (("recharge_rate", args.recharge_rate), ("reserve", args.reserve))
+               if v is not None}
         sc = operations_scenario(base, args.rate, args.duration, **ops)
         for k in range(max(int(args.episodes), 1)):   # each run's map: its recharge points reachable
             sample_episode(sc, args.seed, k)

@@ -10,7 +10,9 @@ Heuristic eta_ij (the paper says "inverse distance and energy feasibility"):
     eta_ij    = 1 / (1 + d_ij)  *  clip(1 - e_need_ij / (b_i - b_min), 0, 1)
 The second factor is the share of the UAV's usable energy (above the reserve b_min)
 left on arrival: 0 when it cannot reach the goal without dipping below b_min, so such
-pairs get probability zero like the infeasible ones of Eq. (13).
+pairs get probability zero like the infeasible ones of Eq. (13). In operations mode
+(energy.py, issue 29) e_need_ij is the whole trip's bound instead, to the goal and on to the
+nearest recharge point, and Eq. (13)'s energy term is b_i - e_need_ij >= b_min.
 
 Conflict-free rounds: at most one task per UAV and one UAV per task per round.
 Eq. (12) is the conditional of the joint draw: the round repeatedly draws one (UAV, task)

@@ -99,6 +99,6 @@ class EnergyRule:
         return self.points[int(np.argmin(costs))]
 
     def unreachable_points(self, start) -> list:
-        """The recharge points no path from `start` reaches."""
+        """The recharge points no path from `start` reaches (a blocked one included)."""
         f = least_cost(self.passable, [start], self.action_set)
-        return [p for p in self.points if not np.isfinite(f[p])]
+        return [p for p in self.points if not (self.passable[p] and np.isfinite(f[p]))]
