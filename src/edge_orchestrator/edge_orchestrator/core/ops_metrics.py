@@ -72,7 +72,8 @@ def busy_ticks(tasks, t_end: float) -> float:
 def ops_metrics(tasks, settlements, uav_ids, t_end: float, eps: float = 1e-9,
                 handbacks: int = 0) -> OpsMetrics:
     """The metrics of an operations run that ended at tick t_end (module docstring).
-    tasks: the pool's (TaskPool.all: Tasks and Done records); settlements: the facade's, in order; uav_ids: the registered UAVs."""
+    tasks: the pool's (TaskPool.all: Tasks and Done records); settlements: the facade's, in
+    order; uav_ids: the registered UAVs."""
     ticks = max(int(t_end), 1)
     delivered = [t for t in tasks if t.state is TaskState.COMPLETED]
     missed = [t for t in tasks if t.state is not TaskState.COMPLETED

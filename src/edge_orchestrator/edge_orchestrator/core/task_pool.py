@@ -173,7 +173,7 @@ class TaskPool:
                               task.value, busy_ticks([task], task.history[-1].time)))
 
     def all(self) -> list:
-        """Every task of the episode: the Done ones, then the held ones (Task), by id."""
+        """Every task of the episode, by id: the Done records and the Tasks still held."""
         return sorted(self.done + list(self.tasks.values()), key=lambda t: t.task_id)
 
     def open_tasks(self) -> list[Task]:
