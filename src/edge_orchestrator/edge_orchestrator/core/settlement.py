@@ -9,7 +9,7 @@ from .incentives import IncentiveParams, contribution, payment, reliability_rate
 from .ledger import Ledger
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)   # slots: a long operations run keeps thousands
 class Settlement:
     uav_id: str
     task_id: str

@@ -3,6 +3,9 @@
 Chunks are written straight to the file descriptor (no user-space buffer) as soon as they
 are full or `flush_interval_s` has passed, so a SIGKILL loses at most the chunk in progress;
 `close()` writes the summary section (schemas, channels, statistics, chunk indexes).
+No message indexes: the writer would keep each chunk's per-channel offsets for the summary,
+which grew the recording node by some 4 kB a chunk (a chunk a second; issue 29's soak);
+readers find the messages by the chunk indexes, in log-time order as before.
 """
 from __future__ import annotations
 
@@ -12,7 +15,7 @@ import time
 from collections import Counter
 from typing import Callable, Dict, IO, Mapping, Optional, Union
 
-from mcap.writer import CompressionType, Writer
+from mcap.writer import CompressionType, IndexType, Writer
 
 from .schema import normalize_type_name, schema_text
 
@@ -71,7 +74,8 @@ class McapBagWriter:
         self.path = None if hasattr(path, "write") else os.fspath(path)
         self._file = _DirectFile(self.path) if self.path is not None else None
         stream = self._file if self._file is not None else path
-        self._writer = Writer(stream, chunk_size=int(chunk_size), compression=COMPRESSIONS[compression])
+        self._writer = Writer(stream, chunk_size=int(chunk_size), compression=COMPRESSIONS[compression],
+                              index_types=IndexType.ALL & ~IndexType.MESSAGE)
         self._writer.start(profile=PROFILE, library="uav-crowd sim_world.recording")
         self._schema_source = schema_source
         self._schemas: Dict[str, int] = {}
