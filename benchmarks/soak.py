@@ -207,6 +207,8 @@ def _rss_at(samples, when_ns):
 
 
 def report(data, samples, ops, a, ticks, wall, spec) -> int:
+    from sim_world.core.operations import LOSS_CAUSES
+
     W, per_uav, losses = data["windows"], data["per_uav"], data["losses"]
     tick_log, tick_no = data["tick_log"], data["tick_no"]
     n_win = ticks // WINDOW
@@ -243,7 +245,7 @@ def report(data, samples, ops, a, ticks, wall, spec) -> int:
               f"({saturation:.2f}); the fleet serves about {a.rate * saturation:.2f} tasks per tick")
     print(json.dumps({
         "uavs": a.uavs, "rate": a.rate, "ticks": ticks, "seed": a.seed, "wall_s": round(wall),
-        "energy_losses": total_losses["energy"], "losses": dict(total_losses),
+        "energy_losses": total_losses["energy"], "losses": {c: total_losses[c] for c in LOSS_CAUSES},
         "handbacks": ops.get("handbacks"),
         "dispatch_ratio_last_over_first": round(last["dispatches"] / max(first["dispatches"], 1), 3),
         "live_uavs_last_window": last["live"], "gini": ops["gini"], "deadline_miss": ops["deadline_miss_rate"],
