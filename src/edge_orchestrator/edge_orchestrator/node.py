@@ -193,6 +193,7 @@ class OrchestratorNode(Node):
                 self.ep = next_episode(self._campaign[1], p["seed"], k)
             self.episode = k
             self.ep.operations = bool(p["operations"])
+            self.ep.orch.use_energy(conv.energy_rule_from_map(msg))   # operations: Eq. (13) whole trips
             self.orch = self.ep.orch
             self._tick_seen = {}
             self.get_logger().info(f"episode {k}: G {msg.size}, t_max {msg.t_max}, "
@@ -343,7 +344,7 @@ class OrchestratorNode(Node):
                                               self.params["seed"], self.params["method"]))
         # the pool (views, recording) after the answer the tick waits for, as dispatch_round
         self.pub_tasks.publish(self.secure.seal(names.ORCH_TASKS, conv.tasks_to_msg(
-            orch.pool.tasks.values(), ep.episode, res.tick, stamp)))
+            orch.pool.view(), ep.episode, res.tick, stamp)))
         for a in res.assignments:
             self.get_logger().info(f"t {res.tick}: {a.task_id} -> {a.uav_id}"
                                    + (" (re-dispatch)" if a.reassignment else ""))

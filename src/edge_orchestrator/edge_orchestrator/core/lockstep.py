@@ -87,11 +87,16 @@ class TickUav(NamedTuple):
     uav_id: str
     in_contact: bool
     ended: bool   # the step that ended at this tick reached the target, crashed or emptied it
+    cell: tuple = (0, 0)   # where the world has it, and its energy: a UAV whose task the energy
+    energy: float = 1.0    # rule says it cannot finish owes a handback (Orchestrator.owes_handback)
 
 
 def tick_uav(uav_id: str, view) -> TickUav:
     """A UAV's entry of WorldTick (the message's or the world core's UavView; same fields)."""
-    return TickUav(uav_id, bool(view.in_contact), bool(view.reached or view.crashed or view.out_of_energy))
+    c = view.cell
+    cell = (int(c.x), int(c.y)) if hasattr(c, "x") else (int(c[0]), int(c[1]))
+    return TickUav(uav_id, bool(view.in_contact), bool(view.reached or view.crashed or view.out_of_energy),
+                   cell, float(view.energy))
 
 
 @dataclass
@@ -118,7 +123,18 @@ class LockstepEpisode:
         self._in_contact: dict[int, int] = {}   # tick -> UAVs in contact in its world tick
         self._msgs: dict[int, dict] = collections.defaultdict(lambda: collections.defaultdict(list))
         self.stale = 0           # messages for a tick already applied (never applied late)
-        self.operations = False  # operations mode: tasks keep arriving, the run lasts to t_max
+        self._operations = False
+
+    @property
+    def operations(self) -> bool:
+        """Operations mode: tasks keep arriving, the run lasts to t_max, and the task pool lets
+        finished tasks go (TaskPool.keep_finished), so its state does not grow with the run."""
+        return self._operations
+
+    @operations.setter
+    def operations(self, on: bool) -> None:
+        self._operations = bool(on)
+        self.orch.pool.keep_finished = not on
 
     @property
     def t_max(self) -> int:
@@ -164,6 +180,8 @@ class LockstepEpisode:
         uavs = self._world[self.tick][0]
         owe_outcome = set(self.orch.expected_outcomes([u.uav_id for u in uavs
                                                        if u.in_contact and u.ended]))
+        owe_outcome.update(u.uav_id for u in uavs if u.in_contact and not u.ended
+                           and self.orch.owes_handback(u.uav_id, u.cell, u.energy))
         got = self._msgs.get(self.tick, {})
         out = {}
         for u in uavs:

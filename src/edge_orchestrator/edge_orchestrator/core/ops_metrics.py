@@ -11,6 +11,7 @@ pool and settlements (each task settled by Eqs. (2)-(4) when its outcome came) g
                             from the tasks' histories) / (UAVs x ticks run)
   payments_over_time, gini_over_time  sum of R_i and Eq. (6) Gini of the per-UAV cumulative
                             payments at the end of each of WINDOWS equal windows of the run
+  handbacks                 tasks handed back unfinished for energy (issue 29), re-dispatched
 Both drivers (the runner and the orchestrator node) call `ops_metrics` on the same facade state.
 """
 from __future__ import annotations
@@ -42,17 +43,21 @@ class OpsMetrics:
     window_ends: tuple
     payments_over_time: tuple
     gini_over_time: tuple
+    handbacks: int = 0
 
     def to_dict(self) -> dict:
         d = asdict(self)
         return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
 
-def _busy_ticks(tasks, t_end: float) -> float:
+def busy_ticks(tasks, t_end: float) -> float:
     """UAV-ticks spent holding a task: from each ASSIGNED entry of its history to the next
-    entry that takes it from the UAV (in_progress keeps it held)."""
+    entry that takes it from the UAV (in_progress keeps it held); a task_pool.Done knows its own."""
     busy = 0.0
     for task in tasks:
+        if not hasattr(task, "history"):
+            busy += task.busy
+            continue
         since = None
         for e in task.history:
             if e.state is TaskState.ASSIGNED:
@@ -64,9 +69,11 @@ def _busy_ticks(tasks, t_end: float) -> float:
     return busy
 
 
-def ops_metrics(tasks, settlements, uav_ids, t_end: float, eps: float = 1e-9) -> OpsMetrics:
+def ops_metrics(tasks, settlements, uav_ids, t_end: float, eps: float = 1e-9,
+                handbacks: int = 0) -> OpsMetrics:
     """The metrics of an operations run that ended at tick t_end (module docstring).
-    tasks: the pool's Tasks; settlements: the facade's, in order; uav_ids: the registered UAVs."""
+    tasks: the pool's (TaskPool.all: Tasks and Done records); settlements: the facade's, in
+    order; uav_ids: the registered UAVs."""
     ticks = max(int(t_end), 1)
     delivered = [t for t in tasks if t.state is TaskState.COMPLETED]
     missed = [t for t in tasks if t.state is not TaskState.COMPLETED
@@ -86,18 +93,18 @@ def ops_metrics(tasks, settlements, uav_ids, t_end: float, eps: float = 1e-9) ->
         deadline_miss_rate=(len(missed) / known) if known else None,
         latency_p50_ticks=float(np.percentile(lat, 50)) if lat.size else None,
         latency_p95_ticks=float(np.percentile(lat, 95)) if lat.size else None,
-        utilisation=_busy_ticks(tasks, float(t_end)) / (max(len(ids), 1) * ticks),
+        utilisation=busy_ticks(tasks, float(t_end)) / (max(len(ids), 1) * ticks),
         payments_total=float(cum[:, -1].sum()) if ids else 0.0,
         gini=gini(cum[:, -1], eps) if ids else 0.0,
         window_ends=ends,
         payments_over_time=tuple(float(v) for v in cum.sum(axis=0)),
-        gini_over_time=tuple(gini(cum[:, w], eps) for w in range(WINDOWS)))
+        gini_over_time=tuple(gini(cum[:, w], eps) for w in range(WINDOWS)), handbacks=int(handbacks))
 
 
 def facade_ops_metrics(orch, t_end: float) -> OpsMetrics:
     """ops_metrics of a facade whose episode ended at t_end (after end_episode)."""
-    return ops_metrics(list(orch.pool.tasks.values()), orch.settlements, list(orch.registry.uavs),
-                       t_end, orch.config.incentives.eps)
+    return ops_metrics(orch.pool.all(), orch.settlements, list(orch.registry.uavs),
+                       t_end, orch.config.incentives.eps, orch.handbacks)
 
 
 def mean_ops(runs) -> dict:
