@@ -216,3 +216,50 @@ def test_the_world_takes_a_task_reply_only_from_the_orchestrator_whichever_comes
     assert not world.submit._pending_requests   # the re-sends are no longer waited for
     with pytest.raises(KeyError):   # answered: a later reply finds no request
         world.submit.get_pending_request(seq)
+
+
+def test_a_secured_client_keeps_nothing_of_a_finished_call():
+    """A long run's every call was kept (issue 29): each _Call held its own future, the key of
+    the WeakKeyDictionary it was the value of."""
+    import gc
+    import weakref
+
+    from rclpy.task import Future
+
+    class Secure:
+        enabled = True
+
+        def seal(self, name, req):
+            return req
+
+        def admit_reply(self, name, res, req):
+            return True
+
+    class Client:   # rclpy's Client as sealed_replies uses it
+        def __init__(self):
+            self.pending, self.n = {}, 0
+
+        def call_async(self, req):
+            self.n += 1
+            f = self.pending[self.n] = Future()
+            f.add_done_callback(lambda _f, n=self.n: self.pending.pop(n, None))
+            return f
+
+        def get_pending_request(self, seq):
+            return self.pending[seq]
+
+        def remove_pending_request(self, f):
+            pass
+
+    raw = Client()
+    client = secure_service.sealed_replies(Secure(), raw, names.SRV_SUBMIT_TASK)
+    done = []
+    for k in range(200):
+        future = client.call_async(object())
+        client.get_pending_request(raw.n).set_result(k)
+        done.append(future.result())
+        del future
+    gc.collect()
+    calls = next(c.cell_contents for c in client.call_async.__closure__
+                 if isinstance(c.cell_contents, weakref.WeakKeyDictionary))
+    assert done == list(range(200)) and len(calls) == 0 and raw.pending == {}

@@ -85,10 +85,17 @@ class _Answers:
 
 
 class _Call:
-    """One call_async: its future (what the caller holds), its request, the re-sends left."""
+    """One call_async: its future (what the caller holds), its request, the re-sends left.
+    The future only weakly: a _Call is the value of a WeakKeyDictionary keyed by that future,
+    and a value holding its key keeps the entry for good (a long run's every call, issue 29)."""
 
     def __init__(self, future, req):
-        self.future, self.req, self.left, self.sent = future, req, RESENDS, []
+        self._future, self.req, self.left, self.sent = weakref.ref(future), req, RESENDS, []   # sent: weakrefs
+
+    @property
+    def future(self):
+        """The call's future, None once nobody holds it."""
+        return self._future()
 
 
 def sealed_replies(secure, client, name: str):
@@ -103,17 +110,18 @@ def sealed_replies(secure, client, name: str):
     def call(req):
         future = call_async(req)
         calls[future] = _Call(future, req)
-        future.add_done_callback(lambda _: [client.remove_pending_request(f) for f in calls[future].sent])
+        future.add_done_callback(lambda _: [client.remove_pending_request(f) for f in
+                                            (r() for r in calls[future].sent) if f is not None])
         return future
 
     def refused(c: _Call) -> None:
-        if c.left <= 0 or c.future.done():
+        if c.left <= 0 or c.future is None or c.future.done():
             return
         c.left -= 1
         again = call_async(secure.seal(name, c.req))   # the same fields, sealed anew
         calls[again] = c
-        c.sent.append(again)
-        again.add_done_callback(lambda f: c.future.done() or c.future.set_result(f.result()))
+        c.sent.append(weakref.ref(again))   # weakly too: `again` is a key of `calls` as well
+        again.add_done_callback(lambda f: c.future is None or c.future.done() or c.future.set_result(f.result()))
 
     def gated(sequence: int):
         future = pending(sequence)   # KeyError: no request of that sequence is pending
