@@ -29,7 +29,9 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
+import results_out  # noqa: E402
 from process_cpu import descendants, kind  # noqa: E402
+from uav_crowd_common.seeds import by_role, require_or_exit  # noqa: E402
 
 WINDOW = 1000
 TICKS_PER_HOUR = 50_000   # ~0.07 s a tick: 6,000 ticks of 10 UAVs took 7 minutes (issue 29)
@@ -138,7 +140,14 @@ def main(argv=None) -> int:
     p.add_argument("--sample-s", type=float, default=10.0, help="RSS sample period, s")
     p.add_argument("--domain-id", type=int, default=None)
     p.add_argument("--read", action="store_true", help="read the run already in --out again (no launch)")
+    p.add_argument("--results", metavar="FILE", default=None,
+                   help="also write the output into FILE (e.g. docs/results/soak.txt) with its MANIFEST.json entry")
     a = p.parse_args(argv)
+    require_or_exit("soak", "evaluation", [a.seed], "--seed")
+    return results_out.run(a.results, lambda: _soak(a), argv)
+
+
+def _soak(a) -> int:
     ticks = int(a.hours * TICKS_PER_HOUR) if a.hours is not None else a.ticks
     if ticks < 2 * WINDOW:
         print(f"error: --ticks: at least {2 * WINDOW} (two windows), got {ticks}", file=sys.stderr)
@@ -244,7 +253,8 @@ def report(data, samples, ops, a, ticks, wall, spec) -> int:
         print(f"saturated: the last window delivered {last['delivered']} of {last['arrived']} arrivals "
               f"({saturation:.2f}); the fleet serves about {a.rate * saturation:.2f} tasks per tick")
     print(json.dumps({
-        "uavs": a.uavs, "rate": a.rate, "ticks": ticks, "seed": a.seed, "wall_s": round(wall),
+        "uavs": a.uavs, "rate": a.rate, "ticks": ticks, "seed": a.seed, "seeds": by_role(evaluation=[a.seed]),
+        "wall_s": round(wall),
         "energy_losses": total_losses["energy"], "losses": {c: total_losses[c] for c in LOSS_CAUSES},
         "handbacks": ops.get("handbacks"),
         "dispatch_ratio_last_over_first": round(last["dispatches"] / max(first["dispatches"], 1), 3),
