@@ -63,3 +63,9 @@ def test_results_that_do_not_match_their_manifest_are_refused(repo):
     r = _check(_readme(repo, "Success 22.4 ([q](docs/results/q.txt))"))
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "q.txt: sha256" in lines[0] and "on disk" in lines[0]
+
+
+def test_the_readme_quotes_only_figures_its_results_files_hold():
+    """The project's own README: every figure beside a docs/results link is in that file."""
+    run = _check(TOOL.parents[1] / "README.md")
+    assert run.returncode == 0, run.stdout + run.stderr
