@@ -16,6 +16,7 @@ from edge_orchestrator.conversions import metrics_from_msg
 from sim_world.recording.replay import iter_messages
 from uav_crowd_common import names
 
+from launched import LAPSES, PATIENT
 from stock_reader import stock_reader
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -40,10 +41,15 @@ def _launch(tmp_path, tag, *extra):
     from conftest import TEST_DOMAIN_ID
 
     bag = tmp_path / f"{tag}.mcap"
+    # PATIENT: a route that comes late under load would send a UAV off on its window policy
+    # alone, which changes the outcome since the default policy sees only its window
     cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", str(N_UAVS), "--episodes", str(EPISODES),
-           "--seed", str(SEED), "--domain-id", str(TEST_DOMAIN_ID), "--record", str(bag), *extra]
+           "--seed", str(SEED), "--domain-id", str(TEST_DOMAIN_ID), "--record", str(bag), *PATIENT, *extra]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
     assert run.returncode == 0, run.stdout[-4000:]
+    for lapse in LAPSES:   # the two launches are compared: neither may have lost an answer or a route
+        said = [line for line in run.stdout.splitlines() if lapse in line]
+        assert not said, f"{tag}: {lapse!r}:\n" + "\n".join(said[:10])
     return bag
 
 
