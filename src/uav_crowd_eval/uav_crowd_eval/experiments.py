@@ -4,6 +4,7 @@ episode index -> same map, pool, tasks and stress draws: common random numbers).
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 from edge_orchestrator.core.metrics import CSV_FIELDS
@@ -125,7 +126,6 @@ def run_cells(scenario, cells, seeds, episodes: int, policies=None, chunk: int =
     policies: optional {policy name: Policy} overriding load_policy (tests, custom checkpoints).
     keep: optional set of (method, r, p_drop, seed, episode) whose EpisodeResult to return.
     Returns ({Cell: [row, ...]}, {key: EpisodeResult}); aliases are filled from their twin."""
-    import functools
     work = functools.partial(_run_cell, scenario, seeds=seeds, episodes=episodes, policies=policies or {},
                              keep=keep, chunk=chunk)
     done = map_cells(work, cells, jobs, progress, lambda cell: len(seeds) * episodes)

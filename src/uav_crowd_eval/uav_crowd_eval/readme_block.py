@@ -15,23 +15,12 @@ import json
 import pathlib
 import sys
 
+from .tables import fmt_diff, fmt_p
+
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 
 
-def _pct(v: float) -> str:
-    return f"{v:.3f}"
-
-
-def _signed(v: float, digits: int = 3) -> str:
-    text = f"{abs(v):.{digits}f}"
-    return text if float(text) == 0 else ("+" if v > 0 else "−") + text
-
-
-def _p(p) -> str:
-    return "–" if p is None else ("<0.001" if p < 1e-3 else f"{p:.3f}")
-
-
-def _diff(summary: dict, table: str, row: str, metric: str, flip: bool, digits: int = 3) -> tuple:
+def _diff(summary: dict, table: str, row: str, metric: str, flip: bool) -> tuple:
     """(mean of ours, mean of the other, 'Δ [lo, hi]', Holm p) for `row` against its reference,
     as ours − the other: flip when ours is the reference (the stored difference is row − ref)."""
     d = summary["differences"][table][row][metric]
@@ -39,7 +28,7 @@ def _diff(summary: dict, table: str, row: str, metric: str, flip: bool, digits: 
     ours, other = (ref, row) if flip else (row, ref)
     sign = -1.0 if flip else 1.0
     lo, hi = sorted((sign * d["ci_low"], sign * d["ci_high"]))
-    text = f"{_signed(sign * d['diff'], digits)} [{_signed(lo, digits)}, {_signed(hi, digits)}]"
+    text = f"{fmt_diff(sign * d['diff'], metric)} [{fmt_diff(lo, metric)}, {fmt_diff(hi, metric)}]"
     mean = lambda key: summary[table][key][metric]["mean"]   # noqa: E731
     return mean(ours), mean(other), text, d["p_holm"]
 
@@ -61,21 +50,21 @@ def block(folder) -> str:
     def add(question, ours_name, other_name, numbers, digits=3):
         ours, other, text, p = numbers
         lines.append(f"| {question} | {ours_name} {ours:.{digits}f} | {other_name} {other:.{digits}f} | "
-                     f"{text} | {_p(p)} |")
+                     f"{text} | {fmt_p(p)} |")
 
     add("Learning, nominal (Table 5): ReachSteps", "ppo8_local", "greedy_direction, same routes",
-        _diff(s, "table5", "proposed_greedy", "ReachSteps", flip=True, digits=1), digits=1)
+        _diff(s, "table5", "proposed_greedy", "ReachSteps", flip=True), digits=1)
     add("Learning, nominal (Table 5): Success", "ppo8_local", "greedy_direction, same routes",
         _diff(s, "table5", "proposed_greedy", "Success", flip=True))
     maze_full, maze_rl = (_family(fam, "maze", "ppo8_local", m) for m in ("full", "rl_only"))
     lines.append(f"| Planning, mazes (per-family ablation): Success | ppo8_local + GA_ACO route "
                  f"{float(maze_full['Success mean']):.3f} | no route {float(maze_rl['Success mean']):.3f} | "
-                 f"{_signed(float(maze_full['Success mean']) - float(maze_rl['Success mean']))} | "
-                 f"{_p(float(maze_rl['p_vs_full']))} (unadjusted) |")
+                 f"{fmt_diff(float(maze_full['Success mean']) - float(maze_rl['Success mean']), 'Success')} | "
+                 f"{fmt_p(float(maze_rl['p_vs_full']))} (unadjusted) |")
     lines.append(f"| Learning, mazes with the route: Success | ppo8_local {float(maze_full['Success mean']):.3f} | "
                  f"greedy_direction {float(_family(fam, 'maze', 'greedy_direction', 'full')['Success mean']):.3f} | "
-                 f"{_signed(float(maze_full['learned_minus_rule']))} | "
-                 f"{_p(float(maze_full['p_learned_vs_rule']))} (unadjusted) |")
+                 f"{fmt_diff(float(maze_full['learned_minus_rule']), 'Success')} | "
+                 f"{fmt_p(float(maze_full['p_learned_vs_rule']))} (unadjusted) |")
     add("Reliability, campaigns at r = 0.4 (Table 6 as campaigns): first-attempt success", "proposed",
         "centralized PPO", _diff(s, "table6_campaign", "centralized_ppo@r=0.4", "FirstAttempt", flip=True))
     add("Reliability, campaigns at r = 0.4: Success", "proposed", "centralized PPO",
@@ -83,7 +72,7 @@ def block(folder) -> str:
     add("Incentives, campaigns at r = 0.4: Utility (Eq. 1, payments included)", "proposed", "centralized PPO",
         _diff(s, "table6_campaign", "centralized_ppo@r=0.4", "Utility", flip=True))
     add("Reference, nominal: the BFS oracle's ReachSteps (not a method)", "ppo8_oracle", "ppo8_local",
-        _diff(s, "table5", "proposed_oracle_obs", "ReachSteps", flip=False, digits=1), digits=1)
+        _diff(s, "table5", "proposed_oracle_obs", "ReachSteps", flip=False), digits=1)
     lines += ["", f"Every row, its table, its test and what each difference is made of: [{link}]({link})."]
     return "\n".join(lines) + "\n"
 
