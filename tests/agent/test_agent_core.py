@@ -193,4 +193,8 @@ def test_a_uav_whose_trip_would_eat_its_reserve_hands_the_task_back_and_flies_to
     assert reports[1].outcome.kind == "handed_back" and a.stats["handbacks"] == 1
     assert "task_id" not in reports[2].body and not a.mission.flying
     a.on_assignments([], [], False)
-    assert a.steer() == rule.nearest_point(near)   # on its way to recharge
+    point = rule.nearest_point(near)   # on its way to recharge, along a least-cost path
+    way = a.steer()
+    assert way == rule.way_home(near, point, a.mission.lookahead) != point
+    assert rule.to(point)[way] < rule.to(point)[near]
+    assert a.act(3).target == point   # the world is told the trip's point, not the waypoint

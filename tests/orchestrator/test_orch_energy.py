@@ -32,6 +32,26 @@ def test_least_cost_goes_round_walls_and_counts_diagonals_as_the_world_drains():
     assert np.isinf(least_cost(boxed, [(0, 0)])[0, 4])
 
 
+def test_the_way_home_is_a_shortest_path_round_the_wall_and_ends_at_the_point():
+    rule = EnergyRule(_wall(), [(0, 0)], 0.15)
+    start = (5, 0)   # behind the wall from the point: the way goes up through the gap (3, 7)
+    cells, here = [start], start
+    while here != (0, 0):
+        here = rule.way_home(here, (0, 0), 1)
+        assert not _wall()[here] and max(abs(here[0] - cells[-1][0]), abs(here[1] - cells[-1][1])) == 1
+        cells.append(here)
+        assert len(cells) < 64
+    cost = sum(math.dist(a, b) for a, b in zip(cells, cells[1:]))
+    assert cost == pytest.approx(rule.home[start])   # no cheaper way exists
+    assert (3, 7) in cells
+    assert rule.way_home(start, (0, 0), 3) == cells[3]   # lookahead: 3 moves along the same way
+    assert rule.way_home((1, 1), (0, 0), 5) == (0, 0)    # nearer than the lookahead: the point
+    boxed = np.zeros((5, 5), dtype=bool)
+    boxed[:, 2] = True
+    cut = EnergyRule(boxed, [(0, 0)], 0.15)
+    assert cut.way_home((0, 4), (0, 0), 2) == (0, 0)     # no path: straight at the point
+
+
 def test_the_bound_is_never_below_the_planners_route():
     """GA_ACO's routes on maps other than the tuning seeds' cost at most BOUND x least + SLACK/2
     per leg (energy.py's module doc)."""

@@ -60,9 +60,11 @@ def test_agents_in_containers_fly_the_runners_episodes(tmp_path):
         assert ours == ref, f"episode {k}: containers {ours} != runner {ref}"
 
 
-def _readers_by_node(probe, n_agents, timeout_s=60.0):
+def _readers_by_node(probe, n_agents, n_processes, timeout_s=60.0):
     """{topic: Counter(node name: subscriptions)} of the fleet-wide topics, once every agent's
-    /uav/status publisher is in the graph and the readers have stopped changing for 1 s."""
+    /uav/status publisher is in the graph, each topic has at least one reader per process (a
+    process's writers and readers are discovered separately, so a loaded host shows one before
+    the other) and the readers have stopped changing for 2 s (an extra reader would show)."""
     def look():
         return {topic: collections.Counter(i.node_name for i in probe.get_subscriptions_info_by_topic(topic))
                 for topic in (names.WORLD_TICK, names.ORCH_ASSIGNMENTS)}
@@ -71,7 +73,9 @@ def _readers_by_node(probe, n_agents, timeout_s=60.0):
         seen = look()
         if seen != last:
             last, since = seen, time.monotonic()
-        elif probe.count_publishers(names.UAV_STATUS) >= n_agents and time.monotonic() - since > 1.0:
+        elif (probe.count_publishers(names.UAV_STATUS) >= n_agents
+              and all(sum(readers.values()) >= n_processes for readers in seen.values())
+              and time.monotonic() - since > 2.0):
             return seen
         time.sleep(0.1)
     raise AssertionError(f"agents not all up in {timeout_s} s: {last}, "
@@ -89,7 +93,7 @@ def test_a_containers_agents_hold_one_reader_of_each_fleet_wide_topic_and_a_lone
                for spec in (container, agents[2])]
     probe = rclpy.create_node("reader_probe", context=ros_context)
     try:
-        readers = _readers_by_node(probe, 3)
+        readers = _readers_by_node(probe, 3, len(started))
     finally:
         probe.destroy_node()
         for process in started:

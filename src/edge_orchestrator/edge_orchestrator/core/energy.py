@@ -98,6 +98,31 @@ class EnergyRule:
         costs = [self.to(p)[int(cell[0]), int(cell[1])] for p in self.points]
         return self.points[int(np.argmin(costs))]
 
+    def way_home(self, cell, point, steps: int) -> tuple:
+        """The cell `steps` moves along a least-cost path from `cell` to the recharge point
+        `point` (the point itself when nearer): the waypoint a UAV flying home steers to, as
+        it steers to a planner route's (Homing). Each move goes to the passable neighbour
+        whose cost to the point plus the move's is least (the first of _STEPS, _DIAGONALS on
+        ties), so the cells are a shortest path on the map the rule was built from."""
+        field = self.to(point)
+        here = (int(cell[0]), int(cell[1]))
+        if not np.isfinite(field[here]):
+            return (int(point[0]), int(point[1]))   # no path: steer straight at it
+        moves = list(_STEPS) + ([(dx, dy, math.sqrt(2.0)) for dx, dy in _DIAGONALS] if self.action_set == 8 else [])
+        g = field.shape[0]
+        for _ in range(int(steps)):
+            if field[here] == 0.0:
+                break
+            best, step_to = field[here], None
+            for dx, dy, c in moves:
+                x, y = here[0] + dx, here[1] + dy
+                if 0 <= x < g and 0 <= y < g and self.passable[x, y] and field[x, y] + c < best + 1e-9:
+                    best, step_to = field[x, y] + c, (x, y)
+            if step_to is None:
+                break
+            here = step_to
+        return here
+
     def unreachable_points(self, start) -> list:
         """The recharge points no path from `start` reaches (a blocked one included)."""
         f = least_cost(self.passable, [start], self.action_set)

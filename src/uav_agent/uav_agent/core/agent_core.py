@@ -138,7 +138,7 @@ class AgentEpisode:
         depot = Depot.of(spec)
         # operations: fly home idle; turn back with the task when the trip would eat the reserve
         self.energy = energy_rule(spec)
-        self.home = Homing(depot, self.energy) if depot is not None else None
+        self.home = Homing(depot, self.energy, lookahead) if depot is not None else None
 
     # ---- registration -----------------------------------------------------------------
     def registered_with(self, rep: Optional[float], why: str = "") -> None:
