@@ -17,6 +17,7 @@ from uav_crowd_msgs.srv import PlanRoute, RegisterUav
 from sim_world.core.lockstep import UavView
 from sim_world.core.observation import ObservationSpec, observe_uav
 from uav_agent.core.agent_core import in_air
+from uav_agent.core.air_index import AirIndex
 
 OWNER_CODES = {"individual": UavProfileMsg.OWNER_INDIVIDUAL, "enterprise": UavProfileMsg.OWNER_ENTERPRISE,
                "public": UavProfileMsg.OWNER_PUBLIC}
@@ -61,18 +62,45 @@ def assignments_of(entries) -> list:
 
 
 def observation(grid, views, me: int, goal, spec: ObservationSpec, field_of=None,
-                withdrawn: Iterable[int] = (), assigned: Iterable[int] = ()) -> np.ndarray:
+                withdrawn: Iterable[int] = (), assigned: Iterable[int] = (), others=None) -> np.ndarray:
     """This UAV's o_t in the policy's mode: the runner's observe() row (rep None -> 1.0).
-    field_of(goal): the BFS distance field to goal (bfs_oracle only)."""
+    field_of(goal): the BFS distance field to goal (bfs_oracle only). others: the cells of
+    the other UAVs in the air near it (AirIndex.near, reach >= observation_reach(spec));
+    None: found from views."""
     v = views[me]
-    return observe_uav(spec, grid, cell_of(v.cell), goal, float(v.energy), None,
-                       others_in_air(views, me, withdrawn, assigned), field_of)
+    if others is None:
+        others = others_in_air(views, me, withdrawn, assigned)
+    return observe_uav(spec, grid, cell_of(v.cell), goal, float(v.energy), None, others, field_of)
+
+
+def observation_reach(spec: ObservationSpec) -> int:
+    """How far (Chebyshev cells) o_t sees other UAVs: the local window's radius, else the
+    oracle's 8 neighbours."""
+    return int(spec.radius) if spec.mode == "local" else 1
 
 
 def others_in_air(views, me: int, withdrawn: Iterable[int] = (), assigned: Iterable[int] = ()) -> list:
     """The cells of the UAVs other than `me` in the air when the agents act (agent_core.in_air)."""
     air = in_air([v.active for v in views], [v.alive for v in views], withdrawn, assigned)
     return [cell_of(views[j].cell) for j, up in enumerate(air) if up and j != me]
+
+
+_held_index = (None, None, None)   # (WorldTick, key, AirIndex): swapped whole (executor threads)
+
+
+def air_index(msg, withdrawn: Iterable[int] = (), assigned: Iterable[int] = ()) -> AirIndex:
+    """The AirIndex of a WorldTick and its tick's dispatch, built once for all the agents of a
+    process that take the same message (uav_agent.shared hands them one object)."""
+    global _held_index
+    key = (tuple(sorted(withdrawn)), tuple(sorted(assigned)))
+    held = _held_index
+    if held[0] is msg and held[1] == key:
+        return held[2]
+    uavs = msg.uavs
+    index = AirIndex([(u.cell.x, u.cell.y) for u in uavs], [u.active for u in uavs],
+                     [u.alive for u in uavs], *key)
+    _held_index = (msg, key, index)
+    return index
 
 
 def profile_msg(uav_id: str, profile) -> UavProfileMsg:

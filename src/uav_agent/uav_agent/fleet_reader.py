@@ -5,7 +5,10 @@ container of K agents held 2K readers of the same bytes: the world's tick fanned
 readers, and the container's executor walked 2K subscriptions at each wake-up (rclpy's wait
 set is built in Python, O(entities); 3.3 of 7.8 CPU-s of a 10-agent container, profiled).
 Here the first agent node of the container owns one raw subscription per topic; its callback
-decodes once (uav_agent.shared) and hands the message to each agent's handler in turn.
+decodes once (uav_agent.shared), has the owner's guard admit it once (seal, sequence and
+field limits: a check over the whole fleet's message, which K agents repeated K times, so a
+container's tick grew with K N; issue 28), and hands the admitted message to each agent's
+handler in turn. A refused message reaches none of them; the owner counts the refusal.
 
 Only for agents on one executor: a handler runs on the owner's executor thread, so the
 `--in-process` system (an executor per node, in threads) keeps each agent's own subscriptions.
@@ -24,6 +27,7 @@ def _topics():
 
     return ((WorldTick, names.WORLD_TICK, shared.TICKS, "_on_tick"),
             (AssignmentArray, names.ORCH_ASSIGNMENTS, shared.ASSIGNMENTS, "_on_assignments"))
+
 
 
 def subscribe(agent, fleet: "FleetReader | None" = None) -> None:
@@ -46,16 +50,18 @@ class FleetReader:
     def join(self, agent) -> None:
         if not self.agents:
             for msg_type, topic, decode, handler in _topics():
-                agent.create_subscription(msg_type, topic, self._fan_out(decode, handler), qos.LOCKSTEP_IN,
+                agent.create_subscription(msg_type, topic, self._fan_out(decode, handler, topic), qos.LOCKSTEP_IN,
                                           raw=True, event_callbacks=qos.QUIET_SUB)
         self.agents.append(agent)
 
-    def _fan_out(self, decode, handler: str):
+    def _fan_out(self, decode, handler: str, topic: str):
         def deliver(raw: bytes) -> None:
             msg = decode(raw)
+            if not self.agents[0].secure.admit(topic, msg):   # once for the container
+                return
             for agent in self.agents:
                 try:
-                    getattr(agent, handler)(msg)
+                    getattr(agent, handler)(msg, checked=True)
                 except Exception:  # noqa: BLE001 - one agent's fault must not starve the others
                     agent.stats["handler_errors"] += 1
                     agent.get_logger().error(f"{handler} failed (the container's other agents still get "

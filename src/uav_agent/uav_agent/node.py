@@ -240,8 +240,8 @@ class AgentNode(Node):
     def _stamp(self):
         return self.get_clock().now().to_msg()
 
-    def _on_assignments(self, msg: AssignmentArray) -> None:
-        if not self.secure.admit(names.ORCH_ASSIGNMENTS, msg):
+    def _on_assignments(self, msg: AssignmentArray, checked: bool = False) -> None:
+        if not (checked or self.secure.admit(names.ORCH_ASSIGNMENTS, msg)):
             return
         ep = self.ep
         if ep is None or int(msg.episode) != ep.k or ep.silent or ep.done:
@@ -328,14 +328,15 @@ class AgentNode(Node):
 
     def _act(self) -> None:
         """Observation, the policy's action, UavAction of this tick."""
-        ep, msg = self.ep, self._tick_msg
-        goal = ep.steer() if ep.airborne else ep.steer(   # on the ground: the UAVs in the air around it
-            conv.others_in_air(msg.uavs, self.uav_index, ep.tick.withdrawn, ep.tick.assigned))
+        ep, msg, tick = self.ep, self._tick_msg, self.ep.tick
+        # the UAVs in the air near it: in its window, and in the take-off clearance on the ground
+        others = conv.air_index(msg, tick.withdrawn, tick.assigned).near(
+            self.uav_index, max(conv.observation_reach(self.obs_spec), self.takeoff.clearance))
+        goal = ep.steer() if ep.airborne else ep.steer(others)
         action = 0
         if goal is not None:
-            tick = ep.tick
             obs = conv.observation(ep.spec.grid, msg.uavs, self.uav_index, goal, self.obs_spec, self._field,
-                                   tick.withdrawn, tick.assigned)
+                                   others=others)
             self.last_obs = obs
             action = int(np.asarray(self.policy.act(obs[None]))[0])
         intent = ep.act(action)
