@@ -2,8 +2,10 @@
 
 Launches `uav_crowd_bringup.launcher --operations` (every node its own process, signed),
 samples each node's RSS (/proc) every --sample-s seconds, then reads the recording and prints
-per window of 1,000 ticks: dispatches, deliveries, deadline misses, the UAVs that took no
-task though alive and ungated (rep >= the gate's threshold), live UAVs, losses by cause
+per window of 1,000 ticks: dispatches, deliveries, deadline misses, utilisation (tasks held
+per UAV, over the window's task pool views), the payments' Gini at its end (Eq. 6, from the
+ledger), the UAVs that took no task though alive and ungated (rep >= the gate's threshold),
+live UAVs, losses by cause
 (sim_world.core.operations.loss_cause), RSS per node, bytes per tick per topic, the median
 tick. Its last line is JSON (issue 29): energy_losses, dispatch_ratio_last_over_first,
 live_uavs_last_window, gini, deadline_miss, rss_growth.{node} (RSS at the end over RSS at tick
@@ -117,6 +119,8 @@ def read(bag: str, unreliable) -> dict:
                 per_uav[w][a.uav_id] += 1
         else:   # the task pool view: a task's first finished state is its fate
             w = int(msg.tick) // WINDOW
+            W[w]["pool_views"] += 1   # utilisation: held tasks (assigned, in progress) per view
+            W[w]["held"] += sum(int(t.state) in (1, 2) for t in msg.tasks)
             for t in msg.tasks:
                 s = int(t.state)
                 if t.task_id not in seen:
@@ -175,7 +179,7 @@ def _soak(a) -> int:
     spec = sample_episode(load_scenario(str(out / "soak.operations.yaml")), a.seed, 0)
     data = read(str(bag), spec.unreliable)
     ops = json.loads((out / "soak.operations.jsonl").read_text().splitlines()[-1])
-    data["rep"] = reps(out / "soak.ledger.jsonl", spec, ticks)
+    data["rep"], data["paid"] = reps(out / "soak.ledger.jsonl", spec, ticks)
     return report(data, samples, ops, a, ticks, wall, spec)
 
 
@@ -196,18 +200,22 @@ def launch(cmd, out: Path, period: float, samples: list):
     return rc, time.time() - t0
 
 
-def reps(ledger: Path, spec, ticks: int) -> list:
-    """Per window {uav: rep at its end}: the prior, then each settlement's (the ledger L)."""
+def reps(ledger: Path, spec, ticks: int) -> tuple:
+    """Per window {uav: rep at its end} (the prior, then each settlement's) and {uav: payments
+    R_i summed to its end}, from the ledger L."""
     rep = {f"uav_{i}": float(u.rep_prior) for i, u in enumerate(spec.uavs)}
+    paid = dict.fromkeys(rep, 0.0)
     entries = [json.loads(x) for x in ledger.read_text().splitlines() if x.strip()] if ledger.exists() else []
-    out, k = [], 0
+    out, pays, k = [], [], 0
     entries = [e for e in entries if "uav" in e and "rep" in e]
     for w in range(ticks // WINDOW):
         while k < len(entries) and entries[k]["time"] < (w + 1) * WINDOW:
             rep[entries[k]["uav"]] = float(entries[k]["rep"])
+            paid[entries[k]["uav"]] = paid.get(entries[k]["uav"], 0.0) + float(entries[k].get("payment") or 0.0)
             k += 1
         out.append(dict(rep))
-    return out
+        pays.append(dict(paid))
+    return out, pays
 
 
 def _rss_at(samples, when_ns):
@@ -216,6 +224,7 @@ def _rss_at(samples, when_ns):
 
 
 def report(data, samples, ops, a, ticks, wall, spec) -> int:
+    from edge_orchestrator.core.incentives import gini
     from sim_world.core.operations import LOSS_CAUSES
 
     W, per_uav, losses = data["windows"], data["per_uav"], data["losses"]
@@ -234,7 +243,9 @@ def report(data, samples, ops, a, ticks, wall, spec) -> int:
         ticks_w = max(x["ticks"], 1)
         topics = {k[6:]: v / ticks_w for k, v in x.items() if k.startswith("bytes:")}
         row = {"window": w, "arrived": arrivals[w], "dispatches": int(x["dispatches"]),
-               "delivered": int(x["delivered"]), "missed": int(x["missed"]), "live": int(x["live"]),
+               "delivered": int(x["delivered"]), "missed": int(x["missed"]),
+               "utilisation": round(x["held"] / (a.uavs * max(x["pool_views"], 1)), 3),
+               "gini": round(gini([data["paid"][w][u] for u in ids]), 3), "live": int(x["live"]),
                "losses": dict(losses[w]), "idle_ungated": idle,
                "rss_mb": {k: round(v, 1) for k, v in rss.items()},
                "bytes_per_tick": round(sum(topics.values())), "tick_ms_median":
