@@ -263,3 +263,42 @@ def test_a_secured_client_keeps_nothing_of_a_finished_call():
     calls = next(c.cell_contents for c in client.call_async.__closure__
                  if isinstance(c.cell_contents, weakref.WeakKeyDictionary))
     assert done == list(range(200)) and len(calls) == 0 and raw.pending == {}
+
+
+def test_a_server_gives_an_answer_again_only_for_a_while_and_keeps_a_bounded_number():
+    """The answers kept for requests sent again are dropped after HELD_S and past HELD_ANSWERS:
+    a long run's every SubmitTask answer was kept, and the orchestrator grew with the run (issue 29)."""
+    from uav_crowd_common import secure_service
+    from uav_crowd_msgs.srv import SubmitTask
+
+    class Secure:
+        enabled = True
+
+        def request_refused(self, name, req):
+            return ""
+
+        def seal_reply(self, name, res, req):
+            return res
+
+    now = [0.0]
+
+    def call(answers, task_id):
+        req = SubmitTask.Request(episode=0)
+        req.task.task_id, req.seal.signer = task_id, "world"
+        again = answers.again(req, SubmitTask.Response())
+        return again if again is not None else answers.sealed(
+            req, SubmitTask.Response(accepted=True, task_id=task_id, message=f"new at {now[0]}"))
+
+    answers = secure_service._Answers(Secure(), "submit_task")
+    answers.clock = lambda: now[0]
+    assert call(answers, "task1").message == "new at 0.0"
+    now[0] = secure_service.HELD_S - 1
+    assert call(answers, "task1").message == "new at 0.0"      # sent again: the same answer
+    now[0] = secure_service.HELD_S + 1
+    assert call(answers, "task1").message == f"new at {now[0]}"   # long after: answered anew
+    for k in range(secure_service.HELD_ANSWERS + 10):
+        call(answers, f"many{k}")
+    assert len(answers._held) == secure_service.HELD_ANSWERS
+    now[0] += 2 * secure_service.HELD_S
+    call(answers, "last")
+    assert len(answers._held) == 1

@@ -20,6 +20,7 @@ from __future__ import annotations
 import collections
 import inspect
 import threading
+import time
 import weakref
 
 from uav_crowd_common.secure_node import request_digest
@@ -27,6 +28,8 @@ from uav_crowd_common.security.framing import SEAL_FIELD
 
 RESENDS = 3           # a request sent again after refused replies, per call
 HELD_ANSWERS = 4096   # accepted answers a server keeps for requests sent again (the oldest go first)
+HELD_S = 60.0         # ... and for at most this long: a request is sent again within its call's
+                      # seconds, and a long run's every answer kept grew the orchestrator (issue 29)
 
 
 def serving(secure, name: str, callback):
@@ -52,8 +55,9 @@ class _Answers:
 
     def __init__(self, secure, name: str):
         self.secure, self.name = secure, name
-        self._held: collections.OrderedDict = collections.OrderedDict()
+        self._held: collections.OrderedDict = collections.OrderedDict()   # key -> (monotonic s, answer)
         self._lock = threading.Lock()   # a reentrant callback group may answer in threads
+        self.clock = time.monotonic
 
     @staticmethod
     def _key(req) -> tuple:
@@ -63,9 +67,11 @@ class _Answers:
         """res holding the answer given before to a request of these fields (admitted first, as
         any request: a replay of that one is refused), or None when there is none."""
         with self._lock:
+            self._forget(self.clock())
             held = self._held.get(self._key(req))
         if held is None:
             return None
+        held = held[1]
         why = self.secure.request_refused(self.name, req)
         if why:
             res.accepted, res.message = False, why
@@ -78,10 +84,17 @@ class _Answers:
     def sealed(self, req, res):
         if getattr(res, "accepted", False):
             with self._lock:
-                self._held[self._key(req)] = res
-                while len(self._held) > HELD_ANSWERS:
-                    self._held.popitem(last=False)
+                now = self.clock()
+                key = self._key(req)
+                self._held.pop(key, None)   # to the end: the order is the order of answering
+                self._held[key] = (now, res)
+                self._forget(now)
         return self.secure.seal_reply(self.name, res, req)
+
+    def _forget(self, now: float) -> None:
+        """Drop the answers past HELD_S, and the oldest past HELD_ANSWERS (under the lock)."""
+        while self._held and (len(self._held) > HELD_ANSWERS or now - next(iter(self._held.values()))[0] > HELD_S):
+            self._held.popitem(last=False)
 
 
 class _Call:
