@@ -12,9 +12,10 @@ A linear system has the same figure at every N (issue 28: at N = 200 at most 1.3
 --profile: each process also runs under cProfile (CPU time, uav_crowd_common.runtime), and
 the top functions by own time of each kind are printed for the largest N.
 
-    python benchmarks/fleet_breakdown.py [--fleets 20,50,100,200] [--label L] [--results FILE]
-For an A/B, run it under each checkout's environment in turn (`source tools/env.sh` there):
-the processes run the code of the environment's install/, this script only reads.
+    python benchmarks/fleet_breakdown.py [--fleets 20,50,100,200] [--baseline CHECKOUT] [--results FILE]
+--baseline: an A/B in one run. At each N the baseline checkout (built: its install/, its
+tools/env.sh) is launched first, then this one, so both see the machine's load alike; the
+JSON adds the baseline's figures and busy_ticks_per_s_over_baseline per N.
 """
 from __future__ import annotations
 
@@ -33,6 +34,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 import results_out  # noqa: E402
+from uav_crowd_common.manifest import commit as manifest_commit  # noqa: E402
 import system_ticks  # noqa: E402  (loopback discovery, a domain of its own)
 from process_cpu import descendants, kind  # noqa: E402
 
@@ -74,18 +76,29 @@ class CpuSampler(threading.Thread):
         return {k: a.get(k, 0.0) + w * (b.get(k, 0.0) - a.get(k, 0.0)) for k in set(a) | set(b)}
 
 
-def launch(n: int, tmp: Path, profile_dir) -> dict:
+def checkout_env(folder: Path) -> dict:
+    """The environment `source FOLDER/tools/env.sh` gives (that checkout's install/ and venv)."""
+    bare = {k: os.environ[k] for k in ("PATH", "HOME") if k in os.environ}
+    out = subprocess.run(["bash", "-c", f"cd {folder} && source tools/env.sh >/dev/null && env -0"],
+                         capture_output=True, check=True, env=bare).stdout
+    env = dict(kv.split("=", 1) for kv in out.decode().split("\0") if "=" in kv)
+    for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        env[k] = os.environ[k]
+    return env
+
+
+def launch(n: int, tmp: Path, profile_dir, env=None, cwd=None) -> dict:
     scen = system_ticks.write_scenarios(tmp / f"fleet_{n}", n, IDLE_TICKS, busy_tasks=n, busy_ticks=BUSY_TICKS)
     bag = tmp / f"fleet_{n}.mcap"
-    cmd = [sys.executable, "-m", "uav_crowd_bringup.launcher", "--uavs", str(n), "--episodes", "2",
+    env = dict(env or os.environ)
+    cmd = [env.get("VIRTUAL_ENV", sys.prefix) + "/bin/python", "-m", "uav_crowd_bringup.launcher", "--uavs", str(n), "--episodes", "2",
            "--seed", str(system_ticks.SEED), "--scenario", str(scen), "--record", str(bag),
            "--domain-id", os.environ["ROS_DOMAIN_ID"], "--stop-timeout", "20",
            "--param", "world:discovery_timeout_s=150.0"]
-    env = dict(os.environ)
     if profile_dir:
         env["UAV_CROWD_PROFILE_DIR"] = str(profile_dir)
     with open(tmp / f"fleet_{n}.log", "w") as log:
-        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=cwd)
         sampler = CpuSampler(proc.pid)
         sampler.start()
         try:
@@ -100,10 +113,12 @@ def launch(n: int, tmp: Path, profile_dir) -> dict:
     if rc != 0 or len(idle) < 4 or len(busy) < 2:
         return {"error": f"exit {rc}, {len(idle)} idle and {len(busy)} busy ticks (log {tmp / f'fleet_{n}.log'})"}
     t_a, t_b = idle[system_ticks.WARMUP_INTERVALS], busy[-1]
+    busy_gaps = system_ticks.tick_gaps(busy)
     ticks = len(idle) - system_ticks.WARMUP_INTERVALS - 1 + len(busy)
     a, b = sampler.at(t_a), sampler.at(t_b)
     per_kind = {k: (b.get(k, 0.0) - a.get(k, 0.0)) * 1e3 / (ticks * n) for k in sorted(set(a) | set(b))}
-    return {"ticks": ticks, "wall_s": round(t_b - t_a, 1), "ms_per_uav_tick": {k: round(v, 3) for k, v in per_kind.items()},
+    return {"ticks": ticks, "wall_s": round(t_b - t_a, 1),
+            "busy_ticks_per_s": round(len(busy_gaps) / sum(busy_gaps), 2) if busy_gaps else None, "ms_per_uav_tick": {k: round(v, 3) for k, v in per_kind.items()},
             "total_ms_per_uav_tick": round(sum(v for k, v in per_kind.items() if k != "launcher"), 3)}
 
 
@@ -121,6 +136,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--fleets", default="20,50,100,200", help="comma-separated N")
     p.add_argument("--label", default="this checkout")
+    p.add_argument("--baseline", metavar="CHECKOUT", default=None,
+                   help="a built checkout to launch in turn with this one at each N (an A/B in one run)")
     p.add_argument("--profile", action="store_true", help="cProfile every process; top functions of the largest N")
     p.add_argument("--results", metavar="FILE", default=None, help="also write the output into FILE with its manifest entry")
     a = p.parse_args(argv)
@@ -138,12 +155,22 @@ def main(argv=None) -> int:
 def _breakdown(a, fleets) -> int:
     system_ticks.stopping.stop_on_signals()
     tmp = Path(tempfile.mkdtemp(prefix="fleet_breakdown_"))
-    rows, prof = {}, None
+    root = Path(__file__).resolve().parents[1]
+    sides = [(a.label, checkout_env(root), root)]
+    if a.baseline:
+        base = Path(a.baseline).resolve()
+        if not (base / "install" / "setup.bash").exists():
+            print(f"error: --baseline: {base} is not a built checkout (no install/setup.bash)", file=sys.stderr)
+            return 2
+        sides.insert(0, (f"baseline {manifest_commit(base, base)[:7]}", checkout_env(base), base))
+    rows, prof, other = {}, None, {}
     for n in fleets:
-        prof = tmp / f"prof_{n}" if a.profile else None
-        t0 = time.time()
-        r = rows[n] = launch(n, tmp, prof)
-        print(f"[{a.label}] N={n}: {json.dumps(r)} ({time.time() - t0:.0f} s)", flush=True)
+        for label, env, cwd in sides:   # in turn at each N: the machine's load shared alike
+            prof = tmp / f"prof_{n}" if a.profile and label == a.label else None
+            t0 = time.time()
+            r = launch(n, tmp / label.replace(" ", "_"), prof, env, cwd)
+            (rows if label == a.label else other)[n] = r
+            print(f"[{label}] N={n}: {json.dumps(r)} ({time.time() - t0:.0f} s)", flush=True)
     if a.profile and prof is not None and prof.exists():
         for name, funcs in top_functions(prof).items():
             print(f"[{a.label}] N={fleets[-1]} {name}: " + "; ".join(f"{f} {s} s" for f, s in funcs), flush=True)
@@ -151,10 +178,20 @@ def _breakdown(a, fleets) -> int:
     small, large = min(fleets), max(fleets)
     ratio = (round(ok[large]["total_ms_per_uav_tick"] / ok[small]["total_ms_per_uav_tick"], 2)
              if small in ok and large in ok and small != large else None)
-    print(json.dumps({"label": a.label, "cpu_ms_per_uav_tick": {str(n): r["total_ms_per_uav_tick"] for n, r in ok.items()},
-                      "by_kind": {str(n): r["ms_per_uav_tick"] for n, r in ok.items()},
-                      f"ratio_n{large}_over_n{small}": ratio, "target_ratio": 1.3,
-                      "errors": {str(n): r["error"] for n, r in rows.items() if "error" in r}}))
+    out = {"label": a.label, "cpu_ms_per_uav_tick": {str(n): r["total_ms_per_uav_tick"] for n, r in ok.items()},
+           "by_kind": {str(n): r["ms_per_uav_tick"] for n, r in ok.items()},
+           "busy_ticks_per_s": {str(n): r["busy_ticks_per_s"] for n, r in ok.items()},
+           f"ratio_n{large}_over_n{small}": ratio, "target_ratio": 1.3,
+           "errors": {str(n): r["error"] for n, r in rows.items() if "error" in r}}
+    if other:
+        good = {n: r for n, r in other.items() if "error" not in r}
+        out["baseline"] = {"label": sides[0][0],
+                           "cpu_ms_per_uav_tick": {str(n): r["total_ms_per_uav_tick"] for n, r in good.items()},
+                           "busy_ticks_per_s": {str(n): r["busy_ticks_per_s"] for n, r in good.items()}}
+        out["busy_ticks_per_s_over_baseline"] = {
+            str(n): round(ok[n]["busy_ticks_per_s"] / good[n]["busy_ticks_per_s"], 2)
+            for n in ok if n in good and ok[n]["busy_ticks_per_s"] and good[n]["busy_ticks_per_s"]}
+    print(json.dumps(out))
     return 0 if len(ok) == len(rows) else 1
 
 
