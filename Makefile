@@ -3,7 +3,7 @@
 SHELL := /bin/bash
 ENV := source tools/env.sh &&
 
-.PHONY: bootstrap demo test paper paper-quick benchmarks clean docs checkpoints-local
+.PHONY: bootstrap demo test paper paper-quick benchmarks clean docs checkpoints-local image container-demo container-two-hosts
 
 bootstrap:
 	@tools/bootstrap.sh
@@ -13,6 +13,18 @@ demo: bootstrap
 
 test: bootstrap
 	@$(ENV) python -m pytest $(ARGS)
+
+# Containers (docker/): the image with podman (runc) or Docker, whichever engine answers; the
+# compose services for a short demo checked against the runner; the same across two network
+# namespaces. Each prints one JSON line (docs/running.md, "Containers").
+image:
+	@nice -n 10 python3 tools/image.py $(ARGS)
+
+container-demo: bootstrap image
+	@$(ENV) python benchmarks/container_demo.py $(ARGS)
+
+container-two-hosts: bootstrap image
+	@$(ENV) python benchmarks/container_demo.py --two-hosts $(ARGS)
 
 clean:
 	rm -rf build install log

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Idempotent setup: venv with pinned wheels, CMake-export fix-up, colcon build of src/.
 # Each step is skipped when the inputs it depends on have not changed (stamp files).
+# --venv-only stops after step 2: docker/Dockerfile's dependency layer, built before src/ is
+# copied in, so that a change of the sources alone does not reinstall the wheels.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -33,6 +35,8 @@ if [ ! -f .venv/.stamp-cmake-fixup ]; then
   "$VENV/bin/python" tools/fix_cmake_exports.py "$VENV"
   touch .venv/.stamp-cmake-fixup
 fi
+
+[ "${1:-}" = "--venv-only" ] && exit 0
 
 # 3. colcon build, skipped when no package input changed. With --symlink-install, edits to
 # existing Python modules need no rebuild; new files, data, entry points and interfaces do.

@@ -19,7 +19,7 @@ from typing import Optional
 from uav_crowd_bringup.launcher import NodeSpec
 from uav_crowd_common.params import show_value
 
-NODE_GROUPS = ("world", "orchestrator", "planner", "agents")
+NODE_GROUPS = ("world", "orchestrator", "planner", "agents", "viz")
 OWNED = {"seed": "--seed", "scenario": "--scenario", "n_uavs": "--uavs", "episodes": "--episodes",
          "method": "--method", "record": "--record", "uav_index": "the launcher (uav_<i>)"}
 SYSTEM_NODE = re.compile(r"^(world|orchestrator|planner|recorder|uav_\d+)$")

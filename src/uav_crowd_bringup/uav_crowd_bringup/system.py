@@ -21,7 +21,8 @@ def add_system_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--remap", action="append", default=[], metavar="NODE:FROM=TO",
                         help="a remapping for one node ('all' for every node); repeatable")
     parser.add_argument("--nodes", default="world,orchestrator,planner,agents",
-                        help="comma-separated subset of world,orchestrator,planner,agents")
+                        help="comma-separated subset of world,orchestrator,planner,agents; viz "
+                             "starts with the world, or alone as `viz` (a container of its own)")
     parser.add_argument("--method", default="proposed",
                         help="method of uav_crowd_eval.methods (proposed, centralized_ppo, ...)")
     parser.add_argument("--episodes", type=int, default=1, help="episodes the world runs")
@@ -90,12 +91,19 @@ def fleet_waits(n_uavs: int) -> dict:
     return {"first_tick_timeout_s": n_uavs / 10.0, "tick_timeout_s": n_uavs / 50.0} if n_uavs > 100 else {}
 
 
+def viz_here(args: argparse.Namespace) -> bool:
+    """Whether this launch starts the viz node: with the world (unless --no-viz), or named
+    alone in --nodes (the viz container of docker/compose.yaml, beside a world without it)."""
+    wanted = set(args.nodes.split(","))
+    return getattr(args, "viz", True) and bool({"world", "viz"} & wanted)
+
+
 def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
     """The nodes of a launch (checked by uav_crowd_bringup.checks.plan_launch)."""
     params = _per_node(args.param, "param")
     remaps = _per_node(args.remap, "remap")
     wanted = set(args.nodes.split(","))
-    unknown = wanted - {"world", "orchestrator", "planner", "agents"}
+    unknown = wanted - {"world", "orchestrator", "planner", "agents", "viz"}
     if unknown:
         raise SystemExit(f"--nodes: unknown {sorted(unknown)}")
 
@@ -122,7 +130,7 @@ def system_specs(args: argparse.Namespace) -> list[NodeSpec]:
                                  # launched without the planner: do not wait for it
                                  **({} if "planner" in wanted else {"wait_for_planner": False}),
                                  "wait_for_viz": bool(getattr(args, "viz", True)), **waits}))
-    if "world" in wanted and getattr(args, "viz", True):
+    if viz_here(args):
         # the views go with the world; an observer, started early so that the recorder has its
         # topics before tick 0
         specs.append(spec("sim_world", "viz", names.NODE_VIZ, "sim_world.viz.node:VizNode",
@@ -149,8 +157,9 @@ def check_live(args: argparse.Namespace) -> None:
     """--live: a well-formed address whose port is free; ValueError (one line) otherwise."""
     if not args.live:
         return
-    if not args.viz or "world" not in args.nodes.split(","):
-        raise ValueError("--live needs the viz node, which starts with the world (drop --no-viz)")
+    if not viz_here(args):
+        raise ValueError("--live needs the viz node, which starts with the world or as --nodes viz "
+                         "(drop --no-viz)")
     import socket
 
     from sim_world.viz.live import parse_address
@@ -208,7 +217,7 @@ def _keystore(env: dict, args) -> str:
     if not args.signed:
         return ""
     path = args.keystore or env.get("UAV_CROWD_KEYSTORE", "")
-    if path or set(args.nodes.split(",")) < {"world", "orchestrator", "planner", "agents"}:
+    if path or set(args.nodes.split(",")) - {"viz"} < {"world", "orchestrator", "planner", "agents"}:
         if not path:
             print("[launch] a split launch without --keystore: unsigned (give every part the "
                   "same --keystore DIR to sign it)", flush=True)
