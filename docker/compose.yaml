@@ -1,32 +1,59 @@
-# One service per node. All share the host's network namespace so DDS discovery stays on
-# this host; ROS_DOMAIN_ID keeps this run apart from others on the same machine.
+# uav-crowd as containers, one service per role, on one host (docs/running.md, "Containers").
+#   make image
+#   keystore create keys/all --uavs 5 && keystore split keys/all keys --uavs 5
+#   chown -R 1000:1000 keys              # the image's user reads its secret
+#   docker compose -f docker/compose.yaml up --abort-on-container-exit
+# Host networking: DDS discovery as for processes on this host; ROS_DOMAIN_ID and
+# ROS_AUTOMATIC_DISCOVERY_RANGE come from the environment. Each service mounts only its own
+# keys as the secret /run/secrets/keystore (uav_crowd_bringup.service refuses any other).
+# No port is opened but DDS's and, with UAV_CROWD_LIVE set, Foxglove's.
+
 x-node: &node
   image: uav-crowd:latest
-  build:
-    context: ..
-    dockerfile: docker/Dockerfile
   network_mode: host
   ipc: host
-  environment:
+  ulimits:   # within this project's machines' hard limits (podman's defaults exceed them)
+    nofile: {soft: 20000, hard: 20000}
+    nproc: {soft: 20000, hard: 20000}
+  environment: &env
     ROS_DOMAIN_ID: "${ROS_DOMAIN_ID:-42}"
     ROS_AUTOMATIC_DISCOVERY_RANGE: "${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+    UAV_CROWD_UAVS: "${UAV_CROWD_UAVS:-5}"
+    UAV_CROWD_SEED: "${UAV_CROWD_SEED:-0}"
+    UAV_CROWD_EPISODES: "${UAV_CROWD_EPISODES:-3}"
+    UAV_CROWD_METHOD: "${UAV_CROWD_METHOD:-proposed}"
+    UAV_CROWD_LAUNCH_ARGS: "${UAV_CROWD_LAUNCH_ARGS:-}"
 
 services:
   world:
     <<: *node
-    command: ["ros2", "run", "sim_world", "world_node", "--ros-args", "-r", "__node:=world", "-p", "n_uavs:=3"]
+    # every peer is in another container, started in any order: a longer discovery wait
+    command: ["world", "--record", "/data/${UAV_CROWD_RUN:-demo}.mcap",
+              "--param", "world:discovery_timeout_s=120"]
+    volumes: ["recordings:/data"]
+    secrets: [{source: world_keys, target: keystore}]
   orchestrator:
     <<: *node
-    command: ["ros2", "run", "edge_orchestrator", "orchestrator", "--ros-args", "-r", "__node:=orchestrator"]
+    command: ["orchestrator", "--ledger", "/data/${UAV_CROWD_RUN:-demo}.ledger.jsonl"]
+    volumes: ["recordings:/data"]
+    secrets: [{source: orchestrator_keys, target: keystore}]
   planner:
     <<: *node
-    command: ["ros2", "run", "planner_node", "planner", "--ros-args", "-r", "__node:=planner"]
-  uav_0:
+    command: ["planner"]
+    secrets: [{source: planner_keys, target: keystore}]
+  viz:   # UAV_CROWD_LIVE=0.0.0.0:8765 also serves every topic to Foxglove (WebSocket) there
     <<: *node
-    command: ["ros2", "run", "uav_agent", "agent", "--ros-args", "-r", "__node:=uav_0", "-p", "uav_index:=0"]
-  uav_1:
+    command: ["viz", "--live", "${UAV_CROWD_LIVE:-}"]
+  agents:
     <<: *node
-    command: ["ros2", "run", "uav_agent", "agent", "--ros-args", "-r", "__node:=uav_1", "-p", "uav_index:=1"]
-  uav_2:
-    <<: *node
-    command: ["ros2", "run", "uav_agent", "agent", "--ros-args", "-r", "__node:=uav_2", "-p", "uav_index:=2"]
+    command: ["agents", "--agents-per-process", "${UAV_CROWD_AGENTS_PER_PROCESS:-auto}"]
+    secrets: [{source: agents_keys, target: keystore}]
+
+volumes:
+  recordings: {}
+
+secrets:   # folders made by `keystore split` (UAV_CROWD_KEYS: where; default docker/../keys)
+  world_keys: {file: "${UAV_CROWD_KEYS:-../keys}/world"}
+  orchestrator_keys: {file: "${UAV_CROWD_KEYS:-../keys}/orchestrator"}
+  planner_keys: {file: "${UAV_CROWD_KEYS:-../keys}/planner"}
+  agents_keys: {file: "${UAV_CROWD_KEYS:-../keys}/agents"}
