@@ -9,7 +9,8 @@
    the first `podman run` until the world's first tick (its "discovered all peers" line);
    the recording and the ledger on the volume are read back: the per-episode metrics must
    equal the in-process runner's (the runner equals `make demo`: tests/system/test_parity.py)
-   and the ledger's hash chain must verify;
+   and `make demo`'s, run here for the same seed (metrics_equal_make_demo), and the ledger's
+   hash chain must verify;
 4. with --two-hosts (or --both) the same with the edge services in one network namespace and
    the agents in another, joined by a veth pair, SUBNET discovery over UDP, one keystore.
 The last line is one JSON line: image_mb, build_s (cold, warm), start_s, metrics_equal,
@@ -159,6 +160,7 @@ def check_volume(a, data: pathlib.Path, logs: dict) -> dict:
     report = verify(str(ledger)) if ledger.exists() else None
     refused = sum(text.count("refused (") for text in logs.values())
     return {"metrics_equal": len(ours) == a.episodes and ours == batch, "episodes_recorded": len(ours),
+            "_metrics": ours,
             "ledger_ok": bool(report and report.ok), "ledger_entries": report.entries if report else 0,
             "recording_mb": round(bag.stat().st_size / 1e6, 2) if bag.exists() else 0.0,
             "refused": refused}
@@ -197,9 +199,33 @@ def run_two_hosts(a, keys: str) -> dict:
     env = {s: {**subnet, "ROS_STATIC_PEERS": fleet_ip} for s in EDGE} | {
         "agents": {**subnet, "ROS_STATIC_PEERS": edge_ip}}
     try:
-        return run_demo(a, keys, "uavc-2h", networks, env)
+        result = run_demo(a, keys, "uavc-2h", networks, env)
+        # the only way between the two: the veth pair (the test's check that traffic crossed)
+        result["rx_bytes"] = {"edge": received_bytes(edge_ns), "fleet": received_bytes(fleet_ns)}
+        return result
     finally:
         drop_hosts(hosts)
+
+
+def received_bytes(ns: str) -> int:
+    out = subprocess.run(["ip", "-n", ns, "-s", "-j", "link", "show", "type", "veth"], check=True,
+                         capture_output=True, text=True, timeout=30).stdout
+    return sum(link["stats64"]["rx"]["bytes"] for link in json.loads(out))
+
+
+def demo_metrics(a, tmp: str) -> list:
+    """`make demo`'s per-episode metrics for the same seed, scenario, fleet and episodes (its
+    processes on this host, a domain id next to the containers')."""
+    from edge_orchestrator.conversions import metrics_from_msg
+    from sim_world.recording.replay import iter_messages
+    from uav_crowd_common import names
+
+    bag = os.path.join(tmp, "make-demo.mcap")
+    cmd = [sys.executable, "-m", "uav_crowd_bringup.demo", "--seed", str(a.seed), "--uavs", str(a.uavs),
+           "--episodes", str(a.episodes), "--record", bag, "--domain-id", str(a.domain_id + 1)]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, timeout=a.timeout,
+                   env=dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"))
+    return [metrics_from_msg(m) for _t, _type, m, _ in iter_messages(bag, [names.ORCH_METRICS])]
 
 
 def body(a) -> int:
@@ -222,21 +248,31 @@ def body(a) -> int:
         bad = bad_inputs(doc, "uavc-bad")
         print(json.dumps({"bad_input": bad}), flush=True)
         out["bad_input_ok"] = bad["ok"]
+        reference = None if a.no_demo else demo_metrics(a, tmp)
+        if reference is not None:
+            print(json.dumps({"make_demo_episodes": len(reference)}), flush=True)
         if a.mode in ("host", "both"):
             demo = run_demo(a, keys, "uavc-demo", {}, {})
+            ours = demo.pop("_metrics")
             print(json.dumps({"host_network": demo}), flush=True)
             out.update({k: demo[k] for k in ("start_s", "metrics_equal", "ledger_ok")})
+            if reference is not None:
+                out["metrics_equal_make_demo"] = ours == reference
         if a.mode in ("two-hosts", "both"):
             split = run_two_hosts(a, keys)
+            ours = split.pop("_metrics")
             print(json.dumps({"two_namespaces": split}), flush=True)
             out["two_hosts"] = {k: split[k] for k in ("start_s", "metrics_equal", "ledger_ok")}
+            if reference is not None:
+                out["two_hosts"]["metrics_equal_make_demo"] = ours == reference
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     role = "evaluation" if a.seed >= 1_000_100 else "training"
     out.update({"uavs": a.uavs, "episodes": a.episodes, "seed": a.seed, "seeds": by_role(**{role: [a.seed]})})
     print(json.dumps(out), flush=True)
-    good = out["bad_input_ok"] and all(out.get(k, True) for k in ("metrics_equal", "ledger_ok")) \
-        and all(out.get("two_hosts", {}).get(k, True) for k in ("metrics_equal", "ledger_ok"))
+    checks = ("metrics_equal", "metrics_equal_make_demo", "ledger_ok")
+    good = out["bad_input_ok"] and all(out.get(k, True) for k in checks) \
+        and all(out.get("two_hosts", {}).get(k, True) for k in checks)
     return 0 if good else 1
 
 
@@ -250,6 +286,7 @@ def main(argv=None) -> int:
     parser.add_argument("--mode", choices=("host", "two-hosts", "both"), default="host")
     parser.add_argument("--two-hosts", dest="mode", action="store_const", const="two-hosts")
     parser.add_argument("--no-rebuild", action="store_true", help="skip the timed source-only rebuild")
+    parser.add_argument("--no-demo", action="store_true", help="compare with the runner only, not `make demo`")
     parser.add_argument("--timeout", type=float, default=600.0, help="seconds the world may run")
     parser.add_argument("--logs", default="", help="folder to keep every container's log in")
     results_out.add_out(parser)

@@ -53,9 +53,11 @@ def base_image(cmd: list[str]) -> tuple[str, float]:
     t0 = time.monotonic()
     if has_image(cmd, LOCAL_BASE):
         return LOCAL_BASE, 0.0
-    if has_image(cmd, "debian:bookworm") or subprocess.run(
-            [*cmd, "pull", "debian:bookworm"], capture_output=True, timeout=300).returncode == 0:
-        return "debian:bookworm", time.monotonic() - t0
+    # fully qualified: podman would resolve a short name to the local one above, or ask
+    remote = "docker.io/library/debian:bookworm"
+    if has_image(cmd, remote) or subprocess.run([*cmd, "pull", remote], capture_output=True,
+                                                timeout=300).returncode == 0:
+        return remote, time.monotonic() - t0
     if not shutil.which("debootstrap"):
         raise SystemExit("image: no registry serves debian:bookworm and debootstrap is not installed")
     print("[image] no registry: making debian:bookworm with debootstrap (about 1 minute)", flush=True)
