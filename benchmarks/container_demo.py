@@ -233,6 +233,7 @@ def body(a) -> int:
 
     record = json.loads(compose_run.ROOT.joinpath("build/image/last.json").read_text()) \
         if (compose_run.ROOT / "build/image/last.json").exists() else {}
+    load = round(os.getloadavg()[0], 1)   # the 2 cores are shared: the build times depend on it
     if not a.no_rebuild:
         subprocess.run([sys.executable, str(_ROOT / "tools" / "image.py"), "--source-change"], check=True,
                        stdout=subprocess.DEVNULL)
@@ -240,7 +241,8 @@ def body(a) -> int:
     image = record.get("source_change") or record.get("warm") or record.get("cold") or {}
     out = {"image_mb": image.get("image_mb"),
            "build_s": {"cold": record.get("cold", {}).get("build_s"),
-                       "warm": record.get("source_change", {}).get("build_s")}}
+                       "warm": record.get("source_change", {}).get("build_s")},
+           "load_1min_before_build": load}
     tmp = tempfile.mkdtemp(prefix="uavc-demo-", dir="/var/tmp")
     try:
         keys = keys_for(tmp, a.uavs)
