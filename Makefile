@@ -24,7 +24,7 @@ container-demo: bootstrap image
 	@$(ENV) python benchmarks/container_demo.py $(ARGS)
 
 container-two-hosts: bootstrap image
-	@$(ENV) python benchmarks/container_demo.py --two-hosts $(ARGS)
+	@$(ENV) python benchmarks/container_demo.py --two-hosts --no-rebuild $(ARGS)
 
 clean:
 	rm -rf build install log
