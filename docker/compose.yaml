@@ -1,6 +1,6 @@
 # uav-crowd as containers, one service per role, on one host (docs/running.md, "Containers").
 #   make image
-#   keystore create keys/all --uavs 5 && keystore split keys/all keys --uavs 5
+#   keystore create ~/uav-crowd-keystore --uavs 5 && keystore split ~/uav-crowd-keystore keys --uavs 5
 #   chown -R 1000:1000 keys              # the image's user reads its secret
 #   docker compose -f docker/compose.yaml up --abort-on-container-exit
 # Host networking: DDS discovery as for processes on this host; ROS_DOMAIN_ID and
