@@ -18,7 +18,7 @@ test: bootstrap
 # compose services for a short demo checked against the runner; the same across two network
 # namespaces. Each prints one JSON line (docs/running.md, "Containers").
 image:
-	@nice -n 10 python3 tools/image.py $(ARGS)
+	@nice -n 10 python3 tools/image.py $(IMAGE_ARGS)   # not ARGS: container-demo passes its own
 
 container-demo: bootstrap image
 	@$(ENV) python benchmarks/container_demo.py $(ARGS)

@@ -85,3 +85,21 @@ def test_the_viz_container_starts_the_viz_alone_and_the_world_container_none():
     assert world[0].parameters["wait_for_viz"] is True   # the viz runs elsewhere; still awaited
     assert [s.name for s in _specs("--nodes", "world", "--uavs", "2")] == ["world", "viz"]
     assert _specs("--nodes", "viz", "--no-viz") == []
+
+
+def test_the_dockerfile_puts_dependencies_before_sources_and_ships_no_compilers():
+    text = (ROOT / "docker" / "Dockerfile").read_text()
+    lines = [line.strip() for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    assert lines[0] == "ARG BASE=debian:bookworm"
+    stages = [i for i, line in enumerate(lines) if line.startswith("FROM ")]
+    assert [lines[i] for i in stages] == ["FROM ${BASE} AS deps", "FROM deps AS build", "FROM deps"]
+    at = {key: next(i for i, line in enumerate(lines) if line.startswith(key)) for key in
+          ("COPY requirements.txt", "RUN tools/bootstrap.sh --venv-only", "COPY src/uav_crowd_msgs", "COPY src src")}
+    assert at["COPY requirements.txt"] < at["RUN tools/bootstrap.sh --venv-only"] < at["COPY src/uav_crowd_msgs"] < at["COPY src src"]
+    deps, final = " ".join(lines[:stages[1]]), " ".join(lines[stages[2]:])
+    for tool in ("gcc=", "g++=", "cmake=", "make=", "-dev="):   # apt's pinned packages
+        assert tool not in deps and tool not in final, tool   # only the build stage has them
+    assert "gcc=" in " ".join(lines[stages[1]:stages[2]])
+    assert "USER uav" in final and "useradd --create-home --uid 1000" in final
+    ignored = (ROOT / ".dockerignore").read_text().split()
+    assert "*" in ignored and "!src/" in ignored and not any(p.startswith(("!.venv", "!build", "!install", "!recordings", "!.git")) for p in ignored)
