@@ -35,6 +35,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 import results_out  # noqa: E402
 from uav_crowd_common.manifest import commit as manifest_commit  # noqa: E402
+from uav_crowd_common.seeds import by_role  # noqa: E402
 import system_ticks  # noqa: E402  (loopback discovery, a domain of its own)
 from process_cpu import descendants, kind  # noqa: E402
 
@@ -87,7 +88,7 @@ def checkout_env(folder: Path) -> dict:
     return env
 
 
-def launch(n: int, tmp: Path, profile_dir, env=None, cwd=None) -> dict:
+def launch(n: int, tmp: Path, profile_dir, env=None, cwd=None, per_process=None) -> dict:
     scen = system_ticks.write_scenarios(tmp / f"fleet_{n}", n, IDLE_TICKS, busy_tasks=n, busy_ticks=BUSY_TICKS)
     bag = tmp / f"fleet_{n}.mcap"
     env = dict(env or os.environ)
@@ -95,6 +96,8 @@ def launch(n: int, tmp: Path, profile_dir, env=None, cwd=None) -> dict:
            "--seed", str(system_ticks.SEED), "--scenario", str(scen), "--record", str(bag),
            "--domain-id", os.environ["ROS_DOMAIN_ID"], "--stop-timeout", "20",
            "--param", "world:discovery_timeout_s=150.0"]
+    if per_process:
+        cmd += ["--agents-per-process", str(per_process)]
     if profile_dir:
         env["UAV_CROWD_PROFILE_DIR"] = str(profile_dir)
     with open(tmp / f"fleet_{n}.log", "w") as log:
@@ -138,6 +141,8 @@ def main(argv=None) -> int:
     p.add_argument("--label", default="this checkout")
     p.add_argument("--baseline", metavar="CHECKOUT", default=None,
                    help="a built checkout to launch in turn with this one at each N (an A/B in one run)")
+    p.add_argument("--agents-per-process", type=int, default=None, metavar="K",
+                   help="agents per container process (default: the launcher's auto, N / 10)")
     p.add_argument("--profile", action="store_true", help="cProfile every process; top functions of the largest N")
     p.add_argument("--results", metavar="FILE", default=None, help="also write the output into FILE with its manifest entry")
     a = p.parse_args(argv)
@@ -168,7 +173,7 @@ def _breakdown(a, fleets) -> int:
         for label, env, cwd in sides:   # in turn at each N: the machine's load shared alike
             prof = tmp / f"prof_{n}" if a.profile and label == a.label else None
             t0 = time.time()
-            r = launch(n, tmp / label.replace(" ", "_"), prof, env, cwd)
+            r = launch(n, tmp / label.replace(" ", "_"), prof, env, cwd, a.agents_per_process)
             (rows if label == a.label else other)[n] = r
             print(f"[{label}] N={n}: {json.dumps(r)} ({time.time() - t0:.0f} s)", flush=True)
     if a.profile and prof is not None and prof.exists():
@@ -182,6 +187,7 @@ def _breakdown(a, fleets) -> int:
            "by_kind": {str(n): r["ms_per_uav_tick"] for n, r in ok.items()},
            "busy_ticks_per_s": {str(n): r["busy_ticks_per_s"] for n, r in ok.items()},
            f"ratio_n{large}_over_n{small}": ratio, "target_ratio": 1.3,
+           "agents_per_process": a.agents_per_process or "auto", "seeds": by_role(evaluation=[system_ticks.SEED]),
            "errors": {str(n): r["error"] for n, r in rows.items() if "error" in r}}
     if other:
         good = {n: r for n, r in other.items() if "error" not in r}
