@@ -8,6 +8,8 @@ samples the CPU time (user + system, /proc) of every process of the launch every
 the recording gives each WorldTick's wall time. The figure of a kind (world, orchestrator,
 planner and its workers, viz, agents) is its CPU from the idle episode's third tick to the
 busy episode's last, over the ticks in between and N: ms per UAV-tick, start-up left out.
+Also the idle episode alone (idle_ms_per_uav_tick): the bare protocol, the same ticks
+whatever the timing, while the busy episode's length moves with which routes come in time.
 A linear system has the same figure at every N (issue 28: at N = 200 at most 1.3 x N = 20's).
 --profile: each process also runs under cProfile (CPU time, uav_crowd_common.runtime), and
 the top functions by own time of each kind are printed for the largest N.
@@ -120,9 +122,16 @@ def launch(n: int, tmp: Path, profile_dir, env=None, cwd=None, per_process=None)
     ticks = len(idle) - system_ticks.WARMUP_INTERVALS - 1 + len(busy)
     a, b = sampler.at(t_a), sampler.at(t_b)
     per_kind = {k: (b.get(k, 0.0) - a.get(k, 0.0)) * 1e3 / (ticks * n) for k in sorted(set(a) | set(b))}
+    # the idle episode alone: the bare protocol, the same ticks whatever the timing (the busy
+    # episode's length moves with which routes come in time: planner fallbacks)
+    i_b = sampler.at(idle[-1])
+    idle_ticks = len(idle) - system_ticks.WARMUP_INTERVALS - 1
+    idle_ms = sum(i_b.get(k, 0.0) - a.get(k, 0.0) for k in i_b if k != "launcher") * 1e3 / max(idle_ticks * n, 1)
     return {"ticks": ticks, "wall_s": round(t_b - t_a, 1),
             "busy_ticks_per_s": round(len(busy_gaps) / sum(busy_gaps), 2) if busy_gaps else None, "ms_per_uav_tick": {k: round(v, 3) for k, v in per_kind.items()},
-            "total_ms_per_uav_tick": round(sum(v for k, v in per_kind.items() if k != "launcher"), 3)}
+            "total_ms_per_uav_tick": round(sum(v for k, v in per_kind.items() if k != "launcher"), 3),
+            "idle_ms_per_uav_tick": round(idle_ms, 3), "agents_idle_ms_per_uav_tick":
+                round((i_b.get("agents", 0.0) - a.get("agents", 0.0)) * 1e3 / max(idle_ticks * n, 1), 3)}
 
 
 def top_functions(profile_dir: Path, k: int = 8) -> dict:
@@ -186,6 +195,7 @@ def _breakdown(a, fleets) -> int:
     out = {"label": a.label, "cpu_ms_per_uav_tick": {str(n): r["total_ms_per_uav_tick"] for n, r in ok.items()},
            "by_kind": {str(n): r["ms_per_uav_tick"] for n, r in ok.items()},
            "busy_ticks_per_s": {str(n): r["busy_ticks_per_s"] for n, r in ok.items()},
+           "idle_ms_per_uav_tick": {str(n): r["idle_ms_per_uav_tick"] for n, r in ok.items()},
            f"ratio_n{large}_over_n{small}": ratio, "target_ratio": 1.3,
            "agents_per_process": a.agents_per_process or "auto", "seeds": by_role(evaluation=[system_ticks.SEED]),
            "errors": {str(n): r["error"] for n, r in rows.items() if "error" in r}}
@@ -193,7 +203,8 @@ def _breakdown(a, fleets) -> int:
         good = {n: r for n, r in other.items() if "error" not in r}
         out["baseline"] = {"label": sides[0][0],
                            "cpu_ms_per_uav_tick": {str(n): r["total_ms_per_uav_tick"] for n, r in good.items()},
-                           "busy_ticks_per_s": {str(n): r["busy_ticks_per_s"] for n, r in good.items()}}
+                           "busy_ticks_per_s": {str(n): r["busy_ticks_per_s"] for n, r in good.items()},
+                           "idle_ms_per_uav_tick": {str(n): r["idle_ms_per_uav_tick"] for n, r in good.items()}}
         out["busy_ticks_per_s_over_baseline"] = {
             str(n): round(ok[n]["busy_ticks_per_s"] / good[n]["busy_ticks_per_s"], 2)
             for n in ok if n in good and ok[n]["busy_ticks_per_s"] and good[n]["busy_ticks_per_s"]}
