@@ -12,13 +12,14 @@ signed outside the timer. Timed per tick, as the node spends it: taking the mess
 deadlines, dispatch_round by Eqs. 10-13). Prints per N the median and p95 ms per tick and
 the share of apply in dispatch; the last line is JSON with orchestrator_ms_per_tick.{N}
 (issue 28's target: N = 5,000 at most 100 ms; a scenario holds at most 4,096 UAVs,
-sim_world.core.config, so the default fleets are 1,000 and 4,096).
+sim_world.core.config, and a 64 x 64 map of the paper's density about 3,480, so the default fleets are 1,000 and 3,000).
 
-    python benchmarks/orchestrator_scale.py [--uavs 1000,4096] [--ticks 60] [--results FILE]
+    python benchmarks/orchestrator_scale.py [--uavs 1000,3000] [--ticks 60] [--results FILE]
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import sys
@@ -55,7 +56,10 @@ def build(n: int, seed: int, ticks: int):
                              RATE_PER_UAV * n, ticks)
     spec = sample_episode(sc, seed, 0)
     authority = CredentialAuthority(make_throwaway_secret())
-    ep = open_episode(get_method("proposed").orchestrator_config(spec.config), authority, seed, 0)
+    config = get_method("proposed").orchestrator_config(spec.config)
+    # the registry's bound (OrchestratorConfig.max_uavs, 1,000 by default) raised to the fleet
+    config = dataclasses.replace(config, max_uavs=max(config.max_uavs, n))
+    ep = open_episode(config, authority, seed, 0)
     ep.operations = True
     ep.orch.use_energy(energy_rule(spec))
     people = []
@@ -156,7 +160,7 @@ def _dispatch_clock(orch) -> float:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--uavs", default="1000,4096", help="comma-separated fleet sizes (at most 4,096)")
+    p.add_argument("--uavs", default="1000,3000", help="comma-separated fleet sizes (a 64 x 64 map holds about 3,480)")
     p.add_argument("--ticks", type=int, default=60)
     p.add_argument("--seed", type=int, default=1_000_100, help="an evaluation seed (default 1,000,100)")
     p.add_argument("--results", metavar="FILE", default=None, help="also write the output into FILE with its manifest entry")
