@@ -34,6 +34,7 @@ sys.path.insert(0, str(_ROOT / "tools"))
 sys.path.insert(0, str(_ROOT / "benchmarks"))
 
 import compose_run  # noqa: E402
+import netns  # noqa: E402
 import results_out  # noqa: E402
 from compose_run import podman  # noqa: E402
 
@@ -166,33 +167,8 @@ def check_volume(a, data: pathlib.Path, logs: dict) -> dict:
             "refused": refused}
 
 
-def two_hosts(tag: str):
-    """Two network namespaces on a veth pair (tests/system/test_two_hosts.py's hosts):
-    [(namespace, address)]; the caller removes them with drop_hosts."""
-    subnet = f"10.214.{os.getpid() % 250}"
-    hosts = [(f"uavk{tag}{s}", f"{subnet}.{k}", f"uk{tag}{s}") for k, s in ((1, "a"), (2, "b"))]
-    drop_hosts(hosts)
-    ip = lambda *args: subprocess.run(["ip", *args], check=True, capture_output=True, timeout=30)  # noqa: E731
-    for ns, _, _ in hosts:
-        ip("netns", "add", ns)
-    ip("link", "add", hosts[0][2], "type", "veth", "peer", "name", hosts[1][2])
-    for ns, address, dev in hosts:
-        ip("link", "set", dev, "netns", ns)
-        ip("-n", ns, "addr", "add", f"{address}/24", "dev", dev)
-        ip("-n", ns, "link", "set", "lo", "up")
-        ip("-n", ns, "link", "set", dev, "up")
-        ip("-n", ns, "route", "add", "224.0.0.0/4", "dev", dev)   # DDS discovery's multicast
-    return hosts
-
-
-def drop_hosts(hosts) -> None:
-    for ns, _, dev in hosts:   # the veth pair goes with its namespaces
-        subprocess.run(["ip", "netns", "del", ns], capture_output=True, timeout=30)
-        subprocess.run(["ip", "link", "del", dev], capture_output=True, timeout=30)
-
-
 def run_two_hosts(a, keys: str) -> dict:
-    hosts = two_hosts(str(os.getpid() % 10000))
+    hosts = netns.make_hosts(f"k{os.getpid() % 10000}", f"10.214.{os.getpid() % 250}")
     (edge_ns, edge_ip, _), (fleet_ns, fleet_ip, _) = hosts
     subnet = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
     networks = {s: f"ns:/run/netns/{edge_ns}" for s in EDGE} | {"agents": f"ns:/run/netns/{fleet_ns}"}
@@ -201,16 +177,10 @@ def run_two_hosts(a, keys: str) -> dict:
     try:
         result = run_demo(a, keys, "uavc-2h", networks, env)
         # the only way between the two: the veth pair (the test's check that traffic crossed)
-        result["rx_bytes"] = {"edge": received_bytes(edge_ns), "fleet": received_bytes(fleet_ns)}
+        result["rx_bytes"] = {"edge": netns.received_bytes(edge_ns), "fleet": netns.received_bytes(fleet_ns)}
         return result
     finally:
-        drop_hosts(hosts)
-
-
-def received_bytes(ns: str) -> int:
-    out = subprocess.run(["ip", "-n", ns, "-s", "-j", "link", "show", "type", "veth"], check=True,
-                         capture_output=True, text=True, timeout=30).stdout
-    return sum(link["stats64"]["rx"]["bytes"] for link in json.loads(out))
+        netns.drop_hosts(hosts)
 
 
 def demo_metrics(a, tmp: str) -> list:

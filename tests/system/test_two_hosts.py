@@ -5,8 +5,8 @@ test makes itself, joined by a veth pair on a private /24 that exists only betwe
 signed, and the episodes equal the in-process runner's."""
 from __future__ import annotations
 
-import json
 import os
+import pathlib
 import signal
 import subprocess
 import sys
@@ -23,48 +23,21 @@ from uav_crowd_bringup.keystore_cli import create_system_keystore
 from uav_crowd_common import names
 from uav_crowd_eval.runner import run_batch
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
+import netns  # noqa: E402
+
 N_UAVS, SEED = 4, 5
-
-
-def _ip(*args: str) -> None:
-    done = subprocess.run(["ip", *args], capture_output=True, text=True, timeout=30)
-    assert done.returncode == 0, f"ip {' '.join(args)}: {done.stderr.strip()} (the test makes its hosts as root)"
 
 
 @pytest.fixture
 def two_hosts():
-    """[(namespace, address)] of two hosts on one link: each has its loopback, the veth end
-    and a multicast route to it (DDS's discovery), and no other interface or route."""
-    tag = os.getpid() % 10000
-    subnet = f"10.213.{os.getpid() % 250}"
-    hosts = [(f"uavc{tag}{side}", f"{subnet}.{k}", f"uv{tag}{side}") for k, side in ((1, "a"), (2, "b"))]
-    made = []
-    for ns, _, dev in hosts:   # left by an earlier run of the same pid that was killed
-        subprocess.run(["ip", "netns", "del", ns], capture_output=True, timeout=30)
-        subprocess.run(["ip", "link", "del", dev], capture_output=True, timeout=30)
+    """[(namespace, address)] of two hosts on one link (tools/netns.py): each has its loopback,
+    the veth end and a multicast route to it (DDS's discovery), and no other interface or route."""
+    hosts = netns.make_hosts(f"c{os.getpid() % 10000}", f"10.213.{os.getpid() % 250}")
     try:
-        for ns, _, _ in hosts:
-            _ip("netns", "add", ns)
-            made.append(ns)
-        _ip("link", "add", hosts[0][2], "type", "veth", "peer", "name", hosts[1][2])
-        for ns, address, dev in hosts:
-            _ip("link", "set", dev, "netns", ns)
-            _ip("-n", ns, "addr", "add", f"{address}/24", "dev", dev)
-            _ip("-n", ns, "link", "set", "lo", "up")
-            _ip("-n", ns, "link", "set", dev, "up")
-            _ip("-n", ns, "route", "add", "224.0.0.0/4", "dev", dev)
         yield [(ns, address) for ns, address, _ in hosts]
     finally:
-        for ns in made:   # the veth pair goes with its namespaces
-            subprocess.run(["ip", "netns", "del", ns], capture_output=True, timeout=30)
-        subprocess.run(["ip", "link", "del", hosts[0][2]], capture_output=True, timeout=30)   # if never moved
-
-
-def _received_bytes(ns: str) -> int:
-    """Bytes the namespace's veth end has received (the only way in from the other host)."""
-    out = subprocess.run(["ip", "-n", ns, "-s", "-j", "link", "show", "type", "veth"], check=True,
-                         capture_output=True, text=True, timeout=30).stdout
-    return sum(link["stats64"]["rx"]["bytes"] for link in json.loads(out))
+        netns.drop_hosts(hosts)
 
 
 def _processes(ns: str) -> str:
@@ -133,7 +106,7 @@ def test_the_fleet_on_another_host_flies_the_runners_episodes(tmp_path, two_host
         edge.stop()
         fleet.stop()
     # the agents' statuses and actions reached the edge over the link, and its ticks the fleet
-    assert _received_bytes(edge_ns) > 100_000 and _received_bytes(fleet_ns) > 100_000
+    assert netns.received_bytes(edge_ns) > 100_000 and netns.received_bytes(fleet_ns) > 100_000
     started = fleet.find(r"\[launch\] started (\S+) \(pid \d+\): uav_agent/(\w+)")
     assert [m.groups() for m in started] == [("uav_0-uav_1", "agents"), ("uav_2-uav_3", "agents")]
     for lapse in LAPSES:   # each with the lines around it (what was waited for, by whom)
