@@ -80,6 +80,7 @@ def run(n: int, seed: int, ticks: int) -> dict:
     t0 = time.perf_counter()
     ep, spec, people = build(n, seed, ticks)
     built = time.perf_counter() - t0
+    dispatch = ep.orch.dispatch_round = Stopwatch(ep.orch.dispatch_round)   # its share of apply
     cells = np.array(spec.starts, dtype=np.int64).reshape(-1, 2)
     held = [None] * n        # (task_id, goal, steps) per UAV
     per_tick, dispatch_share, settled, dispatched = [], [], 0, 0
@@ -114,7 +115,7 @@ def run(n: int, seed: int, ticks: int) -> dict:
             ep.offer(t, env.uav_id, kind, env.seq, env)
         ep.offer_tick(t, tick_uavs, 0, 0)
         applied = time.perf_counter()
-        d0 = _dispatch_clock(ep.orch)
+        d0 = dispatch.s
         res = ep.apply()
         end = time.perf_counter()
         if res.rejected:
@@ -123,7 +124,7 @@ def run(n: int, seed: int, ticks: int) -> dict:
             break
         if t >= WARMUP:
             per_tick.append((end - start) * 1e3)
-            dispatch_share.append((_dispatch_clock(ep.orch) - d0) / max(end - applied, 1e-9))
+            dispatch_share.append((dispatch.s - d0) / max(end - applied, 1e-9))
         settled += sum(ended)
         pool = ep.orch.pool.tasks
         for uav_id, _tid in res.withdrawals:
@@ -140,22 +141,18 @@ def run(n: int, seed: int, ticks: int) -> dict:
             "busy_at_end": sum(h is not None for h in held)}
 
 
-_CLOCK = {"s": 0.0}
+class Stopwatch:
+    """A callable that counts the seconds spent in the one it wraps."""
 
+    def __init__(self, fn):
+        self.fn, self.s = fn, 0.0
 
-def _dispatch_clock(orch) -> float:
-    """Seconds spent in orch.dispatch_round so far (wrapped once per facade)."""
-    if not getattr(orch, "_timed_dispatch", False):
-        inner = orch.dispatch_round
-
-        def timed(now):
-            t = time.perf_counter()
-            try:
-                return inner(now)
-            finally:
-                _CLOCK["s"] += time.perf_counter() - t
-        orch.dispatch_round, orch._timed_dispatch = timed, True
-    return _CLOCK["s"]
+    def __call__(self, *args, **kwargs):
+        t = time.perf_counter()
+        try:
+            return self.fn(*args, **kwargs)
+        finally:
+            self.s += time.perf_counter() - t
 
 
 def main(argv=None) -> int:

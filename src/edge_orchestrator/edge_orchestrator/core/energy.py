@@ -29,6 +29,11 @@ _STEPS = ((0, 1, 1.0), (1, 0, 1.0), (0, -1, 1.0), (-1, 0, 1.0))
 _DIAGONALS = ((1, 1), (1, -1), (-1, -1), (-1, 1))
 
 
+def _moves(action_set: int) -> list:
+    """(dx, dy, energy units) of the moves of an action set, as the world drains them."""
+    return list(_STEPS) + ([(dx, dy, math.sqrt(2.0)) for dx, dy in _DIAGONALS] if action_set == 8 else [])
+
+
 def least_cost(passable: np.ndarray, targets, action_set: int = 8) -> np.ndarray:
     """(G, G) float64: the least energy units from each cell to the nearest of `targets`
     (cells (k, 2)), entering only passable cells; inf where none can be reached."""
@@ -36,7 +41,7 @@ def least_cost(passable: np.ndarray, targets, action_set: int = 8) -> np.ndarray
     cost = np.full((g, g), np.inf)
     for x, y in np.asarray(targets, dtype=np.int64).reshape(-1, 2):
         cost[x, y] = 0.0
-    steps = list(_STEPS) + ([(dx, dy, math.sqrt(2.0)) for dx, dy in _DIAGONALS] if action_set == 8 else [])
+    steps = _moves(action_set)
     while True:   # relax every move at once until nothing improves (at most the path length)
         best = cost.copy()
         for dx, dy, c in steps:   # from x a move to x + (dx, dy), which must be passable
@@ -108,7 +113,7 @@ class EnergyRule:
         here = (int(cell[0]), int(cell[1]))
         if not np.isfinite(field[here]):
             return (int(point[0]), int(point[1]))   # no path: steer straight at it
-        moves = list(_STEPS) + ([(dx, dy, math.sqrt(2.0)) for dx, dy in _DIAGONALS] if self.action_set == 8 else [])
+        moves = _moves(self.action_set)
         g = field.shape[0]
         for _ in range(int(steps)):
             if field[here] == 0.0:
